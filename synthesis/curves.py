@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.interpolate import BSpline, make_interp_spline
+from scipy.interpolate import BSpline, PPoly, make_interp_spline
 from scipy.spatial import cKDTree
 
 
@@ -29,6 +29,7 @@ class Curve:
     _d2: BSpline = field(init=False, repr=False)
     _tree: cKDTree = field(init=False, repr=False)
     _t: np.ndarray = field(init=False, repr=False)
+    _pp: tuple = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         p = np.asarray(self.points, dtype=float)
@@ -44,6 +45,26 @@ class Curve:
         self._d1 = self.spline.derivative(1)
         self._d2 = self.spline.derivative(2)
         self._tree = cKDTree(p)
+        ppx = PPoly.from_spline((self.spline.t, self.spline.c[:, 0], 5))
+        ppy = PPoly.from_spline((self.spline.t, self.spline.c[:, 1], 5))
+        self._pp = (ppx.x, np.stack([ppx.c, ppy.c], axis=-1))
+
+    def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Point, first and second derivative at parameters t (one interval search, Horner)."""
+        x, c = self._pp
+        t = np.clip(np.asarray(t, dtype=float), 0.0, 1.0)
+        i = np.clip(np.searchsorted(x, t, side="right") - 1, 0, len(x) - 2)
+        # skip zero-length intervals of the repeated end knots
+        h = (t - x[i])[..., None]
+        ci = c[:, i]
+        p = ci[0]
+        d1 = np.zeros_like(p)
+        d2 = np.zeros_like(p)
+        for k in range(1, c.shape[0]):
+            d2 = d2 * h + 2.0 * d1
+            d1 = d1 * h + p
+            p = p * h + ci[k]
+        return p, d1, d2
 
     # -- evaluation ----------------------------------------------------------------------
     def __call__(self, t) -> np.ndarray:
@@ -81,26 +102,38 @@ class Curve:
         return Curve(p, self.name)
 
     # -- projection ----------------------------------------------------------------------
-    def project(self, p: np.ndarray, iterations: int = 8) -> tuple[np.ndarray, np.ndarray]:
+    def project(self, p: np.ndarray, near: float | None = None, iterations: int = 4,
+                t0: np.ndarray | None = None, dist0: np.ndarray | None = None
+                ) -> tuple[np.ndarray, np.ndarray]:
         """Closest points on the curve to ``p`` (..., 2).
 
         Returns ``(t, signed_distance)``; the distance (mm) is positive on the right of the
         curve (outside the material) and negative on its left. Feet beyond an end are clamped to
-        the end point.
+        the end point. With ``near`` (mm), only points whose nearest sample lies within that
+        distance are refined by Newton's method; the others keep the distance to the nearest
+        sample, signed by the local tangent (exact enough far from the curve, and cheap).
+        ``t0``/``dist0`` (flattened) replace the KD-tree search when the caller has them.
         """
         p = np.asarray(p, dtype=float)
         shape = p.shape[:-1]
         q = p.reshape(-1, 2)
-        _, idx = self._tree.query(q)
-        t = self._t[idx]
+        if t0 is None:
+            dist0, idx = self._tree.query(q)
+            t = self._t[idx].copy()
+        else:
+            t = np.asarray(t0, dtype=float).copy()
+        sel = np.arange(len(q)) if near is None else np.nonzero(dist0 < near)[0]
+        qs, ts = q[sel], t[sel]
         for _ in range(iterations):
-            c, d1, d2 = self.spline(t), self._d1(t), self._d2(t)
-            r = c - q
+            c, d1, d2 = self.evaluate(ts)
+            r = c - qs
             g = np.einsum("ij,ij->i", d1, r)
-            h = np.einsum("ij,ij->i", d2, r) + np.einsum("ij,ij->i", d1, d1)
-            step = g / np.where(h > 0, h, np.einsum("ij,ij->i", d1, d1))
-            t = np.clip(t - step, 0.0, 1.0)
-        c, d1 = self.spline(t), self._d1(t)
+            hh = np.einsum("ij,ij->i", d2, r) + np.einsum("ij,ij->i", d1, d1)
+            step = g / np.where(hh > 0, hh, np.einsum("ij,ij->i", d1, d1))
+            ts = np.clip(ts - step, 0.0, 1.0)
+        t[sel] = ts
+        c, d1, _ = self.evaluate(t)
+
         r = q - c
         dist = np.hypot(r[:, 0], r[:, 1])
         cross = r[:, 0] * d1[:, 1] - r[:, 1] * d1[:, 0]
@@ -108,22 +141,57 @@ class Curve:
         return t.reshape(shape), (sign * dist).reshape(shape)
 
 
-def signed_distance(p: np.ndarray, chain: list[Curve]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Signed distance (mm) from points p (..., 2) to a chain of curves.
+@dataclass
+class Chain:
+    """Consecutive curve pieces (each oriented with the material on its left).
 
-    Returns ``(distance, piece_index, t)`` of the nearest piece.
+    One KD-tree over all pieces' samples finds the nearest piece; Newton's method then refines
+    the foot on that piece and, where the foot clamps at a joint, on its neighbour.
     """
-    best_d = best_i = best_t = None
-    for i, c in enumerate(chain):
-        t, d = c.project(p)
-        if best_d is None:
-            best_d, best_i, best_t = d, np.zeros(d.shape, int), t
-        else:
-            closer = np.abs(d) < np.abs(best_d)
-            best_d = np.where(closer, d, best_d)
-            best_i = np.where(closer, i, best_i)
-            best_t = np.where(closer, t, best_t)
-    return best_d, best_i, best_t
+
+    pieces: list[Curve]
+    _tree: cKDTree = field(init=False, repr=False)
+    _owner: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        self._tree = cKDTree(np.vstack([c.points for c in self.pieces]))
+        self._owner = np.concatenate([np.full(len(c.points), k) for k, c in enumerate(self.pieces)])
+
+    def signed_distance(self, p: np.ndarray, near: float | None = None
+                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Signed distance (mm) from points p (..., 2); returns ``(d, piece, t)`` of the foot.
+
+        ``near`` as in :meth:`Curve.project`: points farther than that from every sample keep
+        the distance to the nearest sample.
+        """
+        p = np.asarray(p, dtype=float)
+        shape = p.shape[:-1]
+        q = p.reshape(-1, 2)
+        dist0, idx = self._tree.query(q)
+        nearest = self._owner[idx]
+        d = np.full(len(q), np.inf)
+        t = np.zeros(len(q))
+        piece = nearest.copy()
+        starts = np.r_[0, np.cumsum([len(c.points) for c in self.pieces])]
+        for k, c in enumerate(self.pieces):
+            sel = np.nonzero(np.abs(nearest - k) <= 1)[0]
+            if len(sel) == 0:
+                continue
+            own = nearest[sel] == k
+            # start on the nearest sample of this piece, or at the end next to the neighbour
+            t0 = np.where(own, c._t[np.clip(idx[sel] - starts[k], 0, len(c._t) - 1)],
+                          np.where(nearest[sel] < k, 0.0, 1.0))
+            tk, dk = c.project(q[sel], near, t0=t0, dist0=dist0[sel])
+            closer = np.abs(dk) < np.abs(d[sel])
+            ii = sel[closer]
+            d[ii], t[ii], piece[ii] = dk[closer], tk[closer], k
+        return d.reshape(shape), piece.reshape(shape), t.reshape(shape)
+
+
+def signed_distance(p: np.ndarray, chain: list[Curve],
+                    near: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Signed distance (mm) from points p (..., 2) to a chain of curves: ``(d, piece, t)``."""
+    return Chain(chain).signed_distance(p, near)
 
 
 def mirror_x() -> np.ndarray:

@@ -21,6 +21,7 @@ from typing import Callable
 
 import numpy as np
 from scipy.interpolate import make_smoothing_spline
+from scipy.optimize import brentq
 from scipy.spatial import Delaunay
 
 from .curves import Curve
@@ -98,7 +99,7 @@ class Envelope:
 
 def edge_conjugate_points(curve: Curve, motion: Motion, dmotion: Motion, phi: np.ndarray,
                           n_t: int = 200, alpha_factor: float = 2.0,
-                          filter_tol: float = 0.05) -> Envelope:
+                          filter_tol: float = 0.3) -> Envelope:
     """Effective edge-conjugate points of ``curve`` swept by ``motion`` over the grid ``phi``.
 
     Parameters
@@ -194,12 +195,14 @@ class ProfileFit:
     residual_um: float
 
 
-def fit_profile(points: np.ndarray, n: int = 400, lam: float | None = None) -> ProfileFit:
+def fit_profile(points: np.ndarray, n: int = 400, lam: float = 1e-10) -> ProfileFit:
     """Fit a smoothing spline psi(R) through envelope points given in a gear frame (mm).
 
-    Polar angle psi is measured from the +Y axis towards +X. The fit is made in the variables
-    (R, R psi) so both are lengths; ``lam`` is the smoothing parameter of
-    :func:`scipy.interpolate.make_smoothing_spline` (None: generalised cross-validation).
+    Polar angle psi is measured from the +Y axis towards +X. The fit is made on the arc
+    coordinate R psi against R, both scaled by the radial extent of the points so ``lam``
+    (:func:`scipy.interpolate.make_smoothing_spline`) is dimensionless. Edge-conjugate points
+    are exact to about 1e-14 mm, so the default only regularises (residual ~1e-7 um);
+    generalised cross-validation over-smooths such noise-free data by microns.
     """
     R = np.hypot(points[:, 0], points[:, 1])
     psi = np.arctan2(points[:, 0], points[:, 1])
@@ -207,9 +210,84 @@ def fit_profile(points: np.ndarray, n: int = 400, lam: float | None = None) -> P
     R, psi = R[order], psi[order]
     keep = np.r_[True, np.diff(R) > 1e-9]
     R, psi = R[keep], psi[keep]
-    s = make_smoothing_spline(R, R * psi, lam=lam)
-    ds = s.derivative()
+    L = R[-1] - R[0]
+    y0 = float(np.mean(R * psi))
+    s = make_smoothing_spline((R - R[0]) / L, (R * psi - y0) / L, lam=lam)
+
+    def arc(r):
+        return s((r - R[0]) / L) * L + y0
+
+    slope = s.derivative()((R - R[0]) / L)
     # normal distance ~ arc deviation times the cosine of the flank inclination
-    resid = (R * psi - s(R)) / np.sqrt(1.0 + ds(R) ** 2)
+    resid = (R * psi - arc(R)) / np.sqrt(1.0 + slope**2)
     rr = np.linspace(R[0], R[-1], n)
-    return ProfileFit(rr, s(rr) / rr, float(np.max(np.abs(resid)) * 1e3))
+    return ProfileFit(rr, arc(rr) / rr, float(np.max(np.abs(resid)) * 1e3))
+
+
+def trace_branch(curve: Curve, motion: Motion, dmotion: Motion, env: Envelope, mask: np.ndarray,
+                 n: int = 600) -> Envelope:
+    """Densify one envelope branch between and just beyond its effective points.
+
+    The effective points ``env[mask]`` (one branch, found on the cloud's boundary) fix which
+    branch and which phi range are effective; the meshing equation is then solved in t on a
+    fine phi grid near the interpolated t, and the branch is closed exactly where its
+    generating point reaches an end of the base curve (t = 0 or 1).
+    """
+    ph, tt = env.phi[mask], env.t[mask]
+    o = np.argsort(ph)
+    ph, tt = ph[o], tt[o]
+    step = np.median(np.diff(ph)) if len(ph) > 1 else 1e-3
+
+    def f(t, p):
+        return meshing_function(motion(p), dmotion(p), curve(t), curve.normal(t))
+
+    fine = np.linspace(ph[0] - 6 * step, ph[-1] + 6 * step, n)
+    guess = np.interp(fine, ph, tt, left=np.nan, right=np.nan)
+    # linear extrapolation of t beyond the first/last effective point
+    if len(ph) > 1:
+        lo, hi = np.isnan(guess) & (fine < ph[0]), np.isnan(guess) & (fine > ph[-1])
+        guess[lo] = tt[0] + (fine[lo] - ph[0]) * (tt[1] - tt[0]) / (ph[1] - ph[0])
+        guess[hi] = tt[-1] + (fine[hi] - ph[-1]) * (tt[-1] - tt[-2]) / (ph[-1] - ph[-2])
+    w = 4.0 * max(np.max(np.abs(np.diff(tt))), 1e-3)
+    k = 33
+    grid = np.clip(guess[:, None] + np.linspace(-w, w, k)[None, :], 0.0, 1.0)
+    fg = f(grid, fine[:, None])
+    sign_change = fg[:, :-1] * fg[:, 1:] <= 0
+    centre = np.abs(np.linspace(-w, w, k)[:-1])
+    score = np.where(sign_change, centre[None, :], np.inf)
+    j = np.argmin(score, axis=1)
+    ok = np.isfinite(score[np.arange(n), j]) & (grid[np.arange(n), j] < grid[np.arange(n), j + 1])
+    a, b = grid[np.arange(n), j][ok], grid[np.arange(n), j + 1][ok]
+    pf = fine[ok]
+    fa = f(a, pf)
+    for _ in range(60):
+        mid = 0.5 * (a + b)
+        fm = f(mid, pf)
+        left = fa * fm <= 0
+        b, a, fa = np.where(left, mid, b), np.where(left, a, mid), np.where(left, fa, fm)
+    troot = 0.5 * (a + b)
+    # close the branch exactly where its generating point runs off an end of the base curve
+    ends_t, ends_p = [], []
+    for edge, last in ((0, 0), (-1, -1)):
+        g_edge = guess[edge]
+        if 0.0 <= g_edge <= 1.0 or len(pf) == 0:
+            continue
+        t_end = 0.0 if g_edge < 0.0 else 1.0
+        lo_p, hi_p = sorted((pf[last], fine[edge]))
+
+        def g(p, t_end=t_end):
+            return float(f(np.array([t_end]), np.array([p]))[0])
+
+        ps = np.linspace(lo_p, hi_p, 41)
+        gv = np.array([g(p) for p in ps])
+        sc = np.nonzero(gv[:-1] * gv[1:] <= 0)[0]
+        if len(sc):
+            ends_p.append(brentq(g, ps[sc[0]], ps[sc[0] + 1], xtol=1e-15))
+            ends_t.append(t_end)
+    troot = np.r_[troot, ends_t]
+    pf = np.r_[pf, ends_p]
+    o = np.argsort(pf)
+    troot, pf = troot[o], pf[o]
+    M = motion(pf)
+    res = meshing_function(M, dmotion(pf), curve(troot), curve.normal(troot))
+    return Envelope(apply(M, curve(troot)), troot, pf, res, env.candidates)

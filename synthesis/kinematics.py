@@ -14,6 +14,7 @@ perimeter equals ``2 pi r_m`` (exact complete elliptic integral), and the arc-le
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from scipy.optimize import brentq
@@ -204,11 +205,6 @@ class Kinematics:
         return (n1[..., 0] * wx + n1[..., 1] * wy) / np.where(speed > 0, speed, 1.0)
 
 
-_B_CACHE: dict[tuple[float, float], float] = {}
-
-
+@lru_cache(maxsize=64)
 def _b_cached(r_m: float, a: float) -> float:
-    key = (r_m, a)
-    if key not in _B_CACHE:
-        _B_CACHE[key] = perimeter_preserving_b(r_m, a)
-    return _B_CACHE[key]
+    return perimeter_preserving_b(r_m, a)

@@ -1,0 +1,341 @@
+"""Tooth profiles: rack-approximation S-addenda, the planar modification, and tooth assembly.
+
+Conventions. The FS profile lives in S1 (origin on the neutral layer, Y1 along the tooth axis),
+the CS profile in S2 (origin at the gear centre, Y2 through tooth space 0). "Right" is +X. Every
+piece is oriented counter-clockwise about its body's material (material on the left). One side
+of a tooth is the chain ``[root_land, fillet, dedendum, addendum, tip_land]``: for the FS the
+right flank of tooth 0 from the middle of the next tooth space (angle +pi/z_f) to the tooth axis;
+for the CS the right side of tooth space 0 from the space centre to the middle of the CS tooth
+(angle +pi/z_c). The other side is the mirror image about the Y axis.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .clearance import cs_to_fs_distances, fs_to_cs_distances, parabolic_max
+from .curves import Curve, mirror_x
+from .gear import Gear
+
+# samples per piece: dense enough that quintic interpolation error is far below a nanometre
+N_FLANK = 600
+N_ARC = 120
+
+
+def polar(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Radius and polar angle from +Y towards +X of points (..., 2)."""
+    return np.hypot(p[..., 0], p[..., 1]), np.arctan2(p[..., 0], p[..., 1])
+
+
+def from_polar(R, psi) -> np.ndarray:
+    """Points from radius and polar angle (from +Y towards +X)."""
+    R, psi = np.broadcast_arrays(np.asarray(R, float), np.asarray(psi, float))
+    return np.stack([R * np.sin(psi), R * np.cos(psi)], axis=-1)
+
+
+def rack_addenda(gear: Gear, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Convex S-addenda of the rack approximation (lambda = 1/2), wrapped on the pitch circles.
+
+    Returns ``(fs, cs)``: the FS right-flank addendum in S1 and the addendum on the right side of
+    CS tooth space 0 in S2, both from the pitch point towards the tip, at rack parameters
+    ``theta`` (rad; theta = 2 phi of the rack motion).
+    """
+    m, k = gear.m, gear.w0
+    x_f = 0.25 * m * (np.pi - theta + k * np.sin(theta))
+    y_f = 0.5 * k * m * (1.0 - np.cos(theta))
+    x_c = 0.25 * m * (np.pi + theta - k * np.sin(theta))
+    y_c = -0.5 * k * m * (1.0 - np.cos(theta))
+    fs = from_polar(gear.r_pf + y_f, x_f / gear.r_pf)
+    fs[:, 1] -= gear.r_m  # S1 origin on the neutral layer
+    cs = from_polar(gear.r_pc + y_c, x_c / gear.r_pc)
+    return fs, cs
+
+
+@dataclass
+class Modification:
+    """Planar modification of the convex addenda (see :func:`modify_addenda`).
+
+    Parameters
+    ----------
+    margin_um : float
+        Clearance left at the contact point of the modified addenda (um).
+    pitch_relief_um : float
+        Extra relief of the two addenda together at the pitch point (um).
+    pitch_relief_theta_deg : float
+        Rack parameter theta (deg) where the pitch relief has faded to zero.
+    """
+
+    margin_um: float = 0.2
+    pitch_relief_um: float = 6.0
+    pitch_relief_theta_deg: float = 20.0
+
+
+@dataclass
+class ModifiedAddenda:
+    """Result of the planar modification: modified addenda and what was removed."""
+
+    fs: np.ndarray
+    cs: np.ndarray
+    theta: np.ndarray
+    relief_fs_um: np.ndarray
+    relief_cs_um: np.ndarray
+    interference_before_um: float
+    interference_after_um: float
+    iterations: int
+    history_um: list[float] = field(default_factory=list)
+
+
+def _phi1_sweep(gear: Gear, step_deg: float = 0.25) -> np.ndarray:
+    """phi1 grid (rad) over the rack model's engagement range with some margin."""
+    end = np.degrees(gear.theta_max) / 2.0 + 6.0
+    return np.radians(np.arange(0.0, end + step_deg / 2, step_deg))
+
+
+def _normals(points: np.ndarray) -> np.ndarray:
+    return Curve(points).normal(_chord_param(points))
+
+
+def _chord_param(points: np.ndarray) -> np.ndarray:
+    c = np.r_[0.0, np.cumsum(np.hypot(*np.diff(points, axis=0).T))]
+    return c / c[-1]
+
+
+def penetration(gear: Gear, fs: np.ndarray, cs: np.ndarray, phi1: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Largest penetration (mm, positive inside) of every sample of each addendum over phi1.
+
+    Only tangential (interior-foot) distances count; corners are handled by the other side.
+    """
+    kin = gear.kinematics
+    fs_curve, cs_curve = Curve(fs), Curve(cs)
+    df = fs_to_cs_distances(kin, fs, [cs_curve], phi1)
+    dc = cs_to_fs_distances(kin, cs, [fs_curve], phi1)
+    pf = parabolic_max(np.where(df.foot_interior, -df.d, -np.inf), phi1)
+    pc = parabolic_max(np.where(dc.foot_interior, -dc.d, -np.inf), phi1)
+    return np.where(np.isfinite(pf), pf, -np.inf), np.where(np.isfinite(pc), pc, -np.inf)
+
+
+def modify_addenda(gear: Gear, mod: Modification, n: int = N_FLANK, max_iter: int = 6,
+                   tol_um: float = 1e-3) -> ModifiedAddenda:
+    """Remove the interference of the rack addenda under the exact kinematics.
+
+    The rack-approximation addenda interfere by several um under the exact elliptical motion.
+    Each addendum is relieved along its normal by half of its own largest penetration over
+    phi1 (the two addenda are congruent, lambda = 1/2, so the relief is shared equally); the
+    sweep is repeated on the relieved profiles until the remaining penetration is below
+    ``tol_um``. Then both get half the safety margin and half of a pitch-point relief that
+    fades quadratically in the rack parameter theta from ``pitch_relief_um`` at the pitch point
+    to zero at ``pitch_relief_theta_deg``; that relief sets where the primary meshing interval
+    begins. The addenda are computed past the addendum circle and truncated after modifying so
+    the tip radius stays exactly h_a* m above the pitch circle.
+    """
+    theta_end = gear.theta_max + np.radians(4.0)
+    theta = np.linspace(np.radians(0.2), theta_end, n)
+    fs0, cs0 = rack_addenda(gear, theta)
+    nf, nc = _normals(fs0), _normals(cs0)
+    phi1 = _phi1_sweep(gear)
+    relief_f = np.zeros(n)
+    relief_c = np.zeros(n)
+    history = []
+    before = None
+    it = 0
+    for it in range(1, max_iter + 1):
+        fs = fs0 - relief_f[:, None] * nf
+        cs = cs0 - relief_c[:, None] * nc
+        pf, pc = penetration(gear, fs, cs, phi1)
+        worst = max(np.max(pf), np.max(pc)) * 1e3
+        history.append(float(worst))
+        if before is None:
+            before = worst
+        if worst < tol_um:
+            break
+        relief_f += 0.5 * np.maximum(pf, 0.0)
+        relief_c += 0.5 * np.maximum(pc, 0.0)
+    ts = np.radians(mod.pitch_relief_theta_deg)
+    extra = 0.5e-3 * (mod.margin_um + mod.pitch_relief_um * np.clip(1.0 - theta / ts, 0.0, None) ** 2)
+    relief_f = relief_f + extra
+    relief_c = relief_c + extra
+    fs = fs0 - relief_f[:, None] * nf
+    cs = cs0 - relief_c[:, None] * nc
+    pf, pc = penetration(gear, fs, cs, phi1)
+    after = max(np.max(pf), np.max(pc)) * 1e3
+    fs = _truncate(fs, gear.r_af, frame_offset=gear.r_m, outward=True)
+    cs = _truncate(cs, gear.r_ac, frame_offset=0.0, outward=False)
+    return ModifiedAddenda(fs, cs, theta, relief_f * 1e3, relief_c * 1e3, float(before),
+                           float(after), it, history)
+
+
+def _truncate(points: np.ndarray, radius: float, frame_offset: float, outward: bool) -> np.ndarray:
+    """Cut a pitch-to-tip addendum at the addendum circle ``radius`` (gear-centred, mm).
+
+    ``frame_offset`` is the Y shift of the frame origin from the gear centre (r_m for S1).
+    The crossing is found on the interpolating spline, so the end point lies on the circle.
+    """
+    c = Curve(points)
+    g = points.copy()
+    g[:, 1] += frame_offset
+    R = np.hypot(g[:, 0], g[:, 1])
+    f = (R - radius) if outward else (radius - R)
+    k = int(np.argmax(f > 0))
+    if f[k] <= 0:
+        raise ValueError("addendum does not reach the addendum circle")
+    t = _chord_param(points)
+    lo, hi = t[k - 1], t[k]
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        p = c(np.array([mid]))[0] + np.array([0.0, frame_offset])
+        fm = (np.hypot(*p) - radius) if outward else (radius - np.hypot(*p))
+        lo, hi = (lo, mid) if fm > 0 else (mid, hi)
+    tt = np.linspace(0.0, 0.5 * (lo + hi), len(points))
+    return c(tt)
+
+
+# -- assembly of one tooth side ------------------------------------------------------------
+def hermite_blend(p0: np.ndarray, d0: np.ndarray, p1: np.ndarray, d1: np.ndarray, n: int = N_ARC) -> np.ndarray:
+    """Cubic Hermite curve from p0 (unit tangent d0) to p1 (unit tangent d1), chord-scaled."""
+    L = np.linalg.norm(p1 - p0)
+    s = np.linspace(0.0, 1.0, n)[:, None]
+    h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
+    h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
+    return h00 * p0 + h10 * L * d0 + h01 * p1 + h11 * L * d1
+
+
+def point_at_radius(curve: Curve, radius: float, centre_y: float) -> float:
+    """Parameter t of the first crossing of the curve with the gear circle of ``radius`` (mm).
+
+    ``centre_y`` is added to the curve's Y to get gear-centred coordinates (r_m for S1).
+    """
+    t = np.linspace(0.0, 1.0, 4001)
+    p = curve(t)
+    R = np.hypot(p[:, 0], p[:, 1] + centre_y)
+    f = R - radius
+    k = np.nonzero(np.sign(f[:-1]) != np.sign(f[1:]))[0]
+    if len(k) == 0:
+        raise ValueError(f"curve {curve.name!r} does not cross radius {radius:.4f} mm")
+    lo, hi = t[k[0]], t[k[0] + 1]
+    flo = f[k[0]]
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        q = curve(np.array([mid]))[0]
+        fm = np.hypot(q[0], q[1] + centre_y) - radius
+        if np.sign(fm) == np.sign(flo):
+            lo, flo = mid, fm
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def arc(centre: np.ndarray, radius: float, a0: float, a1: float, n: int = N_ARC) -> np.ndarray:
+    """Points on a circular arc; angles (rad) are polar angles from +Y towards +X about centre."""
+    a = np.linspace(a0, a1, n)
+    return centre + radius * np.stack([np.sin(a), np.cos(a)], axis=-1)
+
+
+@dataclass
+class ToothSide:
+    """One side of a tooth (FS) or tooth space (CS) as pieces in the gear's own frame.
+
+    ``frame_offset`` is the Y position of the gear centre in that frame (-r_m for S1, 0 for S2).
+    """
+
+    root_land: Curve
+    fillet: Curve
+    dedendum: Curve
+    addendum: Curve
+    tip_land: Curve
+    frame_offset: float
+    fillet_radius: float
+
+    @property
+    def pieces(self) -> list[Curve]:
+        return [self.root_land, self.fillet, self.dedendum, self.addendum, self.tip_land]
+
+    @property
+    def working(self) -> list[Curve]:
+        """Pieces that can touch the mating gear (all but the root land)."""
+        return [self.fillet, self.dedendum, self.addendum, self.tip_land]
+
+    def mirrored(self) -> "ToothSide":
+        """The opposite side: mirror image about the Y axis, reversed to keep CCW orientation."""
+        M = mirror_x()
+        return ToothSide(*[p.transformed(M).reversed() for p in self.pieces],
+                         frame_offset=self.frame_offset, fillet_radius=self.fillet_radius)
+
+    def outline(self) -> np.ndarray:
+        """Points of this side from the space/tooth boundary to the axis, duplicates removed."""
+        pts = [self.root_land.points]
+        for p in self.pieces[1:]:
+            pts.append(p.points[1:])
+        return np.vstack(pts)
+
+
+def assemble_side(addendum: np.ndarray, dedendum: np.ndarray, *, body: str, gear: Gear,
+                  blend_um: float = 6.0) -> ToothSide:
+    """Join addendum and dedendum with a C1 blend at the pitch circle, add fillet and lands.
+
+    Parameters
+    ----------
+    addendum : (n, 2) array
+        Convex addendum from the pitch point to the tip, in the gear's frame.
+    dedendum : (n, 2) array
+        Concave dedendum from the root end to the pitch circle, in the gear's frame.
+    body : {"fs", "cs"}
+    blend_um : float
+        Half-width (um, radial) of the blend zone about the pitch circle.
+    """
+    fs = body == "fs"
+    off = gear.r_m if fs else 0.0  # add to frame Y to get gear-centred coordinates
+    r_p, r_tip, r_root = (gear.r_pf, gear.r_af, gear.r_ff) if fs else (gear.r_pc, gear.r_ac, gear.r_fc)
+    pitch = (np.pi / gear.z_f) if fs else (np.pi / gear.z_c)
+    sgn = 1.0 if fs else -1.0  # +: radius grows along the flank towards the tip
+    add, ded = Curve(addendum, "addendum"), Curve(dedendum, "dedendum")
+    h = blend_um * 1e-3
+    ta = point_at_radius(add, r_p + sgn * h, off)
+    td = point_at_radius(ded, r_p - sgn * h, off)
+    add = Curve(add(np.linspace(ta, 1.0, N_FLANK)), "addendum")
+    ded_pts = ded(np.linspace(0.0, td, N_FLANK))
+    blend = hermite_blend(ded_pts[-1], ded.tangent(np.array([td]))[0], add.points[0],
+                          add.tangent(np.array([0.0]))[0])
+    ded = Curve(np.vstack([ded_pts, blend[1:]]), "dedendum")
+
+    # fillet: circle tangent to the dedendum at its root end and to the root circle
+    e = ded.points[0]
+    t0 = -ded.tangent(np.array([0.0]))[0]  # direction leaving the flank towards the root
+    nrm = np.array([-t0[1], t0[0]])  # left of t0: the gap side, where the centre lies
+    ec = e + np.array([0.0, off])
+    rho = _fillet_radius(ec, nrm, r_root, inside=fs)
+    if rho is None or rho <= 0:
+        raise ValueError(f"{body} root fillet does not fit between dedendum and root circle")
+    oc = ec + rho * nrm
+    R_o, psi_o = polar(oc)
+    tangency = from_polar(r_root, psi_o)
+    a_e = np.arctan2(*(ec - oc))
+    a_t = np.arctan2(*(tangency - oc))
+    da = (a_e - a_t + np.pi) % (2 * np.pi) - np.pi
+    fillet = arc(oc, rho, a_t, a_t + da) - np.array([0.0, off])
+    root_psi = pitch if fs else 0.0
+    if (fs and psi_o > root_psi) or (not fs and psi_o < root_psi):
+        raise ValueError(f"{body} root fillet (radius {rho*1e3:.1f} um) runs past the middle of the tooth space")
+    root = from_polar(r_root, np.linspace(root_psi, psi_o, N_ARC)) - np.array([0.0, off])
+    tip_end = add.points[-1] + np.array([0.0, off])
+    _, psi_tip = polar(tip_end)
+    tip_axis = 0.0 if fs else pitch
+    tip = from_polar(np.hypot(*tip_end), np.linspace(psi_tip, tip_axis, N_ARC)) - np.array([0.0, off])
+    return ToothSide(Curve(root, "root_land"), Curve(fillet, "fillet"), ded, add,
+                     Curve(tip, "tip_land"), -off, float(rho))
+
+
+def _fillet_radius(e: np.ndarray, nrm: np.ndarray, r_root: float, inside: bool) -> float | None:
+    """Radius of the circle through e with centre e + rho nrm tangent to the root circle.
+
+    FS (``inside``): the circle lies outside the root circle, |c| = r_root + rho.
+    CS: the circle lies inside the root circle, |c| = r_root - rho.
+    """
+    s = 1.0 if inside else -1.0
+    # |e + rho n|^2 = (r_root + s rho)^2  ->  linear in rho since |n| = 1
+    num = r_root**2 - e @ e
+    den = 2.0 * (e @ nrm) - 2.0 * s * r_root
+    if abs(den) < 1e-15:
+        return None
+    return num / den
