@@ -5,13 +5,18 @@ signed clearance to the right side of CS tooth space 0 is taken at dense flank s
 symmetry of the elliptical generator the left flank at phi1 is the mirror image of the right
 flank at -phi1, so this one sweep covers both flanks over [0, 90] deg.
 
-Contact points are local minima of the clearance along the flank that lie below the contact
-tolerance; linked from one phi1 to the next they form contact tracks. From the tracks:
+The CS side is split at its pitch circle into its convex part (addendum and tip land) and its
+concave part (dedendum with the pitch blend, fillet, root land); the FS flank likewise by its
+pieces. Contact points are local minima of the clearance along the flank below the contact
+tolerance, found separately for each pairing, as in the paper's table:
 
-* meshing intervals: the phi1 ranges of the right (working) flank's tracks in [0, 90] deg;
-* double-point meshing: phi1 where two tracks are active on the flank at once;
-* re-entry meshing: flank points crossed twice by the contact point (enter, leave, re-enter).
+* ``primary``: FS addendum on CS addendum (convex on convex, the lambda = 1/2 S-tooth contact);
+* ``fs_addendum_on_cs_dedendum`` and ``cs_addendum_on_fs_dedendum``: a convex flank on a concave
+  one, the secondary (conjugate) contact near the major axis.
 
+Linked from one phi1 to the next the contact points form tracks. From them: meshing intervals
+(phi1 ranges in [0, 90] deg with contact), double-point meshing (two contact points on one FS
+flank at one phi1) and re-entry meshing (a flank point crossed twice by the contact point).
 Teeth in mesh count FS teeth, each at its own phi1, whose smaller flank clearance is below the
 loaded-contact threshold (3 um in the paper).
 """
@@ -22,53 +27,51 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .curves import Curve, signed_distance
+from .curves import Chain, Curve
 from .designs import Design
 from .profiles import ToothSide
 
 PIECE_NAMES = ("root_land", "fillet", "dedendum", "addendum", "tip_land")
+PAIRINGS = ("primary", "fs_addendum_on_cs_dedendum", "cs_addendum_on_fs_dedendum")
 
 
 @dataclass
 class FlankSamples:
-    """Dense samples of the working pieces of one FS flank, with arc-length coordinate s."""
+    """Dense samples of the working pieces of one FS flank, with arc length s (mm) from the root."""
 
     points: np.ndarray
     s: np.ndarray
     piece: np.ndarray
-    curves: list[Curve]
 
     @classmethod
-    def of(cls, side: ToothSide, spacing_um: float = 0.5) -> "FlankSamples":
+    def of(cls, side: ToothSide, spacing_um: float = 1.0) -> "FlankSamples":
         pts, ss, pc, s0 = [], [], [], 0.0
-        pieces = side.pieces[1:]
-        for k, c in enumerate(pieces, start=1):
+        for k, c in enumerate(side.pieces[1:], start=1):
             L = c.length()
             n = max(8, int(np.ceil(L / (spacing_um * 1e-3))) + 1)
-            t = np.linspace(0.0, 1.0, n)
-            if k > 1:
-                t = t[1:]
+            t = np.linspace(0.0, 1.0, n)[(1 if k > 1 else 0):]
             pts.append(c(t))
             ss.append(s0 + _arc_coordinate(c, t))
             pc.append(np.full(len(t), k))
             s0 += L
-        return cls(np.vstack(pts), np.concatenate(ss), np.concatenate(pc), pieces)
+        return cls(np.vstack(pts), np.concatenate(ss), np.concatenate(pc))
 
 
 def _arc_coordinate(c: Curve, t: np.ndarray) -> np.ndarray:
-    p = c(np.linspace(0.0, 1.0, 2001))
+    u = np.linspace(0.0, 1.0, 2001)
+    p = c(u)
     cum = np.r_[0.0, np.cumsum(np.hypot(*np.diff(p, axis=0).T))]
-    return np.interp(t, np.linspace(0.0, 1.0, 2001), cum)
+    return np.interp(t, u, cum)
 
 
 @dataclass
 class ContactTrack:
-    """A contact point followed over phi1 on one flank."""
+    """A contact point followed over phi1 (deg) on the FS flank (s in mm, gap in mm)."""
 
+    pairing: str
     phi1: list[float] = field(default_factory=list)
     s: list[float] = field(default_factory=list)
     gap: list[float] = field(default_factory=list)
-    piece: list[int] = field(default_factory=list)
 
     @property
     def interval(self) -> tuple[float, float]:
@@ -77,12 +80,12 @@ class ContactTrack:
 
 @dataclass
 class MeshingAnalysis:
-    """Results of the planar meshing analysis of one design (angles in deg, lengths in um/mm)."""
+    """Planar meshing analysis of one design (angles in deg, clearances in um, flank s in mm)."""
 
     phi1_deg: np.ndarray
     clearance_um: np.ndarray
-    contacts: list[np.ndarray]
     tracks: list[ContactTrack]
+    intervals_deg: dict[str, list[list[float]]]
     meshing_intervals_deg: list[list[float]]
     double_point_deg: list[list[float]]
     reentry_flank_mm: list[list[float]]
@@ -92,75 +95,110 @@ class MeshingAnalysis:
     tooth_clearance_um: np.ndarray
     teeth_in_mesh_sector: int
     teeth_in_mesh_full: int
-    flank_length_mm: float
+    flank_s_mm: dict[str, list[float]]
+    settings: dict
 
     @property
     def active_angle_deg(self) -> float:
         return float(sum(b - a for a, b in self.meshing_intervals_deg))
 
     def summary(self) -> dict:
+        r = lambda v, n=3: [[round(a, n), round(b, n)] for a, b in v]  # noqa: E731
         return {
-            "meshing_intervals_deg": [[round(a, 3), round(b, 3)] for a, b in self.meshing_intervals_deg],
+            "meshing_intervals_deg": r(self.meshing_intervals_deg),
             "active_angle_deg": round(self.active_angle_deg, 3),
+            "intervals_by_pairing_deg": {k: r(v) for k, v in self.intervals_deg.items()},
             "teeth_in_mesh_sector": self.teeth_in_mesh_sector,
             "teeth_in_mesh_full": self.teeth_in_mesh_full,
-            "double_point_phi1_deg": [[round(a, 3), round(b, 3)] for a, b in self.double_point_deg],
+            "double_point_phi1_deg": r(self.double_point_deg),
             "reentry_count": len(self.reentry_flank_mm),
-            "reentry_flank_mm": [[round(a, 4), round(b, 4)] for a, b in self.reentry_flank_mm],
+            "reentry_flank_mm": r(self.reentry_flank_mm, 4),
             "min_clearance_um": round(self.min_clearance_um, 4),
             "min_clearance_phi1_deg": round(self.min_clearance_phi1_deg, 3),
             "contact_tracks": [
-                {"phi1_deg": [round(t.phi1[0], 3), round(t.phi1[-1], 3)],
-                 "flank_mm": [round(min(t.s), 4), round(max(t.s), 4)],
-                 "fs_pieces": sorted({PIECE_NAMES[p] for p in t.piece})}
-                for t in self.tracks
-            ],
+                {"pairing": t.pairing, "phi1_deg": [round(t.phi1[0], 3), round(t.phi1[-1], 3)],
+                 "flank_mm": [round(min(t.s), 4), round(max(t.s), 4)]} for t in self.tracks],
+            "flank_pieces_mm": {k: [round(a, 4), round(b, 4)] for k, (a, b) in self.flank_s_mm.items()},
+            "settings": self.settings,
         }
 
 
-def flank_clearance(design: Design, flank: FlankSamples, cs_chain: list[Curve],
-                    phi1: np.ndarray) -> np.ndarray:
-    """Signed clearance (mm) of every flank sample to the CS side at every phi1 (rad)."""
-    kin = design.gear.kinematics
-    p2 = kin.to_cs(flank.points[None, :, :], np.asarray(phi1)[:, None])
-    d, _, _ = signed_distance(p2, cs_chain, near=0.03)
-    return d
+class _Sweeper:
+    """Clearance of the FS flank samples to the CS side at given phi1, with the foot's radius.
+
+    Convex and concave parts are told apart by the pitch circles (FS sample radius >= r_pf is
+    addendum; CS foot radius <= r_pc is addendum), so the pitch blends split where they cross.
+    """
+
+    def __init__(self, design: Design, spacing_um: float):
+        gear = design.gear
+        self.kin = gear.kinematics
+        self.flank = FlankSamples.of(design.fs, spacing_um)
+        self.pieces = design.cs.pieces
+        self.chain = Chain(self.pieces)
+        R_fs = np.hypot(self.flank.points[:, 0], self.flank.points[:, 1] + gear.r_m)
+        self.fs_convex = R_fs >= gear.r_pf
+        self.r_pc = gear.r_pc
+
+    def __call__(self, phi1_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Signed clearance (mm) and whether the CS foot is on the CS addendum side."""
+        p2 = self.kin.to_cs(self.flank.points[None, :, :], np.asarray(phi1_rad)[:, None])
+        d, piece, t = self.chain.signed_distance(p2, near=0.03)
+        foot_R = np.empty(d.shape)
+        for k, c in enumerate(self.pieces):
+            sel = piece == k
+            foot_R[sel] = np.hypot(*c(t[sel]).T)
+        return d, foot_R <= self.r_pc
+
+    def clearance(self, phi1_rad: np.ndarray) -> np.ndarray:
+        return self(phi1_rad)[0].min(axis=1)
+
+    def pairing_profiles(self, d: np.ndarray, cs_convex: np.ndarray) -> dict[str, np.ndarray]:
+        fs_cvx = self.fs_convex
+        return {
+            "primary": np.where(fs_cvx & cs_convex, d, np.inf),
+            "fs_addendum_on_cs_dedendum": np.where(fs_cvx & ~cs_convex, d, np.inf),
+            "cs_addendum_on_fs_dedendum": np.where(~fs_cvx & cs_convex, d, np.inf),
+        }
 
 
 def contact_points(d: np.ndarray, s: np.ndarray, tol: float) -> np.ndarray:
-    """Contact points of one clearance profile d(s): local minima below ``tol`` (mm).
+    """Contact points of one clearance profile d(s): one per run of samples below ``tol`` (mm).
 
-    A run of samples below the tolerance is one contact; its point is the parabola-refined
-    minimum. Returns rows (s, gap, sample index).
+    The point of a run is its parabola-refined minimum. Returns rows (s, gap).
     """
     below = d < tol
     if not below.any():
-        return np.zeros((0, 3))
+        return np.zeros((0, 2))
     edges = np.diff(np.r_[0, below.astype(int), 0])
-    starts, ends = np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0]
     out = []
-    for a, b in zip(starts, ends):
+    for a, b in zip(np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0]):
         i = a + int(np.argmin(d[a:b]))
         si, gi = s[i], d[i]
-        if 0 < i < len(d) - 1:
+        if a < i < b - 1:
             y0, y1, y2 = d[i - 1], d[i], d[i + 1]
-            den = y0 - 2 * y1 + y2
+            den = y0 - 2.0 * y1 + y2
             if den > 0:
                 delta = 0.5 * (y0 - y2) / den
-                h = s[i + 1] - s[i] if delta > 0 else s[i] - s[i - 1]
-                si, gi = s[i] + delta * h, y1 - 0.25 * (y0 - y2) * delta
-        out.append((si, gi, i))
+                si = s[i] + delta * (s[i + 1] - s[i] if delta > 0 else s[i] - s[i - 1])
+                gi = y1 - 0.25 * (y0 - y2) * delta
+        out.append((si, gi))
     return np.array(out)
 
 
-def _link_tracks(phi1_deg: np.ndarray, contacts: list[np.ndarray], piece: np.ndarray,
-                 max_jump_mm: float) -> list[ContactTrack]:
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    edges = np.diff(np.r_[0, mask.astype(int), 0])
+    return list(zip(np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0] - 1))
+
+
+def _link(phi1_deg: np.ndarray, contacts: list[np.ndarray], pairing: str,
+          max_jump_mm: float) -> list[ContactTrack]:
+    """Link contact points of successive phi1 into tracks (nearest point within max_jump)."""
     tracks: list[ContactTrack] = []
-    open_tracks: list[ContactTrack] = []
+    live: list[ContactTrack] = []
     for ph, cp in zip(phi1_deg, contacts):
-        still_open = []
-        used = set()
-        for tr in open_tracks:
+        nxt, used = [], set()
+        for tr in live:
             if len(cp) == 0:
                 continue
             j = int(np.argmin(np.abs(cp[:, 0] - tr.s[-1])))
@@ -169,14 +207,13 @@ def _link_tracks(phi1_deg: np.ndarray, contacts: list[np.ndarray], piece: np.nda
                 tr.phi1.append(float(ph))
                 tr.s.append(float(cp[j, 0]))
                 tr.gap.append(float(cp[j, 1]))
-                tr.piece.append(int(piece[int(cp[j, 2])]))
-                still_open.append(tr)
+                nxt.append(tr)
         for j in range(len(cp)):
             if j not in used:
-                tr = ContactTrack([float(ph)], [float(cp[j, 0])], [float(cp[j, 1])], [int(piece[int(cp[j, 2])])])
+                tr = ContactTrack(pairing, [float(ph)], [float(cp[j, 0])], [float(cp[j, 1])])
                 tracks.append(tr)
-                still_open.append(tr)
-        open_tracks = still_open
+                nxt.append(tr)
+        live = nxt
     return tracks
 
 
@@ -190,114 +227,132 @@ def _merge(intervals: list[tuple[float, float]], gap: float) -> list[list[float]
     return out
 
 
-def _reentry(tracks: list[ContactTrack], bin_mm: float = 0.001) -> list[list[float]]:
-    """Flank intervals crossed by the contact point at two separate times."""
-    if not tracks:
-        return []
-    s_all = np.concatenate([t.s for t in tracks])
-    bins = np.arange(s_all.min(), s_all.max() + bin_mm, bin_mm)
-    passes = np.zeros(len(bins), int)
-    for t in tracks:
-        s = np.asarray(t.s)
-        if len(s) == 1:
-            continue
-        # split the track where its direction along the flank reverses: each monotone part is one pass
-        ds = np.sign(np.diff(s))
-        ds[ds == 0] = 1
-        cut = np.nonzero(ds[1:] != ds[:-1])[0] + 1
-        for part in np.split(np.arange(len(s)), cut + 0):
-            lo_i, hi_i = part[0], min(part[-1] + 1, len(s) - 1)
-            lo, hi = sorted((s[lo_i], s[hi_i]))
-            passes[(bins >= lo) & (bins <= hi)] += 1
-    multi = passes >= 2
-    edges = np.diff(np.r_[0, multi.astype(int), 0])
-    starts, ends = np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0]
-    return [[float(bins[a]), float(bins[b - 1])] for a, b in zip(starts, ends) if b - a >= 3]
-
-
-def analyse(design: Design, *, step_deg: float = 0.1, contact_tol_um: float = 0.5,
-            mesh_tol_um: float = 3.0, sector_deg: float = 90.0) -> MeshingAnalysis:
-    """Planar meshing analysis of one design.
-
-    Parameters
-    ----------
-    step_deg : float
-        phi1 step (deg) of the sweep; interval ends are then refined by bisection.
-    contact_tol_um : float
-        Clearance (um) below which a local minimum counts as a contact point.
-    mesh_tol_um : float
-        Clearance (um) below which a tooth counts as in mesh (loaded contact).
-    """
-    gear = design.gear
-    flank = FlankSamples.of(design.fs)
-    cs_chain = design.cs.pieces
-    tol = contact_tol_um * 1e-3
-    phi1_deg = np.arange(-90.0, 90.0 + step_deg / 2, step_deg)
-    phi1 = np.radians(phi1_deg)
-    contacts, clearance = [], np.empty(len(phi1))
-    chunk = 64
-    for k in range(0, len(phi1), chunk):
-        d = flank_clearance(design, flank, cs_chain, phi1[k:k + chunk])
-        clearance[k:k + chunk] = d.min(axis=1)
-        contacts.extend(contact_points(row, flank.s, tol) for row in d)
-    working = phi1_deg >= 0.0
-    max_jump = 0.05
-    tracks = _link_tracks(phi1_deg[working], [c for c, w in zip(contacts, working) if w],
-                          flank.piece, max_jump)
-
-    def has_contact(ph_deg: float) -> int:
-        d = flank_clearance(design, flank, cs_chain, np.radians([ph_deg]))[0]
-        return len(contact_points(d, flank.s, tol))
-
-    # union of the tracks' phi1 ranges, then each end refined by bisection on "any contact"
-    coarse = _merge([tr.interval for tr in tracks], gap=1.5 * step_deg)
-    meshing = []
-    for a, b in coarse:
-        a = _refine_edge(has_contact, a - step_deg, a) if a > 0 else a
-        b = _refine_edge(has_contact, b, b + step_deg, falling=True) if b < 90 else b
-        meshing.append([a, b])
-    double = _double_point(phi1_deg[working], [c for c, w in zip(contacts, working) if w], step_deg)
-    i_min = int(np.argmin(clearance))
-    # teeth in mesh: every FS tooth at its own phi1, both flanks (left flank = mirror at -phi1)
-    idx = np.arange(gear.z_f)
-    ph_t = gear.tooth_phi1(idx)
-    ph_t = (ph_t + np.pi) % (2 * np.pi) - np.pi
-    # the double wave repeats every 180 deg; fold into [-90, 90]
-    ph_fold = np.where(ph_t > np.pi / 2, ph_t - np.pi, np.where(ph_t < -np.pi / 2, ph_t + np.pi, ph_t))
-    right = flank_clearance(design, flank, cs_chain, ph_fold).min(axis=1)
-    left = flank_clearance(design, flank, cs_chain, -ph_fold).min(axis=1)
-    tooth_clear = np.minimum(right, left) * 1e3
-    in_mesh = tooth_clear < mesh_tol_um
-    deg_t = np.degrees(ph_t) % 360.0
-    sector = (deg_t >= 0.0) & (deg_t < sector_deg)
-    return MeshingAnalysis(
-        phi1_deg=phi1_deg, clearance_um=clearance * 1e3, contacts=contacts, tracks=tracks,
-        meshing_intervals_deg=meshing, double_point_deg=double, reentry_flank_mm=_reentry(tracks),
-        min_clearance_um=float(clearance[i_min] * 1e3), min_clearance_phi1_deg=float(phi1_deg[i_min]),
-        tooth_phi1_deg=deg_t, tooth_clearance_um=tooth_clear,
-        teeth_in_mesh_sector=int(np.count_nonzero(in_mesh & sector)),
-        teeth_in_mesh_full=int(np.count_nonzero(in_mesh)),
-        flank_length_mm=float(flank.s[-1]),
-    )
-
-
-def _refine_edge(has_contact, lo: float, hi: float, falling: bool = False,
-                 tol_deg: float = 1e-4) -> float:
-    """Bisection for the phi1 (deg) where contact starts (or, ``falling``, ends) in [lo, hi]."""
-    for _ in range(40):
-        if hi - lo < tol_deg:
-            break
+def _bisect_edge(inside, lo: float, hi: float, rising: bool, tol_deg: float = 1e-5) -> float:
+    """phi1 (deg) in [lo, hi] where ``inside`` switches (off -> on if rising, on -> off if not)."""
+    while hi - lo > tol_deg:
         mid = 0.5 * (lo + hi)
-        inside = has_contact(mid) > 0
-        if inside != falling:
+        if inside(mid) == rising:
             hi = mid
         else:
             lo = mid
     return 0.5 * (lo + hi)
 
 
-def _double_point(phi1_deg: np.ndarray, contacts: list[np.ndarray], step: float) -> list[list[float]]:
-    multi = np.array([len(c) >= 2 for c in contacts])
-    edges = np.diff(np.r_[0, multi.astype(int), 0])
-    starts, ends = np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0]
-    return [[float(phi1_deg[a]), float(phi1_deg[b - 1])] for a, b in zip(starts, ends)]
+def _refined_intervals(grid_deg: np.ndarray, on: np.ndarray, inside, lo_deg: float, hi_deg: float,
+                       step: float) -> list[list[float]]:
+    out = []
+    for a, b in _runs(on):
+        start, end = grid_deg[a], grid_deg[b]
+        if start > lo_deg:
+            start = _bisect_edge(inside, start - step, start, rising=True)
+        if end < hi_deg:
+            end = _bisect_edge(inside, end, end + step, rising=False)
+        out.append([float(start), float(end)])
+    return out
+
+
+def _reentry(tracks: list[ContactTrack], bin_mm: float = 0.001, min_bins: int = 3) -> list[list[float]]:
+    """Flank intervals (mm) crossed by the contact point at two separate times.
+
+    Each monotone part of a track (split where the contact point reverses along the flank) is
+    one pass over the flank points it covers; points with two or more passes re-enter contact.
+    """
+    passes_parts = []
+    for t in tracks:
+        s = np.asarray(t.s)
+        if len(s) < 2:
+            continue
+        ds = np.sign(np.diff(s))
+        ds[ds == 0] = 1
+        cut = np.nonzero(ds[1:] != ds[:-1])[0] + 1
+        bounds = np.r_[0, cut, len(s) - 1]
+        for a, b in zip(bounds[:-1], bounds[1:]):
+            passes_parts.append(sorted((s[a], s[b])))
+    if not passes_parts:
+        return []
+    lo = min(p[0] for p in passes_parts)
+    hi = max(p[1] for p in passes_parts)
+    bins = np.arange(lo, hi + bin_mm, bin_mm)
+    passes = np.zeros(len(bins), int)
+    for a, b in passes_parts:
+        passes[(bins >= a) & (bins <= b)] += 1
+    return [[float(bins[a]), float(bins[b])] for a, b in _runs(passes >= 2) if b - a + 1 >= min_bins]
+
+
+def analyse(design: Design, *, step_deg: float = 0.25, contact_tol_um: float = 1.0,
+            mesh_tol_um: float = 3.0, sector_deg: float = 90.0, spacing_um: float = 1.0,
+            distinct_um: float = 10.0) -> MeshingAnalysis:
+    """Planar meshing analysis of one design.
+
+    Parameters
+    ----------
+    step_deg : float
+        phi1 step (deg) of the sweep; interval ends are refined by bisection to 1e-5 deg.
+    contact_tol_um : float
+        Clearance (um) below which a local minimum counts as a contact point.
+    mesh_tol_um : float
+        Clearance (um) below which a tooth counts as in mesh (loaded contact, paper: 3 um).
+    spacing_um : float
+        Spacing of the flank samples (um); minima are refined by a parabola.
+    distinct_um : float
+        Two contact points closer than this along the flank (um) are one point.
+    """
+    gear = design.gear
+    sw = _Sweeper(design, spacing_um)
+    fl = sw.flank
+    tol = contact_tol_um * 1e-3
+    grid = np.arange(-90.0, 90.0 + step_deg / 2, step_deg)
+    clearance = np.empty(len(grid))
+    contacts = {k: [] for k in PAIRINGS}
+    for k0 in range(0, len(grid), 48):
+        d, cs_cvx = sw(np.radians(grid[k0:k0 + 48]))
+        clearance[k0:k0 + 48] = d.min(axis=1)
+        prof = sw.pairing_profiles(d, cs_cvx)
+        for k in PAIRINGS:
+            contacts[k].extend(contact_points(row, fl.s, tol) for row in prof[k])
+
+    def contacts_at(ph_deg: float) -> dict[str, np.ndarray]:
+        prof = sw.pairing_profiles(*sw(np.radians([ph_deg])))
+        return {k: contact_points(prof[k][0], fl.s, tol) for k in PAIRINGS}
+
+    def n_distinct(cps: list[np.ndarray]) -> int:
+        s = np.sort(np.concatenate([c[:, 0] for c in cps])) if cps else np.zeros(0)
+        return int(len(s) and 1 + np.count_nonzero(np.diff(s) > distinct_um * 1e-3))
+
+    work = grid >= 0.0
+    g = grid[work]
+    tracks, intervals = [], {}
+    for k in PAIRINGS:
+        cps = [c for c, w in zip(contacts[k], work) if w]
+        tracks += _link(g, cps, k, max_jump_mm=0.05)
+        on = np.array([len(c) > 0 for c in cps])
+        intervals[k] = _refined_intervals(g, on, lambda ph, k=k: len(contacts_at(ph)[k]) > 0,
+                                          0.0, 90.0, step_deg)
+    meshing = _merge([tuple(iv) for v in intervals.values() for iv in v], gap=0.0)
+    n_pts = np.array([n_distinct([contacts[k][i] for k in PAIRINGS]) for i in np.nonzero(work)[0]])
+    double = _refined_intervals(g, n_pts >= 2, lambda ph: n_distinct(list(contacts_at(ph).values())) >= 2,
+                                0.0, 90.0, step_deg)
+    i_min = int(np.argmin(clearance))
+    fine = np.clip(grid[i_min] + np.linspace(-step_deg, step_deg, 41), -90.0, 90.0)
+    cl_fine = sw.clearance(np.radians(fine))
+    # teeth in mesh: every FS tooth at its own phi1, both flanks (left flank = mirror at -phi1);
+    # the double wave repeats every 180 deg, so fold phi1 into [-90, 90]
+    ph_t = np.degrees(gear.tooth_phi1(np.arange(gear.z_f)))
+    fold = (ph_t + 90.0) % 180.0 - 90.0
+    tooth_clear = np.minimum(sw.clearance(np.radians(fold)), sw.clearance(np.radians(-fold))) * 1e3
+    in_mesh = tooth_clear < mesh_tol_um
+    sector = (ph_t % 360.0) < sector_deg
+    pieces = {}
+    for k, name in enumerate(PIECE_NAMES[1:], start=1):
+        s_k = fl.s[fl.piece == k]
+        pieces[name] = [float(s_k.min()), float(s_k.max())]
+    return MeshingAnalysis(
+        phi1_deg=grid, clearance_um=clearance * 1e3, tracks=tracks, intervals_deg=intervals,
+        meshing_intervals_deg=meshing, double_point_deg=double, reentry_flank_mm=_reentry(tracks),
+        min_clearance_um=float(cl_fine.min() * 1e3), min_clearance_phi1_deg=float(fine[np.argmin(cl_fine)]),
+        tooth_phi1_deg=ph_t % 360.0, tooth_clearance_um=tooth_clear,
+        teeth_in_mesh_sector=int(np.count_nonzero(in_mesh & sector)),
+        teeth_in_mesh_full=int(np.count_nonzero(in_mesh)), flank_s_mm=pieces,
+        settings={"step_deg": step_deg, "contact_tolerance_um": contact_tol_um,
+                  "mesh_tolerance_um": mesh_tol_um, "flank_spacing_um": spacing_um},
+    )

@@ -1,0 +1,1 @@
+"""swg case files (TOML) and the command-line runner."""

@@ -1,0 +1,102 @@
+"""The synthesis stage as one function: case inputs -> both designs and their meshing analysis."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+from .analysis import MeshingAnalysis, analyse
+from .designs import DESIGNS, ConjugateFlank, Design, conjugate_dedendum, traditional
+from .gear import Gear
+from .profiles import Modification, ModifiedAddenda, assemble_side, modify_addenda
+
+
+@dataclass
+class AnalysisSettings:
+    """Planar meshing analysis settings (see :func:`synthesis.analysis.analyse`)."""
+
+    contact_tolerance_um: float = 1.0
+    mesh_tolerance_um: float = 3.0
+    step_deg: float = 0.25
+
+
+@dataclass
+class SynthesisInputs:
+    """Everything the synthesis stage needs; built from a case file by ``cases.case``."""
+
+    gear: Gear
+    modification: Modification = field(default_factory=Modification)
+    clearance_um: float = 10.0
+    blend_um: float = 6.0
+    analysis: AnalysisSettings = field(default_factory=AnalysisSettings)
+    designs: tuple[str, ...] = DESIGNS
+
+
+@dataclass
+class SynthesisResult:
+    inputs: SynthesisInputs
+    addenda: ModifiedAddenda
+    designs: dict[str, Design]
+    analyses: dict[str, MeshingAnalysis]
+    conjugate_flanks: dict[str, ConjugateFlank]
+    seconds: dict[str, float]
+
+    def to_json(self) -> dict:
+        """The ``swg synth --json`` object."""
+        out = {}
+        for name, a in self.analyses.items():
+            d = a.summary()
+            d.update(self.designs[name].info)
+            out[name] = d
+        return {
+            "designs": out,
+            "modification": {
+                "interference_before_um": round(self.addenda.interference_before_um, 4),
+                "interference_after_um": round(self.addenda.interference_after_um, 4),
+                "iterations": self.addenda.iterations,
+                "margin_um": self.inputs.modification.margin_um,
+            },
+            "seconds": {k: round(v, 3) for k, v in self.seconds.items()},
+        }
+
+
+def conjugate(gear: Gear, add: ModifiedAddenda, blend_um: float) -> tuple[Design, dict[str, ConjugateFlank]]:
+    """Edge-conjugate design: both dedenda are envelopes of the mating modified addenda."""
+    ded_cs, flank_cs = conjugate_dedendum(gear, add.fs, body="cs")
+    ded_fs, flank_fs = conjugate_dedendum(gear, add.cs, body="fs")
+    fs = assemble_side(add.fs, ded_fs, body="fs", gear=gear, blend_um=blend_um)
+    cs = assemble_side(add.cs, ded_cs, body="cs", gear=gear, blend_um=blend_um)
+    info = {"fit_residual_um": {"fs_dedendum": flank_fs.fit_residual_um, "cs_dedendum": flank_cs.fit_residual_um}}
+    return Design("conjugate", gear, fs, cs, info), {"fs": flank_fs, "cs": flank_cs}
+
+
+def synthesize(inp: SynthesisInputs, progress=None) -> SynthesisResult:
+    """Build the requested designs from the shared modified addenda and analyse each.
+
+    ``progress`` is an optional callable taking a one-line message.
+    """
+    say = progress or (lambda msg: None)
+
+    seconds = {}
+    t = time.perf_counter()
+    say("modifying the rack addenda against the exact kinematics")
+    add = modify_addenda(inp.gear, inp.modification)
+    seconds["modification"] = time.perf_counter() - t
+    designs, flanks, analyses = {}, {}, {}
+    for name in inp.designs:
+        t = time.perf_counter()
+        say(f"{name}: building flanks")
+        if name == "traditional":
+            designs[name] = traditional(inp.gear, add, inp.clearance_um, inp.blend_um)
+        elif name == "conjugate":
+            designs[name], flanks = conjugate(inp.gear, add, inp.blend_um)
+        else:
+            raise ValueError(f"unknown design {name!r}; choose from {', '.join(DESIGNS)}")
+        seconds[f"{name}_profiles"] = time.perf_counter() - t
+        t = time.perf_counter()
+        say(f"{name}: planar meshing analysis")
+        s = inp.analysis
+        analyses[name] = analyse(designs[name], step_deg=s.step_deg, contact_tol_um=s.contact_tolerance_um,
+                                 mesh_tol_um=s.mesh_tolerance_um)
+        seconds[f"{name}_analysis"] = time.perf_counter() - t
+    return SynthesisResult(inp, add, designs, analyses, flanks, seconds)
