@@ -140,18 +140,22 @@ class _Sweeper:
         self.fs_convex = R_fs >= gear.r_pf
         self.r_pc = gear.r_pc
 
-    def __call__(self, phi1_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def __call__(self, phi1_rad: np.ndarray, stride: int = 1) -> tuple[np.ndarray, np.ndarray]:
         """Signed clearance (mm) and whether the CS foot is on the CS addendum side."""
-        p2 = self.kin.to_cs(self.flank.points[None, :, :], np.asarray(phi1_rad)[:, None])
+        pts = self.flank.points[::stride]
+        p2 = self.kin.to_cs(pts[None, :, :], np.asarray(phi1_rad)[:, None])
         d, piece, t = self.chain.signed_distance(p2, near=0.03)
+        if stride > 1:
+            return d, None
         foot_R = np.empty(d.shape)
         for k, c in enumerate(self.pieces):
             sel = piece == k
             foot_R[sel] = np.hypot(*c(t[sel]).T)
         return d, foot_R <= self.r_pc
 
-    def clearance(self, phi1_rad: np.ndarray) -> np.ndarray:
-        return self(phi1_rad)[0].min(axis=1)
+    def clearance(self, phi1_rad: np.ndarray, stride: int = 1) -> np.ndarray:
+        """Smallest signed clearance (mm) over the flank at each phi1 (every ``stride``-th sample)."""
+        return self(phi1_rad, stride)[0].min(axis=1)
 
     def pairing_profiles(self, d: np.ndarray, cs_convex: np.ndarray) -> dict[str, np.ndarray]:
         fs_cvx = self.fs_convex
@@ -302,14 +306,21 @@ def analyse(design: Design, *, step_deg: float = 0.25, contact_tol_um: float = 1
     fl = sw.flank
     tol = contact_tol_um * 1e-3
     grid = np.arange(-90.0, 90.0 + step_deg / 2, step_deg)
-    clearance = np.empty(len(grid))
-    contacts = {k: [] for k in PAIRINGS}
-    for k0 in range(0, len(grid), 48):
-        d, cs_cvx = sw(np.radians(grid[k0:k0 + 48]))
-        clearance[k0:k0 + 48] = d.min(axis=1)
+    # screen with every 10th sample: the distance changes at most as fast as s (|dd/ds| <= 1), so
+    # the true minimum lies at most half a coarse spacing below the coarse one; a factor 2 spare
+    stride = 10
+    coarse = sw.clearance(np.radians(grid), stride=stride)
+    clearance = coarse.copy()
+    contacts = {k: [np.zeros((0, 2)) for _ in grid] for k in PAIRINGS}
+    near = np.nonzero(coarse < 2.0 * (tol + 0.5 * stride * spacing_um * 1e-3))[0]
+    for k0 in range(0, len(near), 48):
+        idx = near[k0:k0 + 48]
+        d, cs_cvx = sw(np.radians(grid[idx]))
+        clearance[idx] = d.min(axis=1)
         prof = sw.pairing_profiles(d, cs_cvx)
         for k in PAIRINGS:
-            contacts[k].extend(contact_points(row, fl.s, tol) for row in prof[k])
+            for i, row in zip(idx, prof[k]):
+                contacts[k][i] = contact_points(row, fl.s, tol)
 
     def contacts_at(ph_deg: float) -> dict[str, np.ndarray]:
         prof = sw.pairing_profiles(*sw(np.radians([ph_deg])))

@@ -156,6 +156,9 @@ class Chain:
     def __post_init__(self) -> None:
         self._tree = cKDTree(np.vstack([c.points for c in self.pieces]))
         self._owner = np.concatenate([np.full(len(c.points), k) for k, c in enumerate(self.pieces)])
+        self._t0 = np.concatenate([c._t for c in self.pieces])
+        self._pts = np.vstack([c.points for c in self.pieces])
+        self._tan = np.vstack([c._d1(c._t) for c in self.pieces])
 
     def signed_distance(self, p: np.ndarray, near: float | None = None
                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -169,20 +172,27 @@ class Chain:
         q = p.reshape(-1, 2)
         dist0, idx = self._tree.query(q)
         nearest = self._owner[idx]
-        d = np.full(len(q), np.inf)
-        t = np.zeros(len(q))
         piece = nearest.copy()
+        t = self._t0[idx].copy()
+        # far points keep the nearest sample, signed by its tangent
+        r = q - self._pts[idx]
+        cross = r[:, 0] * self._tan[idx, 1] - r[:, 1] * self._tan[idx, 0]
+        d = np.where(cross >= 0.0, dist0, -dist0)
+        close = np.arange(len(q)) if near is None else np.nonzero(dist0 < near)[0]
+        best = np.full(len(close), np.inf)
         starts = np.r_[0, np.cumsum([len(c.points) for c in self.pieces])]
         for k, c in enumerate(self.pieces):
-            sel = np.nonzero(np.abs(nearest - k) <= 1)[0]
-            if len(sel) == 0:
+            sub = np.nonzero(np.abs(nearest[close] - k) <= 1)[0]
+            if len(sub) == 0:
                 continue
+            sel = close[sub]
             own = nearest[sel] == k
             # start on the nearest sample of this piece, or at the end next to the neighbour
             t0 = np.where(own, c._t[np.clip(idx[sel] - starts[k], 0, len(c._t) - 1)],
                           np.where(nearest[sel] < k, 0.0, 1.0))
-            tk, dk = c.project(q[sel], near, t0=t0, dist0=dist0[sel])
-            closer = np.abs(dk) < np.abs(d[sel])
+            tk, dk = c.project(q[sel], None, t0=t0)
+            closer = np.abs(dk) < best[sub]
+            best[sub[closer]] = np.abs(dk[closer])
             ii = sel[closer]
             d[ii], t[ii], piece[ii] = dk[closer], tk[closer], k
         return d.reshape(shape), piece.reshape(shape), t.reshape(shape)

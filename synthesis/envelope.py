@@ -68,8 +68,10 @@ def alpha_boundary(points: np.ndarray, alpha: float) -> np.ndarray:
     circumradius = la * lb * lc / np.where(area2 > 0, 2.0 * area2, np.inf)
     kept = s[circumradius < alpha]
     edges = np.sort(np.concatenate([kept[:, [0, 1]], kept[:, [1, 2]], kept[:, [2, 0]]]), axis=1)
-    uniq, count = np.unique(edges, axis=0, return_counts=True)
-    return np.unique(uniq[count == 1])
+    key = edges[:, 0].astype(np.int64) * len(points) + edges[:, 1]
+    uniq, count = np.unique(key, return_counts=True)
+    single = uniq[count == 1]
+    return np.unique(np.r_[single // len(points), single % len(points)])
 
 
 @dataclass

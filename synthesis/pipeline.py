@@ -11,6 +11,17 @@ from .gear import Gear
 from .profiles import Modification, ModifiedAddenda, assemble_side, modify_addenda
 
 
+INTERFERENCE_TOL_UM = 0.05  # far above the geometric error (< 1e-3 um), far below 1 um
+
+
+class SynthesisError(ValueError):
+    """A case whose profiles cannot be built or interfere; ``field`` names the input to change."""
+
+    def __init__(self, field: str, message: str):
+        super().__init__(f"{field}: {message}")
+        self.field = field
+
+
 @dataclass
 class AnalysisSettings:
     """Planar meshing analysis settings (see :func:`synthesis.analysis.analyse`)."""
@@ -86,12 +97,17 @@ def synthesize(inp: SynthesisInputs, progress=None) -> SynthesisResult:
     for name in inp.designs:
         t = time.perf_counter()
         say(f"{name}: building flanks")
-        if name == "traditional":
-            designs[name] = traditional(inp.gear, add, inp.clearance_um, inp.blend_um)
-        elif name == "conjugate":
-            designs[name], flanks = conjugate(inp.gear, add, inp.blend_um)
-        else:
-            raise ValueError(f"unknown design {name!r}; choose from {', '.join(DESIGNS)}")
+        try:
+            if name == "traditional":
+                designs[name] = traditional(inp.gear, add, inp.clearance_um, inp.blend_um)
+            elif name == "conjugate":
+                designs[name], flanks = conjugate(inp.gear, add, inp.blend_um)
+            else:
+                raise SynthesisError("designs", f"unknown design {name!r}; choose from {', '.join(DESIGNS)}")
+        except SynthesisError:
+            raise
+        except ValueError as e:
+            raise SynthesisError("gear", f"{name} profile cannot be built: {e}") from None
         seconds[f"{name}_profiles"] = time.perf_counter() - t
         t = time.perf_counter()
         say(f"{name}: planar meshing analysis")
@@ -99,4 +115,9 @@ def synthesize(inp: SynthesisInputs, progress=None) -> SynthesisResult:
         analyses[name] = analyse(designs[name], step_deg=s.step_deg, contact_tol_um=s.contact_tolerance_um,
                                  mesh_tol_um=s.mesh_tolerance_um)
         seconds[f"{name}_analysis"] = time.perf_counter() - t
+        a = analyses[name]
+        if a.min_clearance_um < -INTERFERENCE_TOL_UM:
+            field = "profile.clearance_um" if name == "traditional" else "profile.modification_margin_um"
+            raise SynthesisError(field, f"the {name} design interferes by {-a.min_clearance_um:.3f} um at "
+                                        f"phi1 = {a.min_clearance_phi1_deg:.2f} deg; increase it")
     return SynthesisResult(inp, add, designs, analyses, flanks, seconds)

@@ -67,8 +67,8 @@ class Modification:
         Rack parameter theta (deg) where the pitch relief has faded to zero.
     """
 
-    margin_um: float = 0.2
-    pitch_relief_um: float = 6.0
+    margin_um: float = 0.1
+    pitch_relief_um: float = 0.0
     pitch_relief_theta_deg: float = 20.0
 
 

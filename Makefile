@@ -1,0 +1,33 @@
+# `make run` and `make test` work on a fresh machine with nothing but python3:
+# they create .venv, install swg with its dependencies, then run.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.swg-installed
+OUT    ?= out/paper
+
+.PHONY: run test bench clean
+
+$(STAMP): pyproject.toml
+	@$(PYTHON) -m venv $(VENV) 2>/dev/null || { \
+	  echo "python3 -m venv failed: installing Debian's python3-venv"; \
+	  (apt-get update -qq && apt-get install -y -qq python3-venv) >/dev/null && $(PYTHON) -m venv $(VENV); }
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[test]'
+	@touch $@
+
+## the main job: the paper comparison (today: synthesis and planar meshing analysis)
+run: $(STAMP)
+	$(BIN)/swg synth cases/paper.toml --out $(OUT)
+	@echo "results in $(OUT)/ (synthesis.json, plots, profiles CSV/DXF)"
+
+## the test suite (what CI runs)
+test: $(STAMP)
+	$(BIN)/python -m pytest
+
+## benchmarks: timings quoted in docs/
+bench: $(STAMP)
+	$(BIN)/python benchmarks/bench_synth.py
+
+clean:
+	rm -rf $(VENV) out build *.egg-info .pytest_cache .hypothesis

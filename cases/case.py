@@ -1,0 +1,137 @@
+"""Case files: TOML in, validated inputs out, one clear error for bad input.
+
+A case file has the sections ``[gear]``, ``[profile]``, ``[analysis]`` and an optional list
+``designs``. Every value has a unit in its name. :func:`load_case` raises :class:`CaseError`
+naming the offending field and the fix; the CLI turns it into one line and exit status 2.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+from typing import Any
+
+from synthesis.designs import DESIGNS
+from synthesis.gear import Gear
+from synthesis.pipeline import AnalysisSettings, SynthesisInputs
+from synthesis.profiles import Modification
+
+
+class CaseError(ValueError):
+    """Invalid case input: ``field`` is the dotted TOML key, the message says how to fix it."""
+
+    def __init__(self, field: str, message: str):
+        super().__init__(f"{field}: {message}")
+        self.field = field
+
+
+def _get(table: dict, section: str, key: str, kind: type, default: Any = None):
+    """Typed value of ``section.key``; required when ``default`` is None."""
+    field = f"{section}.{key}"
+    if key not in table:
+        if default is None:
+            raise CaseError(field, f"missing; add `{key} = ...` to the [{section}] table")
+        return default
+    v = table[key]
+    if kind is float and isinstance(v, int) and not isinstance(v, bool):
+        v = float(v)
+    if kind is int and isinstance(v, float) and v.is_integer():
+        raise CaseError(field, f"must be an integer (got {v!r}); write it without a decimal point")
+    if not isinstance(v, kind) or (isinstance(v, bool) and kind is not bool):
+        raise CaseError(field, f"must be a {kind.__name__} (got {v!r})")
+    if kind is float and not math.isfinite(v):
+        raise CaseError(field, f"must be finite (got {v!r})")
+    return v
+
+
+def _positive(field: str, v: float) -> float:
+    if v <= 0:
+        raise CaseError(field, f"must be positive (got {v!r})")
+    return v
+
+
+def _nonneg(field: str, v: float) -> float:
+    if v < 0:
+        raise CaseError(field, f"must not be negative (got {v!r})")
+    return v
+
+
+def parse_case(data: dict) -> SynthesisInputs:
+    """Validate a parsed case (dict from TOML) and build the synthesis inputs."""
+    known = {"name", "description", "gear", "profile", "analysis", "designs", "mesh", "fea"}
+    for key in data:
+        if key not in known:
+            raise CaseError(key, f"unknown top-level key; expected one of {', '.join(sorted(known))}")
+    if "gear" not in data or not isinstance(data["gear"], dict):
+        raise CaseError("gear", "missing [gear] table (module_mm, z_f, z_c, w0, ha, hf, rim_thickness_mm)")
+    g = data["gear"]
+    m = _positive("gear.module_mm", _get(g, "gear", "module_mm", float))
+    z_f = _get(g, "gear", "z_f", int)
+    z_c = _get(g, "gear", "z_c", int)
+    if z_f < 20:
+        raise CaseError("gear.z_f", f"needs at least 20 teeth for a strain wave gear (got {z_f})")
+    if z_c <= z_f:
+        raise CaseError("gear.z_c", f"must exceed z_f (got z_c = {z_c}, z_f = {z_f}); the circular spline has more teeth")
+    if z_c - z_f != 2:
+        raise CaseError("gear.z_c", f"must be z_f + 2 = {z_f + 2} for a double-wave elliptical generator (got {z_c})")
+    w0 = _positive("gear.w0", _get(g, "gear", "w0", float))
+    ha = _positive("gear.ha", _get(g, "gear", "ha", float))
+    hf = _positive("gear.hf", _get(g, "gear", "hf", float))
+    s = _positive("gear.rim_thickness_mm", _get(g, "gear", "rim_thickness_mm", float))
+    if 2.0 * ha / w0 >= 2.0:
+        raise CaseError("gear.ha", f"the rack addendum reaches at most w0 m; need ha < w0 (got ha = {ha}, w0 = {w0})")
+    if hf <= ha:
+        raise CaseError("gear.hf", f"must exceed ha so the mating tip clears the root (got hf = {hf}, ha = {ha})")
+    r_ff = m * z_f / 2 - hf * m
+    if s >= r_ff:
+        raise CaseError("gear.rim_thickness_mm", f"must be smaller than the FS root radius {r_ff:.3f} mm (got {s})")
+    if w0 * m >= 0.25 * (r_ff - s / 2):
+        raise CaseError("gear.w0", "radial deformation w0 m must be small against the neutral radius")
+    gear = Gear(m, z_f, z_c, w0, ha, hf, s)
+    p = data.get("profile", {})
+    if not isinstance(p, dict):
+        raise CaseError("profile", "must be a table")
+    mod = Modification(
+        margin_um=_nonneg("profile.modification_margin_um", _get(p, "profile", "modification_margin_um", float, 0.1)),
+        pitch_relief_um=_nonneg("profile.pitch_relief_um", _get(p, "profile", "pitch_relief_um", float, 0.0)),
+        pitch_relief_theta_deg=_positive("profile.pitch_relief_theta_deg",
+                                         _get(p, "profile", "pitch_relief_theta_deg", float, 20.0)),
+    )
+    clearance = _get(p, "profile", "clearance_um", float, 10.0)
+    if clearance < 0:
+        raise CaseError("profile.clearance_um", f"must not be below zero (got {clearance}); it is the backlash-adjustment gap")
+    if clearance > 0.2 * m * 1e3:
+        raise CaseError("profile.clearance_um", f"is larger than 0.2 m = {0.2 * m * 1e3:.0f} um; the dedendum would lose contact")
+    blend = _positive("profile.blend_um", _get(p, "profile", "blend_um", float, 6.0))
+    if blend * 1e-3 >= 0.5 * ha * m:
+        raise CaseError("profile.blend_um", f"must be below half the addendum ({0.5 * ha * m * 1e3:.0f} um)")
+    a = data.get("analysis", {})
+    if not isinstance(a, dict):
+        raise CaseError("analysis", "must be a table")
+    ana = AnalysisSettings(
+        contact_tolerance_um=_positive("analysis.contact_tolerance_um", _get(a, "analysis", "contact_tolerance_um", float, 1.0)),
+        mesh_tolerance_um=_positive("analysis.mesh_tolerance_um", _get(a, "analysis", "mesh_tolerance_um", float, 3.0)),
+        step_deg=_positive("analysis.step_deg", _get(a, "analysis", "step_deg", float, 0.25)),
+    )
+    if ana.step_deg > 1.0:
+        raise CaseError("analysis.step_deg", f"must be at most 1 deg to resolve the meshing intervals (got {ana.step_deg})")
+    designs = data.get("designs", list(DESIGNS))
+    if not isinstance(designs, list) or not designs or not all(isinstance(d, str) for d in designs):
+        raise CaseError("designs", f"must be a non-empty list of names from {list(DESIGNS)}")
+    for d in designs:
+        if d not in DESIGNS:
+            raise CaseError("designs", f"unknown design {d!r}; choose from {', '.join(DESIGNS)}")
+    return SynthesisInputs(gear, mod, clearance, blend, ana, tuple(designs))
+
+
+def load_case(path: str | Path) -> SynthesisInputs:
+    """Read and validate a TOML case file."""
+    path = Path(path)
+    if not path.is_file():
+        raise CaseError("CASE", f"no such case file: {path}")
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as e:
+        raise CaseError("CASE", f"{path} is not valid TOML: {e}") from None
+    return parse_case(data)

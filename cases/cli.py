@@ -1,0 +1,134 @@
+"""The ``swg`` command line.
+
+Every subcommand reads a case file, prints progress on stderr, writes results into a temporary
+folder and moves them into place only when everything succeeded, so a failed run never damages
+earlier results. Bad input ends with one line ``swg: error: FIELD: what to do`` and exit 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from cases.case import CaseError, load_case
+from synthesis.designs import DESIGNS
+from synthesis.pipeline import SynthesisError, synthesize
+
+EXIT_INPUT = 2
+
+
+def _progress(quiet: bool):
+    t0 = time.perf_counter()
+
+    def say(msg: str) -> None:
+        if not quiet:
+            print(f"[{time.perf_counter() - t0:6.1f} s] {msg}", file=sys.stderr, flush=True)
+
+    return say
+
+
+def _check_out(out: str | None) -> Path | None:
+    if out is None:
+        return None
+    p = Path(out)
+    if p.exists() and not p.is_dir():
+        raise CaseError("--out", f"{p} exists and is not a folder; pick a folder path")
+    return p
+
+
+def publish(tmp: Path, out: Path) -> None:
+    """Move every file of ``tmp`` into ``out`` (created if needed), replacing same-named files."""
+    out.mkdir(parents=True, exist_ok=True)
+    for src in sorted(tmp.rglob("*")):
+        if src.is_file():
+            dst = out / src.relative_to(tmp)
+            dst.parent.mkdir(parents=True, exist_ok=True)
+            os.replace(src, dst)
+
+
+def cmd_synth(args: argparse.Namespace) -> int:
+    out = _check_out(args.out)
+    inp = load_case(args.case)
+    if args.design:
+        inp.designs = tuple(args.design)
+    say = _progress(args.quiet)
+    result = synthesize(inp, progress=say)
+    summary = result.to_json()
+    if out is not None:
+        from synthesis import export, plots
+
+        out.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
+        try:
+            say(f"writing profiles and plots to {out}")
+            for name, design in result.designs.items():
+                d = tmp / name
+                d.mkdir()
+                export.write_profiles_csv(design, d / "profiles.csv")
+                export.write_dxf(design, d)
+            plots.plot_all(result, tmp)
+            (tmp / "synthesis.json").write_text(json.dumps(summary, indent=2) + "\n")
+            publish(tmp, out)
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        _print_synth_table(summary)
+    return 0
+
+
+def _print_synth_table(summary: dict) -> None:
+    rows = [
+        ("meshing intervals (deg)", lambda d: ", ".join(f"{a:.3f}-{b:.3f}" for a, b in d["meshing_intervals_deg"])),
+        ("active angle (deg)", lambda d: f"{d['active_angle_deg']:.3f}"),
+        ("teeth in mesh, 90 deg sector", lambda d: str(d["teeth_in_mesh_sector"])),
+        ("teeth in mesh, full circle", lambda d: str(d["teeth_in_mesh_full"])),
+        ("double-point phi1 (deg)", lambda d: ", ".join(f"{a:.2f}-{b:.2f}" for a, b in d["double_point_phi1_deg"]) or "none"),
+        ("re-entry flank regions", lambda d: str(d["reentry_count"])),
+        ("min clearance (um)", lambda d: f"{d['min_clearance_um']:.4f}"),
+    ]
+    names = list(summary["designs"])
+    w = max(len(r[0]) for r in rows)
+    print(" " * w + "".join(f"  {n:>24}" for n in names))
+    for label, f in rows:
+        print(f"{label:<{w}}" + "".join(f"  {f(summary['designs'][n]):>24}" for n in names))
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="swg", description="Strain wave gear S-profile synthesis and contact analysis.")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    s = sub.add_parser("synth", help="synthesize both designs and run the planar meshing analysis",
+                       description="Build the traditional and edge-conjugate S-profiles of a case and analyse "
+                                   "their meshing with rigid teeth (intervals, double-point and re-entry meshing, "
+                                   "teeth in mesh).")
+    s.add_argument("case", metavar="CASE", help="TOML case file, e.g. cases/paper.toml")
+    s.add_argument("--json", action="store_true", help="print the results as one JSON object on stdout")
+    s.add_argument("--out", metavar="DIR", help="write profiles (CSV, DXF), plots and synthesis.json to DIR")
+    s.add_argument("--design", action="append", choices=DESIGNS, help="only this design (repeatable)")
+    s.add_argument("--quiet", action="store_true", help="no progress messages on stderr")
+    s.set_defaults(func=cmd_synth)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except (CaseError, SynthesisError) as e:
+        print(f"swg: error: {e}", file=sys.stderr)
+        return EXIT_INPUT
+    except KeyboardInterrupt:
+        print("swg: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
