@@ -5,14 +5,16 @@ signed clearance to the right side of CS tooth space 0 is taken at dense flank s
 symmetry of the elliptical generator the left flank at phi1 is the mirror image of the right
 flank at -phi1, so this one sweep covers both flanks over [0, 90] deg.
 
-The CS side is split at its pitch circle into its convex part (addendum and tip land) and its
-concave part (dedendum with the pitch blend, fillet, root land); the FS flank likewise by its
-pieces. Contact points are local minima of the clearance along the flank below the contact
+Points of both flanks are classed by radius into addendum (convex), pitch blend and dedendum
+(concave). Contact points are local minima of the clearance along the flank below the contact
 tolerance, found separately for each pairing, as in the paper's table:
 
 * ``primary``: FS addendum on CS addendum (convex on convex, the lambda = 1/2 S-tooth contact);
 * ``fs_addendum_on_cs_dedendum`` and ``cs_addendum_on_fs_dedendum``: a convex flank on a concave
-  one, the secondary (conjugate) contact near the major axis.
+  one, the secondary (conjugate) contact near the major axis;
+* ``pitch_zone``: either point lies in a pitch blend (within ``blend_um`` of a pitch circle),
+  where the S-profile turns from convex to concave;
+* ``dedendum_on_dedendum``: never expected; reported if it occurs.
 
 Linked from one phi1 to the next the contact points form tracks. From them: meshing intervals
 (phi1 ranges in [0, 90] deg with contact), double-point meshing (two contact points on one FS
@@ -27,12 +29,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from scipy.signal import find_peaks
+
 from .curves import Chain, Curve
 from .designs import Design
 from .profiles import ToothSide
 
 PIECE_NAMES = ("root_land", "fillet", "dedendum", "addendum", "tip_land")
-PAIRINGS = ("primary", "fs_addendum_on_cs_dedendum", "cs_addendum_on_fs_dedendum")
+PAIRINGS = ("primary", "fs_addendum_on_cs_dedendum", "cs_addendum_on_fs_dedendum", "pitch_zone",
+            "dedendum_on_dedendum")
 
 
 @dataclass
@@ -123,11 +128,21 @@ class MeshingAnalysis:
         }
 
 
-class _Sweeper:
-    """Clearance of the FS flank samples to the CS side at given phi1, with the foot's radius.
+ADDENDUM, PITCH, DEDENDUM = 0, 1, 2
 
-    Convex and concave parts are told apart by the pitch circles (FS sample radius >= r_pf is
-    addendum; CS foot radius <= r_pc is addendum), so the pitch blends split where they cross.
+
+def _zone(R: np.ndarray, r_p: float, h: float, outward: bool) -> np.ndarray:
+    """Zone of points at radius R: addendum, pitch blend (within h of r_p) or dedendum."""
+    above = R >= r_p + h if outward else R <= r_p - h
+    below = R <= r_p - h if outward else R >= r_p + h
+    return np.where(above, ADDENDUM, np.where(below, DEDENDUM, PITCH))
+
+
+class _Sweeper:
+    """Clearance of the FS flank samples to the CS side at given phi1, with contact zones.
+
+    Flank points are told apart by radius: addendum beyond the pitch blend, dedendum inside it,
+    and the pitch zone (the blend, within ``blend_um`` of the pitch circle) in between.
     """
 
     def __init__(self, design: Design, spacing_um: float):
@@ -137,11 +152,11 @@ class _Sweeper:
         self.pieces = design.cs.pieces
         self.chain = Chain(self.pieces)
         R_fs = np.hypot(self.flank.points[:, 0], self.flank.points[:, 1] + gear.r_m)
-        self.fs_convex = R_fs >= gear.r_pf
-        self.r_pc = gear.r_pc
+        self.fs_zone = _zone(R_fs, gear.r_pf, design.fs.blend_um * 1e-3, outward=True)
+        self.r_pc, self.h_cs = gear.r_pc, design.cs.blend_um * 1e-3
 
-    def __call__(self, phi1_rad: np.ndarray, stride: int = 1) -> tuple[np.ndarray, np.ndarray]:
-        """Signed clearance (mm) and whether the CS foot is on the CS addendum side."""
+    def __call__(self, phi1_rad: np.ndarray, stride: int = 1) -> tuple[np.ndarray, np.ndarray | None]:
+        """Signed clearance (mm) and the zone of the CS foot, shape (n_phi, n_samples)."""
         pts = self.flank.points[::stride]
         p2 = self.kin.to_cs(pts[None, :, :], np.asarray(phi1_rad)[:, None])
         d, piece, t = self.chain.signed_distance(p2, near=0.03)
@@ -151,42 +166,54 @@ class _Sweeper:
         for k, c in enumerate(self.pieces):
             sel = piece == k
             foot_R[sel] = np.hypot(*c(t[sel]).T)
-        return d, foot_R <= self.r_pc
+        return d, _zone(foot_R, self.r_pc, self.h_cs, outward=False)
 
     def clearance(self, phi1_rad: np.ndarray, stride: int = 1) -> np.ndarray:
         """Smallest signed clearance (mm) over the flank at each phi1 (every ``stride``-th sample)."""
         return self(phi1_rad, stride)[0].min(axis=1)
 
-    def pairing_profiles(self, d: np.ndarray, cs_convex: np.ndarray) -> dict[str, np.ndarray]:
-        fs_cvx = self.fs_convex
-        return {
-            "primary": np.where(fs_cvx & cs_convex, d, np.inf),
-            "fs_addendum_on_cs_dedendum": np.where(fs_cvx & ~cs_convex, d, np.inf),
-            "cs_addendum_on_fs_dedendum": np.where(~fs_cvx & cs_convex, d, np.inf),
-        }
+    def contacts(self, d_row: np.ndarray, cs_zone_row: np.ndarray, tol: float) -> dict[str, np.ndarray]:
+        """Contact points (s, gap) of one clearance profile, grouped by pairing."""
+        cp = contact_points(d_row, self.flank.s, tol)
+        out = {k: [] for k in PAIRINGS}
+        for si, gi, i in cp:
+            out[_pairing(self.fs_zone[int(i)], cs_zone_row[int(i)])].append((si, gi))
+        return {k: np.array(v).reshape(-1, 2) for k, v in out.items()}
 
 
-def contact_points(d: np.ndarray, s: np.ndarray, tol: float) -> np.ndarray:
-    """Contact points of one clearance profile d(s): one per run of samples below ``tol`` (mm).
+def _pairing(fs_zone: int, cs_zone: int) -> str:
+    if fs_zone == PITCH or cs_zone == PITCH:
+        return "pitch_zone"
+    return {(ADDENDUM, ADDENDUM): "primary", (ADDENDUM, DEDENDUM): "fs_addendum_on_cs_dedendum",
+            (DEDENDUM, ADDENDUM): "cs_addendum_on_fs_dedendum",
+            (DEDENDUM, DEDENDUM): "dedendum_on_dedendum"}[(int(fs_zone), int(cs_zone))]
 
-    The point of a run is its parabola-refined minimum. Returns rows (s, gap).
+
+def contact_points(d: np.ndarray, s: np.ndarray, tol: float, prominence: float = 5e-5) -> np.ndarray:
+    """Contact points of one clearance profile d(s) (mm): local minima below ``tol``.
+
+    Each run of samples below the tolerance holds at least its lowest point; further minima in
+    the run count when they stand out by ``prominence`` (mm) from the rise between them. Points
+    are parabola-refined. Returns rows (s, gap, sample index).
     """
     below = d < tol
     if not below.any():
-        return np.zeros((0, 2))
-    edges = np.diff(np.r_[0, below.astype(int), 0])
+        return np.zeros((0, 3))
     out = []
-    for a, b in zip(np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0]):
-        i = a + int(np.argmin(d[a:b]))
-        si, gi = s[i], d[i]
-        if a < i < b - 1:
-            y0, y1, y2 = d[i - 1], d[i], d[i + 1]
-            den = y0 - 2.0 * y1 + y2
-            if den > 0:
-                delta = 0.5 * (y0 - y2) / den
-                si = s[i] + delta * (s[i + 1] - s[i] if delta > 0 else s[i] - s[i - 1])
-                gi = y1 - 0.25 * (y0 - y2) * delta
-        out.append((si, gi))
+    for a, b in _runs(below):
+        seg = d[a:b + 1]
+        idx = set(find_peaks(-seg, prominence=prominence)[0].tolist()) | {int(np.argmin(seg))}
+        for j in sorted(idx):
+            i = a + j
+            si, gi = s[i], d[i]
+            if 0 < i < len(d) - 1 and np.isfinite(d[i - 1]) and np.isfinite(d[i + 1]):
+                y0, y1, y2 = d[i - 1], d[i], d[i + 1]
+                den = y0 - 2.0 * y1 + y2
+                if den > 0:
+                    delta = 0.5 * (y0 - y2) / den
+                    si = s[i] + delta * (s[i + 1] - s[i] if delta > 0 else s[i] - s[i - 1])
+                    gi = y1 - 0.25 * (y0 - y2) * delta
+            out.append((si, gi, i))
     return np.array(out)
 
 
@@ -315,16 +342,15 @@ def analyse(design: Design, *, step_deg: float = 0.25, contact_tol_um: float = 1
     near = np.nonzero(coarse < 2.0 * (tol + 0.5 * stride * spacing_um * 1e-3))[0]
     for k0 in range(0, len(near), 48):
         idx = near[k0:k0 + 48]
-        d, cs_cvx = sw(np.radians(grid[idx]))
+        d, cs_zone = sw(np.radians(grid[idx]))
         clearance[idx] = d.min(axis=1)
-        prof = sw.pairing_profiles(d, cs_cvx)
-        for k in PAIRINGS:
-            for i, row in zip(idx, prof[k]):
-                contacts[k][i] = contact_points(row, fl.s, tol)
+        for i, row, zrow in zip(idx, d, cs_zone):
+            for k, v in sw.contacts(row, zrow, tol).items():
+                contacts[k][i] = v
 
     def contacts_at(ph_deg: float) -> dict[str, np.ndarray]:
-        prof = sw.pairing_profiles(*sw(np.radians([ph_deg])))
-        return {k: contact_points(prof[k][0], fl.s, tol) for k in PAIRINGS}
+        d, z = sw(np.radians([ph_deg]))
+        return sw.contacts(d[0], z[0], tol)
 
     def n_distinct(cps: list[np.ndarray]) -> int:
         s = np.sort(np.concatenate([c[:, 0] for c in cps])) if cps else np.zeros(0)

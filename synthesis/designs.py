@@ -120,3 +120,30 @@ def conjugate_dedendum(gear: Gear, addendum: np.ndarray, *, body: str, phi1_max_
     if not fs:
         ded = ded[::-1]
     return ded, ConjugateFlank(env, kept, fit.residual_um, (float(fit.radius[0]), float(fit.radius[-1])))
+
+
+def conjugate(gear: Gear, add: ModifiedAddenda, blend_um: float) -> tuple[Design, dict[str, ConjugateFlank]]:
+    """Edge-conjugate design: both dedenda are envelopes of the mating modified addenda."""
+    ded_cs, flank_cs = conjugate_dedendum(gear, add.fs, body="cs")
+    ded_fs, flank_fs = conjugate_dedendum(gear, add.cs, body="fs")
+    fs = assemble_side(add.fs, ded_fs, body="fs", gear=gear, blend_um=blend_um)
+    cs = assemble_side(add.cs, ded_cs, body="cs", gear=gear, blend_um=blend_um)
+    info = {
+        "fit_residual_um": {"fs_dedendum": flank_fs.fit_residual_um, "cs_dedendum": flank_cs.fit_residual_um},
+        # phi1 over which the effective edge-conjugate points used on the final dedendum (outside
+        # the pitch blend) were generated: the counterpart of the paper's secondary interval
+        "conjugate_action_phi1_deg": {
+            "cs_dedendum": _action_range(gear, flank_cs, "cs", blend_um),
+            "fs_dedendum": _action_range(gear, flank_fs, "fs", blend_um),
+        },
+    }
+    return Design("conjugate", gear, fs, cs, info), {"fs": flank_fs, "cs": flank_cs}
+
+
+def _action_range(gear: Gear, flank: ConjugateFlank, body: str, blend_um: float) -> list[float]:
+    off = gear.r_m if body == "fs" else 0.0
+    R = np.hypot(flank.envelope.points[:, 0], flank.envelope.points[:, 1] + off)
+    r_p = gear.r_pf if body == "fs" else gear.r_pc
+    used = flank.kept & (np.abs(R - r_p) >= blend_um * 1e-3)
+    ph = np.degrees(flank.envelope.phi[used])
+    return [round(float(ph.min()), 3), round(float(ph.max()), 3)]

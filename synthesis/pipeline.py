@@ -6,9 +6,9 @@ import time
 from dataclasses import dataclass, field
 
 from .analysis import MeshingAnalysis, analyse
-from .designs import DESIGNS, ConjugateFlank, Design, conjugate_dedendum, traditional
+from .designs import DESIGNS, ConjugateFlank, Design, conjugate, traditional
 from .gear import Gear
-from .profiles import Modification, ModifiedAddenda, assemble_side, modify_addenda
+from .profiles import Modification, ModifiedAddenda, modify_addenda
 
 
 INTERFERENCE_TOL_UM = 0.05  # far above the geometric error (< 1e-3 um), far below 1 um
@@ -69,16 +69,6 @@ class SynthesisResult:
             },
             "seconds": {k: round(v, 3) for k, v in self.seconds.items()},
         }
-
-
-def conjugate(gear: Gear, add: ModifiedAddenda, blend_um: float) -> tuple[Design, dict[str, ConjugateFlank]]:
-    """Edge-conjugate design: both dedenda are envelopes of the mating modified addenda."""
-    ded_cs, flank_cs = conjugate_dedendum(gear, add.fs, body="cs")
-    ded_fs, flank_fs = conjugate_dedendum(gear, add.cs, body="fs")
-    fs = assemble_side(add.fs, ded_fs, body="fs", gear=gear, blend_um=blend_um)
-    cs = assemble_side(add.cs, ded_cs, body="cs", gear=gear, blend_um=blend_um)
-    info = {"fit_residual_um": {"fs_dedendum": flank_fs.fit_residual_um, "cs_dedendum": flank_cs.fit_residual_um}}
-    return Design("conjugate", gear, fs, cs, info), {"fs": flank_fs, "cs": flank_cs}
 
 
 def synthesize(inp: SynthesisInputs, progress=None) -> SynthesisResult:

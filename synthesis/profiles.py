@@ -246,6 +246,7 @@ class ToothSide:
     tip_land: Curve
     frame_offset: float
     fillet_radius: float
+    blend_um: float = 0.0
 
     @property
     def pieces(self) -> list[Curve]:
@@ -260,7 +261,8 @@ class ToothSide:
         """The opposite side: mirror image about the Y axis, reversed to keep CCW orientation."""
         M = mirror_x()
         return ToothSide(*[p.transformed(M).reversed() for p in self.pieces],
-                         frame_offset=self.frame_offset, fillet_radius=self.fillet_radius)
+                         frame_offset=self.frame_offset, fillet_radius=self.fillet_radius,
+                         blend_um=self.blend_um)
 
     def outline(self) -> np.ndarray:
         """Points of this side from the space/tooth boundary to the axis, duplicates removed."""
@@ -323,7 +325,7 @@ def assemble_side(addendum: np.ndarray, dedendum: np.ndarray, *, body: str, gear
     tip_axis = 0.0 if fs else pitch
     tip = from_polar(np.hypot(*tip_end), np.linspace(psi_tip, tip_axis, N_ARC)) - np.array([0.0, off])
     return ToothSide(Curve(root, "root_land"), Curve(fillet, "fillet"), ded, add,
-                     Curve(tip, "tip_land"), -off, float(rho))
+                     Curve(tip, "tip_land"), -off, float(rho), blend_um)
 
 
 def _fillet_radius(e: np.ndarray, nrm: np.ndarray, r_root: float, inside: bool) -> float | None:

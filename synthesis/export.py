@@ -1,0 +1,294 @@
+"""Export of the tooth geometry: point outlines, a CSV of every flank piece, and DXF drawings.
+
+Coordinates are gear-centred and in millimetres for both bodies: the FS (S1, origin on the
+neutral layer) is shifted by ``+r_m`` in Y, the CS frame S2 is already gear-centred. The FS is
+drawn undeformed (as manufactured). Polar angles are measured from +Y towards +X, as in
+:mod:`synthesis.profiles`.
+
+Orientation follows the package convention: every outline runs counter-clockwise about the
+material (material on the left). For the external FS this is counter-clockwise about the gear
+centre, so one FS tooth runs from the middle of the space on its right (+pi/z_f) over the right
+flank, the tip and the left flank to the middle of the space on its left (-pi/z_f). For the
+internal CS, whose material lies outside, it is clockwise about the centre: one tooth space runs
+from the middle of the CS tooth on its left (-pi/z_c) to the middle of the CS tooth on its right
+(+pi/z_c).
+
+Every writer writes a temporary file in the target directory and moves it onto the target with
+:func:`os.replace`, so a failure never leaves a half-written file behind.
+
+DXF entities are dense ``LWPOLYLINE`` s rather than ``SPLINE`` s: the vertices are points of the
+design curves themselves (no refit, no reader-dependent interpretation of fit points or end
+tangents), every CAD/CAM reader handles them, and a whole gear is one closed entity. With a
+vertex at least every micrometre the chord error is a few nanometres (sagitta L^2 / 8 rho,
+L <= 1 um, rho >= 0.01 mm), far below the micron-level differences between the designs.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+
+from .curves import Curve
+from .designs import Design
+from .gear import Gear
+from .profiles import ToothSide
+
+BODIES = ("fs", "cs")
+FLANKS = ("left", "right")
+PIECE_NAMES = ("root_land", "fillet", "dedendum", "addendum", "tip_land")
+CSV_COLUMNS = ("body", "flank", "piece", "x_mm", "y_mm")
+
+# consecutive points closer than this (mm) are one point: the joints of the pieces agree to
+# ~1e-14 mm, the closest genuine samples are ~1e-4 mm apart
+_SAME_POINT_MM = 1e-9
+# DXF vertex spacing (um) of the tooth and gear polylines
+DXF_SPACING_UM = 1.0
+
+
+# -- outlines ------------------------------------------------------------------------------
+def _check_body(side: ToothSide, body: str, gear: Gear) -> tuple[int, float]:
+    """Tooth count and Y shift to gear-centred coordinates; check the side fits ``body``."""
+    if body not in BODIES:
+        raise ValueError(f"body must be 'fs' or 'cs', not {body!r}")
+    z, shift = (gear.z_f, gear.r_m) if body == "fs" else (gear.z_c, 0.0)
+    if abs(side.frame_offset + shift) > 1e-9:
+        raise ValueError(f"side has frame_offset {side.frame_offset!r}, expected {-shift!r} for body {body!r}")
+    return z, shift
+
+
+def _piece_points(curve: Curve, max_spacing_um: float | None) -> np.ndarray:
+    """The piece's own samples, or points on its spline no more than ``max_spacing_um`` apart.
+
+    Resampled pieces keep their exact end points, so the joints between pieces are unchanged.
+    """
+    if max_spacing_um is None:
+        return curve.points
+    h = max_spacing_um * 1e-3
+    n = max(2, int(np.ceil(curve.length() / h)) + 1)
+    while True:
+        p = curve(np.linspace(0.0, 1.0, n))
+        p[0], p[-1] = curve.points[0], curve.points[-1]
+        if np.max(np.hypot(*np.diff(p, axis=0).T)) <= h:
+            return p
+        n = int(np.ceil(1.05 * n)) + 1
+
+
+def _dedupe(points: np.ndarray, tol: float = _SAME_POINT_MM) -> np.ndarray:
+    """Drop points that coincide (within ``tol`` mm) with the previous kept point."""
+    keep = np.ones(len(points), bool)
+    last = points[0]
+    for i in range(1, len(points)):
+        if np.hypot(*(points[i] - last)) <= tol:
+            keep[i] = False
+        else:
+            last = points[i]
+    return points[keep]
+
+
+def _chain(pieces: list[Curve], max_spacing_um: float | None) -> np.ndarray:
+    return np.vstack([_piece_points(c, max_spacing_um) for c in pieces])
+
+
+def tooth_outline(side: ToothSide, body: str, gear: Gear, *, max_spacing_um: float | None = None) -> np.ndarray:
+    """Polyline of one full FS tooth or CS tooth space, gear-centred (mm), open.
+
+    Parameters
+    ----------
+    side : ToothSide
+        Right side as stored in :class:`~synthesis.designs.Design` (``design.fs`` in S1 or
+        ``design.cs`` in S2); the left side is its mirror image.
+    body : {"fs", "cs"}
+        Which gear ``side`` belongs to.
+    gear : Gear
+        Gear data (tooth counts, neutral-layer radius).
+    max_spacing_um : float, optional
+        If given, every piece is resampled on its spline so that consecutive points are at most
+        this far apart (um); by default the pieces' own samples are used.
+
+    Returns
+    -------
+    (n, 2) ndarray
+        Points counter-clockwise about the material, no two consecutive points equal. FS: one
+        tooth from the middle of the space on its right (polar angle +pi/z_f) over the right
+        flank, the tip land and the left flank to the middle of the space on its left (-pi/z_f).
+        CS: one tooth space from the middle of the CS tooth on its left (-pi/z_c) over the left
+        side, the root land and the right side to the middle of the CS tooth on its right
+        (+pi/z_c).
+    """
+    _, shift = _check_body(side, body, gear)
+    right = _chain(side.pieces, max_spacing_um)
+    # the mirrored side's pieces are each reversed, so as a chain they run in reverse list order
+    left = _chain(side.mirrored().pieces[::-1], max_spacing_um)
+    # FS: right side from the space middle to the tooth axis, then the left side onwards.
+    # CS: left side from the tooth middle to the space centre, then the right side onwards.
+    pts = np.vstack([right, left] if body == "fs" else [left, right])
+    return _dedupe(pts + np.array([0.0, shift]))
+
+
+def _rotation(angle: float) -> np.ndarray:
+    """Counter-clockwise rotation about the origin by ``angle`` (rad), the usual x-y sense."""
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, -s], [s, c]])
+
+
+def gear_outline(side: ToothSide, body: str, gear: Gear, *, max_spacing_um: float | None = None) -> np.ndarray:
+    """Closed polyline of the whole gear boundary, gear-centred (mm).
+
+    Tooth (space) i is :func:`tooth_outline` rotated about the gear centre by 2 pi i / z in
+    the direction the outline runs: counter-clockwise for the FS, clockwise for the CS, so the
+    boundary stays counter-clockwise about the material. Consecutive teeth share their end
+    point (the middle of the space / CS tooth), which is kept once.
+
+    Parameters
+    ----------
+    side, body, gear, max_spacing_um
+        As for :func:`tooth_outline`.
+
+    Returns
+    -------
+    (z * (n - 1), 2) ndarray
+        With n the number of points of :func:`tooth_outline`. The polyline is closed: the last
+        point connects to the first, which is not repeated.
+    """
+    z, _ = _check_body(side, body, gear)
+    tooth = tooth_outline(side, body, gear, max_spacing_um=max_spacing_um)
+    sense = 1.0 if body == "fs" else -1.0
+    step = _rotation(sense * 2.0 * np.pi / z)
+    gap = np.hypot(*(step @ tooth[0] - tooth[-1]))
+    if gap > _SAME_POINT_MM:
+        raise ValueError(f"{body} tooth outline does not end where the next one starts (gap {gap:.3g} mm)")
+    body_pts = tooth[:-1]
+    return np.vstack([body_pts @ _rotation(sense * 2.0 * np.pi * i / z).T for i in range(z)])
+
+
+# -- atomic writing ------------------------------------------------------------------------
+@contextlib.contextmanager
+def _atomic_target(path: Path) -> Iterator[Path]:
+    """Yield a temporary path next to ``path``; on success fsync it and move it onto ``path``.
+
+    On any exception the temporary file is removed and ``path`` is left as it was.
+    """
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    tmp = Path(tmp)
+    try:
+        yield tmp
+        with open(tmp, "rb+") as f:
+            os.fsync(f.fileno())
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp creates 0600; give the usual permissions
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            tmp.unlink()
+        raise
+
+
+# -- CSV -----------------------------------------------------------------------------------
+def _sides(design: Design) -> Iterator[tuple[str, str, ToothSide, float]]:
+    """(body, flank, side, Y shift to gear-centred) for both flanks of both gears."""
+    gear = design.gear
+    for body, side in (("fs", design.fs), ("cs", design.cs)):
+        _, shift = _check_body(side, body, gear)
+        yield body, "left", side.mirrored(), shift
+        yield body, "right", side, shift
+
+
+def _csv_lines(design: Design) -> Iterator[str]:
+    for body, flank, side, shift in _sides(design):
+        for name, curve in zip(PIECE_NAMES, side.pieces):
+            for x, y in curve.points + np.array([0.0, shift]):
+                yield f"{body},{flank},{name},{x:.9f},{y:.9f}\n"
+
+
+def write_profiles_csv(design: Design, path: str | os.PathLike) -> Path:
+    """Write every piece of both flanks of both gears to one CSV file.
+
+    The file starts with one ``#`` comment line (design, gear data, conventions), then the
+    header ``body,flank,piece,x_mm,y_mm`` and one row per sample point: ``body`` is ``fs`` or
+    ``cs``, ``flank`` ``left`` or ``right``, ``piece`` one of ``root_land, fillet, dedendum,
+    addendum, tip_land``. Coordinates are gear-centred, in mm with 9 decimals. Each piece's
+    points run counter-clockwise about its gear's material; a piece's end point repeats as the
+    next piece's first point. The FS is tooth 0, the CS tooth space 0.
+
+    Parameters
+    ----------
+    design : Design
+    path : path-like
+        Target file; written atomically.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
+    path = Path(path)
+    g = design.gear
+    comment = (f"# swg tooth profiles, design={design.name}; gear m={g.m} z_f={g.z_f} z_c={g.z_c} "
+               f"w0={g.w0} ha={g.ha} hf={g.hf} rim_thickness={g.rim_thickness}; gear-centred mm, "
+               "FS tooth 0 undeformed, CS tooth space 0, pieces counter-clockwise about the material\n")
+    with _atomic_target(path) as tmp:
+        with open(tmp, "w", encoding="utf-8", newline="") as f:
+            f.write(comment)
+            f.write(",".join(CSV_COLUMNS) + "\n")
+            f.writelines(_csv_lines(design))
+    return path
+
+
+# -- DXF -----------------------------------------------------------------------------------
+def _write_polyline_dxf(points: np.ndarray, path: Path, *, closed: bool, layer: str) -> None:
+    import ezdxf
+    from ezdxf import units
+
+    doc = ezdxf.new("R2010", setup=False)
+    doc.units = units.MM  # $INSUNITS = 4
+    doc.header["$MEASUREMENT"] = 1  # metric
+    doc.layers.add(layer)
+    doc.modelspace().add_lwpolyline(points.tolist(), format="xy", close=closed, dxfattribs={"layer": layer})
+    with _atomic_target(path) as tmp:
+        doc.saveas(tmp)
+
+
+def write_dxf(design: Design, directory: str | os.PathLike, *, max_spacing_um: float = DXF_SPACING_UM) -> list[Path]:
+    """Write the design's FS and CS geometry as DXF R2010 drawings in millimetres.
+
+    Files (each one ``LWPOLYLINE`` on layer ``<design>_<file stem>``, gear-centred, $INSUNITS=4):
+
+    * ``fs_tooth.dxf``: FS tooth 0, open polyline (see :func:`tooth_outline`);
+    * ``cs_tooth.dxf``: CS tooth space 0, open polyline;
+    * ``fs_gear.dxf``, ``cs_gear.dxf``: the whole gear boundary, closed polyline
+      (see :func:`gear_outline`).
+
+    Parameters
+    ----------
+    design : Design
+    directory : path-like
+        Created if missing; each file is written atomically.
+    max_spacing_um : float
+        Largest distance (um) between consecutive vertices; the vertices lie on the design
+        curves' splines.
+
+    Returns
+    -------
+    list of Path
+        The four files in the order above.
+    """
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    gear = design.gear
+    out = []
+    for kind, closed, outline in (("tooth", False, tooth_outline), ("gear", True, gear_outline)):
+        for body, side in (("fs", design.fs), ("cs", design.cs)):
+            path = directory / f"{body}_{kind}.dxf"
+            pts = outline(side, body, gear, max_spacing_um=max_spacing_um)
+            _write_polyline_dxf(pts, path, closed=closed, layer=f"{design.name}_{body}_{kind}")
+            out.append(path)
+    order = ["fs_tooth.dxf", "cs_tooth.dxf", "fs_gear.dxf", "cs_gear.dxf"]
+    return sorted(out, key=lambda p: order.index(p.name))
