@@ -125,6 +125,9 @@ def main(argv: list[str] | None = None) -> int:
     except (CaseError, SynthesisError) as e:
         print(f"swg: error: {e}", file=sys.stderr)
         return EXIT_INPUT
+    except OSError as e:
+        print(f"swg: error: {e}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("swg: interrupted", file=sys.stderr)
         return 130

@@ -179,22 +179,25 @@ class Chain:
         cross = r[:, 0] * self._tan[idx, 1] - r[:, 1] * self._tan[idx, 0]
         d = np.where(cross >= 0.0, dist0, -dist0)
         close = np.arange(len(q)) if near is None else np.nonzero(dist0 < near)[0]
-        best = np.full(len(close), np.inf)
         starts = np.r_[0, np.cumsum([len(c.points) for c in self.pieces])]
+        best = np.full(len(q), np.inf)
+        # Newton on the piece of the nearest sample; where the foot runs to a joint, the
+        # neighbour gets its turn from the shared end point
         for k, c in enumerate(self.pieces):
-            sub = np.nonzero(np.abs(nearest[close] - k) <= 1)[0]
-            if len(sub) == 0:
-                continue
-            sel = close[sub]
-            own = nearest[sel] == k
-            # start on the nearest sample of this piece, or at the end next to the neighbour
-            t0 = np.where(own, c._t[np.clip(idx[sel] - starts[k], 0, len(c._t) - 1)],
-                          np.where(nearest[sel] < k, 0.0, 1.0))
-            tk, dk = c.project(q[sel], None, t0=t0)
-            closer = np.abs(dk) < best[sub]
-            best[sub[closer]] = np.abs(dk[closer])
-            ii = sel[closer]
-            d[ii], t[ii], piece[ii] = dk[closer], tk[closer], k
+            sel = close[nearest[close] == k]
+            if len(sel):
+                tk, dk = c.project(q[sel], None, t0=c._t[idx[sel] - starts[k]])
+                d[sel], t[sel], best[sel] = dk, tk, np.abs(dk)
+        for k, c in enumerate(self.pieces):
+            from_next = close[(nearest[close] == k + 1) & (t[close] <= 1e-12)]
+            from_prev = close[(nearest[close] == k - 1) & (t[close] >= 1.0 - 1e-12)]
+            for sel, t_start in ((from_next, 1.0), (from_prev, 0.0)):
+                if len(sel) == 0:
+                    continue
+                tk, dk = c.project(q[sel], None, t0=np.full(len(sel), t_start))
+                closer = np.abs(dk) < best[sel]
+                ii = sel[closer]
+                d[ii], t[ii], piece[ii], best[ii] = dk[closer], tk[closer], k, np.abs(dk[closer])
         return d.reshape(shape), piece.reshape(shape), t.reshape(shape)
 
 

@@ -20,7 +20,7 @@ from .curves import Curve, mirror_x
 from .gear import Gear
 
 # samples per piece: dense enough that quintic interpolation error is far below a nanometre
-N_FLANK = 600
+N_FLANK = 400
 N_ARC = 120
 
 

@@ -1,0 +1,79 @@
+"""The two designs: constant-clearance dedenda (traditional) and exact envelopes (conjugate)."""
+
+import numpy as np
+import pytest
+
+from synthesis.curves import Curve
+from synthesis.profiles import polar
+
+UM = 1e-3
+
+
+def _outside_blend(points, r_p, blend_um, off=0.0):
+    R, _ = polar(points + [0.0, off])
+    return np.abs(R - r_p) > blend_um * UM + 1e-6
+
+
+def test_traditional_dedenda_keep_the_clearance(paper_result, gear):
+    # backlash adjustment: the FS dedendum is the CS addendum at the major axis offset by c, so
+    # every dedendum point lies c from it (outside the pitch blend); the offset is exact up to
+    # the spline interpolation (1e-6 um), so 1e-4 um is safe
+    design = paper_result.designs["traditional"]
+    c = paper_result.inputs.clearance_um
+    kin = gear.kinematics
+    add = paper_result.addenda
+    h = design.fs.blend_um
+    ded = design.fs.dedendum.points
+    ded = ded[_outside_blend(ded, gear.r_pf, h, gear.r_m)]
+    _, d = Curve(kin.to_fs(add.cs, 0.0)).project(ded)
+    np.testing.assert_allclose(np.abs(d) / UM, c, atol=1e-4)
+    ded = design.cs.dedendum.points
+    ded = ded[_outside_blend(ded, gear.r_pc, h)]
+    _, d = Curve(kin.to_cs(add.fs, 0.0)).project(ded)
+    np.testing.assert_allclose(np.abs(d) / UM, c, atol=1e-4)
+
+
+@pytest.mark.parametrize("body", ["fs", "cs"])
+def test_conjugate_fit_residual_far_below_a_micron(paper_result, body):
+    flank = paper_result.conjugate_flanks[body]
+    # edge-conjugate points are exact; the smoothing spline only regularises (DESIGN-NOTES 4:
+    # "far below 1 um"): measured 2e-5 um, bound 1e-3 um
+    assert flank.fit_residual_um < 1e-3
+    assert np.abs(flank.envelope.residual).max() < 1e-10
+
+
+def test_conjugate_cs_dedendum_touches_the_swept_fs_addendum(paper_result, gear):
+    # conjugacy: over the action range the swept FS addendum touches the CS dedendum (zero
+    # clearance, up to the fit residual) and never cuts into it
+    design = paper_result.designs["conjugate"]
+    kin = gear.kinematics
+    a, b = design.info["conjugate_action_phi1_deg"]["cs_dedendum"]
+    ded = design.cs.dedendum
+    fs_add = design.fs.addendum.sample(800)
+    gaps = []
+    for ph in np.radians(np.linspace(a + 0.2, b - 0.2, 25)):
+        _, d = ded.project(kin.to_cs(fs_add, ph))
+        gaps.append(d.min())
+    gaps = np.array(gaps) / UM
+    # sampling 800 points leaves < 1e-3 um at a tangential minimum (curvature of the gap ~ 1/mm)
+    assert np.abs(gaps).max() < 5e-3
+
+
+def test_conjugate_fs_dedendum_touches_the_swept_cs_addendum(paper_result, gear):
+    design = paper_result.designs["conjugate"]
+    kin = gear.kinematics
+    a, b = design.info["conjugate_action_phi1_deg"]["fs_dedendum"]
+    ded = design.fs.dedendum
+    cs_add = design.cs.addendum.sample(800)
+    gaps = [ded.project(kin.to_fs(cs_add, ph))[1].min() for ph in np.radians(np.linspace(a + 0.2, b - 0.2, 25))]
+    assert np.abs(np.array(gaps) / UM).max() < 5e-3
+
+
+def test_designs_share_the_modified_addenda(paper_result):
+    # both designs differ only in the concave flanks (the paper's premise)
+    t, c = paper_result.designs["traditional"], paper_result.designs["conjugate"]
+    for body in ("fs", "cs"):
+        at, ac = getattr(t, body).addendum.points, getattr(c, body).addendum.points
+        np.testing.assert_allclose(at[-1], ac[-1], atol=1e-12)
+        _, d = getattr(t, body).addendum.project(ac[len(ac) // 10:])
+        assert np.abs(d).max() < 1e-9
