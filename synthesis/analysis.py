@@ -36,6 +36,9 @@ from .designs import Design
 from .profiles import ToothSide
 
 PIECE_NAMES = ("root_land", "fillet", "dedendum", "addendum", "tip_land")
+# largest move of a contact point along the flank between two phi1 steps of one track: the
+# fastest measured (the secondary contact leaving the FS tip) is about 25 um per 0.25 deg
+MAX_JUMP_MM = 0.03
 PAIRINGS = ("primary", "fs_addendum_on_cs_dedendum", "cs_addendum_on_fs_dedendum", "pitch_zone",
             "dedendum_on_dedendum")
 
@@ -174,7 +177,7 @@ class _Sweeper:
 
     def contacts(self, d_row: np.ndarray, cs_zone_row: np.ndarray, tol: float) -> dict[str, np.ndarray]:
         """Contact points (s, gap) of one clearance profile, grouped by pairing."""
-        cp = contact_points(d_row, self.flank.s, tol)
+        cp = contact_points(d_row, self.flank.s, tol, piece=self.flank.piece)
         out = {k: [] for k in PAIRINGS}
         for si, gi, i in cp:
             out[_pairing(self.fs_zone[int(i)], cs_zone_row[int(i)])].append((si, gi))
@@ -189,12 +192,15 @@ def _pairing(fs_zone: int, cs_zone: int) -> str:
             (DEDENDUM, DEDENDUM): "dedendum_on_dedendum"}[(int(fs_zone), int(cs_zone))]
 
 
-def contact_points(d: np.ndarray, s: np.ndarray, tol: float, prominence: float = 5e-5) -> np.ndarray:
+def contact_points(d: np.ndarray, s: np.ndarray, tol: float, prominence: float = 5e-5,
+                   piece: np.ndarray | None = None) -> np.ndarray:
     """Contact points of one clearance profile d(s) (mm): local minima below ``tol``.
 
     Each run of samples below the tolerance holds at least its lowest point; further minima in
     the run count when they stand out by ``prominence`` (mm) from the rise between them. Points
-    are parabola-refined. Returns rows (s, gap, sample index).
+    are parabola-refined where the three samples around the minimum lie on one smooth piece
+    (``piece``: piece index per sample); at a corner, such as the tip edge, d(s) has a kink and
+    the sample itself is kept. Returns rows (s, gap, sample index).
     """
     below = d < tol
     if not below.any():
@@ -206,7 +212,8 @@ def contact_points(d: np.ndarray, s: np.ndarray, tol: float, prominence: float =
         for j in sorted(idx):
             i = a + j
             si, gi = s[i], d[i]
-            if 0 < i < len(d) - 1 and np.isfinite(d[i - 1]) and np.isfinite(d[i + 1]):
+            smooth = piece is None or (0 < i < len(d) - 1 and piece[i - 1] == piece[i] == piece[i + 1])
+            if 0 < i < len(d) - 1 and smooth:
                 y0, y1, y2 = d[i - 1], d[i], d[i + 1]
                 den = y0 - 2.0 * y1 + y2
                 if den > 0:
@@ -361,7 +368,7 @@ def analyse(design: Design, *, step_deg: float = 0.25, contact_tol_um: float = 1
     tracks, intervals = [], {}
     for k in PAIRINGS:
         cps = [c for c, w in zip(contacts[k], work) if w]
-        tracks += _link(g, cps, k, max_jump_mm=0.05)
+        tracks += _link(g, cps, k, max_jump_mm=MAX_JUMP_MM)
         on = np.array([len(c) > 0 for c in cps])
         intervals[k] = _refined_intervals(g, on, lambda ph, k=k: len(contacts_at(ph)[k]) > 0,
                                           0.0, 90.0, step_deg)

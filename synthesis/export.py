@@ -17,22 +17,25 @@ Every writer writes a temporary file in the target directory and moves it onto t
 :func:`os.replace`, so a failure never leaves a half-written file behind.
 
 DXF entities are dense ``LWPOLYLINE`` s rather than ``SPLINE`` s: the vertices are points of the
-design curves themselves (no refit, no reader-dependent interpretation of fit points or end
-tangents), every CAD/CAM reader handles them, and a whole gear is one closed entity. With a
-vertex at least every micrometre the chord error is a few nanometres (sagitta L^2 / 8 rho,
-L <= 1 um, rho >= 0.01 mm), far below the micron-level differences between the designs.
+design curves themselves (no refit, no reader-dependent interpretation of fit points, knots or
+end tangents; the curves are degree-5 splines, which not every CAM reader takes), every reader
+handles them, and a whole gear is one closed entity. Vertices are at most 1 um apart and closer
+in tight bends (the traditional design's pitch blend has a radius of curvature of a few um), so
+the chord error stays near 2 nm, far below the micron-level differences between the designs.
 """
 
 from __future__ import annotations
 
 import contextlib
 import os
+import stat
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 
+from .analysis import PIECE_NAMES
 from .curves import Curve
 from .designs import Design
 from .gear import Gear
@@ -40,14 +43,18 @@ from .profiles import ToothSide
 
 BODIES = ("fs", "cs")
 FLANKS = ("left", "right")
-PIECE_NAMES = ("root_land", "fillet", "dedendum", "addendum", "tip_land")
 CSV_COLUMNS = ("body", "flank", "piece", "x_mm", "y_mm")
 
 # consecutive points closer than this (mm) are one point: the joints of the pieces agree to
 # ~1e-14 mm, the closest genuine samples are ~1e-4 mm apart
 _SAME_POINT_MM = 1e-9
-# DXF vertex spacing (um) of the tooth and gear polylines
+# DXF vertex spacing (um) of the one-tooth and the whole-gear polylines: the whole gear (an
+# overview for CAD, 160 teeth) gets coarser vertices and a 10 nm chord error, 1/5 of the size
 DXF_SPACING_UM = 1.0
+DXF_GEAR_SPACING_UM = 5.0
+DXF_GEAR_CHORD_NM = 10.0
+# target chord error (nm) of resampled polylines: in tight bends points come closer than that
+CHORD_TOL_NM = 2.0
 
 
 # -- outlines ------------------------------------------------------------------------------
@@ -61,19 +68,29 @@ def _check_body(side: ToothSide, body: str, gear: Gear) -> tuple[int, float]:
     return z, shift
 
 
-def _piece_points(curve: Curve, max_spacing_um: float | None) -> np.ndarray:
-    """The piece's own samples, or points on its spline no more than ``max_spacing_um`` apart.
+def _piece_points(curve: Curve, max_spacing_um: float | None, chord_tol_nm: float = CHORD_TOL_NM) -> np.ndarray:
+    """The piece's own samples, or points on its spline at most ``max_spacing_um`` apart.
 
-    Resampled pieces keep their exact end points, so the joints between pieces are unchanged.
+    Resampled points are spread by the local curvature kappa as well, with steps no longer
+    than sqrt(8 chord_tol / kappa), so the polyline's chord error (sagitta h^2 kappa / 8) stays
+    near ``chord_tol_nm`` even in tight bends such as the pitch blends. Resampled pieces keep
+    their exact end points, so the joints between pieces are unchanged.
     """
     if max_spacing_um is None:
         return curve.points
-    h = max_spacing_um * 1e-3
-    n = max(2, int(np.ceil(curve.length() / h)) + 1)
+    h_max, tol = max_spacing_um * 1e-3, chord_tol_nm * 1e-6
+    u = np.linspace(0.0, 1.0, 8 * len(curve.points) + 1)
+    _, d1, d2 = curve.evaluate(u)
+    speed = np.hypot(d1[:, 0], d1[:, 1])
+    kappa = np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / speed**3
+    h = np.minimum(h_max, np.sqrt(8.0 * tol / np.maximum(kappa, 1e-300)))
+    rate = speed / h  # points per unit parameter
+    count = np.r_[0.0, np.cumsum(0.5 * (rate[1:] + rate[:-1]) * np.diff(u))]
+    n = max(1, int(np.ceil(count[-1])))
     while True:
-        p = curve(np.linspace(0.0, 1.0, n))
+        p = curve(np.interp(np.linspace(0.0, count[-1], n + 1), count, u))
         p[0], p[-1] = curve.points[0], curve.points[-1]
-        if np.max(np.hypot(*np.diff(p, axis=0).T)) <= h:
+        if np.max(np.hypot(*np.diff(p, axis=0).T)) <= h_max:
             return p
         n = int(np.ceil(1.05 * n)) + 1
 
@@ -90,11 +107,12 @@ def _dedupe(points: np.ndarray, tol: float = _SAME_POINT_MM) -> np.ndarray:
     return points[keep]
 
 
-def _chain(pieces: list[Curve], max_spacing_um: float | None) -> np.ndarray:
-    return np.vstack([_piece_points(c, max_spacing_um) for c in pieces])
+def _chain(pieces: list[Curve], max_spacing_um: float | None, chord_tol_nm: float) -> np.ndarray:
+    return np.vstack([_piece_points(c, max_spacing_um, chord_tol_nm) for c in pieces])
 
 
-def tooth_outline(side: ToothSide, body: str, gear: Gear, *, max_spacing_um: float | None = None) -> np.ndarray:
+def tooth_outline(side: ToothSide, body: str, gear: Gear, *, max_spacing_um: float | None = None,
+                  chord_tol_nm: float = CHORD_TOL_NM) -> np.ndarray:
     """Polyline of one full FS tooth or CS tooth space, gear-centred (mm), open.
 
     Parameters
@@ -108,7 +126,8 @@ def tooth_outline(side: ToothSide, body: str, gear: Gear, *, max_spacing_um: flo
         Gear data (tooth counts, neutral-layer radius).
     max_spacing_um : float, optional
         If given, every piece is resampled on its spline so that consecutive points are at most
-        this far apart (um); by default the pieces' own samples are used.
+        this far apart (um) and the chord error stays near ``chord_tol_nm`` (nm); by default
+        the pieces' own samples are used.
 
     Returns
     -------
@@ -121,9 +140,9 @@ def tooth_outline(side: ToothSide, body: str, gear: Gear, *, max_spacing_um: flo
         (+pi/z_c).
     """
     _, shift = _check_body(side, body, gear)
-    right = _chain(side.pieces, max_spacing_um)
+    right = _chain(side.pieces, max_spacing_um, chord_tol_nm)
     # the mirrored side's pieces are each reversed, so as a chain they run in reverse list order
-    left = _chain(side.mirrored().pieces[::-1], max_spacing_um)
+    left = _chain(side.mirrored().pieces[::-1], max_spacing_um, chord_tol_nm)
     # FS: right side from the space middle to the tooth axis, then the left side onwards.
     # CS: left side from the tooth middle to the space centre, then the right side onwards.
     pts = np.vstack([right, left] if body == "fs" else [left, right])
@@ -136,7 +155,8 @@ def _rotation(angle: float) -> np.ndarray:
     return np.array([[c, -s], [s, c]])
 
 
-def gear_outline(side: ToothSide, body: str, gear: Gear, *, max_spacing_um: float | None = None) -> np.ndarray:
+def gear_outline(side: ToothSide, body: str, gear: Gear, *, max_spacing_um: float | None = None,
+                 chord_tol_nm: float = CHORD_TOL_NM) -> np.ndarray:
     """Closed polyline of the whole gear boundary, gear-centred (mm).
 
     Tooth (space) i is :func:`tooth_outline` rotated about the gear centre by 2 pi i / z in
@@ -146,7 +166,7 @@ def gear_outline(side: ToothSide, body: str, gear: Gear, *, max_spacing_um: floa
 
     Parameters
     ----------
-    side, body, gear, max_spacing_um
+    side, body, gear, max_spacing_um, chord_tol_nm
         As for :func:`tooth_outline`.
 
     Returns
@@ -156,7 +176,7 @@ def gear_outline(side: ToothSide, body: str, gear: Gear, *, max_spacing_um: floa
         point connects to the first, which is not repeated.
     """
     z, _ = _check_body(side, body, gear)
-    tooth = tooth_outline(side, body, gear, max_spacing_um=max_spacing_um)
+    tooth = tooth_outline(side, body, gear, max_spacing_um=max_spacing_um, chord_tol_nm=chord_tol_nm)
     sense = 1.0 if body == "fs" else -1.0
     step = _rotation(sense * 2.0 * np.pi / z)
     gap = np.hypot(*(step @ tooth[0] - tooth[-1]))
@@ -181,9 +201,13 @@ def _atomic_target(path: Path) -> Iterator[Path]:
         yield tmp
         with open(tmp, "rb+") as f:
             os.fsync(f.fileno())
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp creates 0600; give the usual permissions
+        # mkstemp creates 0600: keep the mode of a file being replaced, else the usual 0644
+        # (reading the umask would mean setting it, which races with other threads)
+        try:
+            mode = stat.S_IMODE(os.stat(path).st_mode)
+        except FileNotFoundError:
+            mode = 0o644
+        os.chmod(tmp, mode)
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
@@ -209,14 +233,15 @@ def _csv_lines(design: Design) -> Iterator[str]:
 
 
 def write_profiles_csv(design: Design, path: str | os.PathLike) -> Path:
-    """Write every piece of both flanks of both gears to one CSV file.
+    """Write every piece of both flanks of both gears to one plain CSV file.
 
-    The file starts with one ``#`` comment line (design, gear data, conventions), then the
-    header ``body,flank,piece,x_mm,y_mm`` and one row per sample point: ``body`` is ``fs`` or
-    ``cs``, ``flank`` ``left`` or ``right``, ``piece`` one of ``root_land, fillet, dedendum,
-    addendum, tip_land``. Coordinates are gear-centred, in mm with 9 decimals. Each piece's
-    points run counter-clockwise about its gear's material; a piece's end point repeats as the
-    next piece's first point. The FS is tooth 0, the CS tooth space 0.
+    The header is ``body,flank,piece,x_mm,y_mm``, then one row per sample point: ``body`` is
+    ``fs`` or ``cs``, ``flank`` ``left`` or ``right``, ``piece`` one of ``root_land, fillet,
+    dedendum, addendum, tip_land``. Coordinates are gear-centred, in mm with 9 decimals. Each
+    piece's points run counter-clockwise about its gear's material; a piece's end point repeats
+    as the next piece's first point. The FS is tooth 0 (undeformed), the CS tooth space 0. There
+    is no comment line: ``numpy.genfromtxt(names=True)`` and spreadsheet imports would take it
+    for the header.
 
     Parameters
     ----------
@@ -230,13 +255,8 @@ def write_profiles_csv(design: Design, path: str | os.PathLike) -> Path:
         ``path``.
     """
     path = Path(path)
-    g = design.gear
-    comment = (f"# swg tooth profiles, design={design.name}; gear m={g.m} z_f={g.z_f} z_c={g.z_c} "
-               f"w0={g.w0} ha={g.ha} hf={g.hf} rim_thickness={g.rim_thickness}; gear-centred mm, "
-               "FS tooth 0 undeformed, CS tooth space 0, pieces counter-clockwise about the material\n")
     with _atomic_target(path) as tmp:
         with open(tmp, "w", encoding="utf-8", newline="") as f:
-            f.write(comment)
             f.write(",".join(CSV_COLUMNS) + "\n")
             f.writelines(_csv_lines(design))
     return path
@@ -251,7 +271,11 @@ def _write_polyline_dxf(points: np.ndarray, path: Path, *, closed: bool, layer: 
     doc.units = units.MM  # $INSUNITS = 4
     doc.header["$MEASUREMENT"] = 1  # metric
     doc.layers.add(layer)
-    doc.modelspace().add_lwpolyline(points.tolist(), format="xy", close=closed, dxfattribs={"layer": layer})
+    pl = doc.modelspace().add_lwpolyline([], close=closed, dxfattribs={"layer": layer})
+    # set the vertex array in one go: add_lwpolyline/append_points append vertex by vertex with
+    # a numpy concatenate each (quadratic: minutes for a whole gear). Columns: x, y, start
+    # width, end width, bulge.
+    pl.lwpoints.set(np.column_stack([points, np.zeros((len(points), 3))]))
     with _atomic_target(path) as tmp:
         doc.saveas(tmp)
 
@@ -272,8 +296,9 @@ def write_dxf(design: Design, directory: str | os.PathLike, *, max_spacing_um: f
     directory : path-like
         Created if missing; each file is written atomically.
     max_spacing_um : float
-        Largest distance (um) between consecutive vertices; the vertices lie on the design
-        curves' splines.
+        Largest distance (um) between consecutive vertices of the one-tooth drawings (the
+        whole-gear drawings use ``DXF_GEAR_SPACING_UM`` and ``DXF_GEAR_CHORD_NM``); the
+        vertices lie on the design curves' splines.
 
     Returns
     -------
@@ -284,10 +309,12 @@ def write_dxf(design: Design, directory: str | os.PathLike, *, max_spacing_um: f
     directory.mkdir(parents=True, exist_ok=True)
     gear = design.gear
     out = []
-    for kind, closed, outline in (("tooth", False, tooth_outline), ("gear", True, gear_outline)):
+    plan = (("tooth", False, tooth_outline, max_spacing_um, CHORD_TOL_NM),
+            ("gear", True, gear_outline, DXF_GEAR_SPACING_UM, DXF_GEAR_CHORD_NM))
+    for kind, closed, outline, spacing, chord in plan:
         for body, side in (("fs", design.fs), ("cs", design.cs)):
             path = directory / f"{body}_{kind}.dxf"
-            pts = outline(side, body, gear, max_spacing_um=max_spacing_um)
+            pts = outline(side, body, gear, max_spacing_um=spacing, chord_tol_nm=chord)
             _write_polyline_dxf(pts, path, closed=closed, layer=f"{design.name}_{body}_{kind}")
             out.append(path)
     order = ["fs_tooth.dxf", "cs_tooth.dxf", "fs_gear.dxf", "cs_gear.dxf"]

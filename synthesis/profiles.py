@@ -264,13 +264,6 @@ class ToothSide:
                          frame_offset=self.frame_offset, fillet_radius=self.fillet_radius,
                          blend_um=self.blend_um)
 
-    def outline(self) -> np.ndarray:
-        """Points of this side from the space/tooth boundary to the axis, duplicates removed."""
-        pts = [self.root_land.points]
-        for p in self.pieces[1:]:
-            pts.append(p.points[1:])
-        return np.vstack(pts)
-
 
 def assemble_side(addendum: np.ndarray, dedendum: np.ndarray, *, body: str, gear: Gear,
                   blend_um: float = 6.0) -> ToothSide:
@@ -325,7 +318,7 @@ def assemble_side(addendum: np.ndarray, dedendum: np.ndarray, *, body: str, gear
     tip_axis = 0.0 if fs else pitch
     tip = from_polar(np.hypot(*tip_end), np.linspace(psi_tip, tip_axis, N_ARC)) - np.array([0.0, off])
     return ToothSide(Curve(root, "root_land"), Curve(fillet, "fillet"), ded, add,
-                     Curve(tip, "tip_land"), -off, float(rho), blend_um)
+                     Curve(tip, "tip_land"), -off if off else 0.0, float(rho), blend_um)
 
 
 def _fillet_radius(e: np.ndarray, nrm: np.ndarray, r_root: float, inside: bool) -> float | None:
