@@ -188,7 +188,7 @@ def gear_outline(side: ToothSide, body: str, gear: Gear, *, max_spacing_um: floa
 
 # -- atomic writing ------------------------------------------------------------------------
 @contextlib.contextmanager
-def _atomic_target(path: Path) -> Iterator[Path]:
+def atomic_target(path: Path) -> Iterator[Path]:
     """Yield a temporary path next to ``path``; on success fsync it and move it onto ``path``.
 
     On any exception the temporary file is removed and ``path`` is left as it was.
@@ -255,7 +255,7 @@ def write_profiles_csv(design: Design, path: str | os.PathLike) -> Path:
         ``path``.
     """
     path = Path(path)
-    with _atomic_target(path) as tmp:
+    with atomic_target(path) as tmp:
         with open(tmp, "w", encoding="utf-8", newline="") as f:
             f.write(",".join(CSV_COLUMNS) + "\n")
             f.writelines(_csv_lines(design))
@@ -276,7 +276,7 @@ def _write_polyline_dxf(points: np.ndarray, path: Path, *, closed: bool, layer: 
     # a numpy concatenate each (quadratic: minutes for a whole gear). Columns: x, y, start
     # width, end width, bulge.
     pl.lwpoints.set(np.column_stack([points, np.zeros((len(points), 3))]))
-    with _atomic_target(path) as tmp:
+    with atomic_target(path) as tmp:
         doc.saveas(tmp)
 
 

@@ -20,7 +20,7 @@ from matplotlib.figure import Figure
 
 from .analysis import PAIRINGS, MeshingAnalysis
 from .curves import Chain
-from .export import _atomic_target, tooth_outline
+from .export import atomic_target, tooth_outline
 from .pipeline import SynthesisResult
 from .profiles import from_polar
 
@@ -57,7 +57,7 @@ def _new_figure(width: float, height: float) -> Figure:
 def _save(fig: Figure, path: str | os.PathLike) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    with _atomic_target(path) as tmp:
+    with atomic_target(path) as tmp:
         fig.savefig(tmp, format="png", dpi=DPI)
     return path
 
