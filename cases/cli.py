@@ -85,20 +85,27 @@ def cmd_synth(args: argparse.Namespace) -> int:
 
 
 def _print_synth_table(summary: dict) -> None:
+    def ivs(v):
+        return ", ".join(f"{a:.3f}-{b:.3f}" for a, b in v) or "none"
+
     rows = [
-        ("meshing intervals (deg)", lambda d: ", ".join(f"{a:.3f}-{b:.3f}" for a, b in d["meshing_intervals_deg"])),
+        ("meshing intervals (deg)", lambda d: ivs(d["meshing_intervals_deg"])),
+        ("  primary: addendum on addendum", lambda d: ivs(d["intervals_by_pairing_deg"]["primary"])),
+        ("  secondary: convex on concave", lambda d: ivs(d["secondary_intervals_deg"])),
+        ("  edge-conjugate action, CS", lambda d: ivs([d["conjugate_action_phi1_deg"]["cs_dedendum"]])
+         if "conjugate_action_phi1_deg" in d else "-"),
         ("active angle (deg)", lambda d: f"{d['active_angle_deg']:.3f}"),
         ("teeth in mesh, 90 deg sector", lambda d: str(d["teeth_in_mesh_sector"])),
         ("teeth in mesh, full circle", lambda d: str(d["teeth_in_mesh_full"])),
-        ("double-point phi1 (deg)", lambda d: ", ".join(f"{a:.2f}-{b:.2f}" for a, b in d["double_point_phi1_deg"]) or "none"),
+        ("double-point phi1 (deg)", lambda d: ivs(d["double_point_phi1_deg"])),
         ("re-entry flank regions", lambda d: str(d["reentry_count"])),
         ("min clearance (um)", lambda d: f"{d['min_clearance_um']:.4f}"),
     ]
     names = list(summary["designs"])
     w = max(len(r[0]) for r in rows)
-    print(" " * w + "".join(f"  {n:>24}" for n in names))
+    print(" " * w + "".join(f"  {n:>28}" for n in names))
     for label, f in rows:
-        print(f"{label:<{w}}" + "".join(f"  {f(summary['designs'][n]):>24}" for n in names))
+        print(f"{label:<{w}}" + "".join(f"  {f(summary['designs'][n]):>28}" for n in names))
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -116,6 +116,10 @@ class MeshingAnalysis:
             "meshing_intervals_deg": r(self.meshing_intervals_deg),
             "active_angle_deg": round(self.active_angle_deg, 3),
             "intervals_by_pairing_deg": {k: r(v) for k, v in self.intervals_deg.items()},
+            # convex flank on a concave one, either way round: the paper's secondary interval
+            "secondary_intervals_deg": r(_merge([tuple(iv) for k in ("fs_addendum_on_cs_dedendum",
+                                                                      "cs_addendum_on_fs_dedendum")
+                                                 for iv in self.intervals_deg[k]], gap=0.0)),
             "teeth_in_mesh_sector": self.teeth_in_mesh_sector,
             "teeth_in_mesh_full": self.teeth_in_mesh_full,
             "double_point_phi1_deg": r(self.double_point_deg),

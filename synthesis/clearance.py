@@ -32,22 +32,17 @@ class DistanceField:
     t: np.ndarray
 
 
-def fs_to_cs_distances(kin: Kinematics, fs_points: np.ndarray, cs_chain: list[Curve],
-                       phi1: np.ndarray, near: float | None = 0.05) -> DistanceField:
-    """Distances of FS points (S1, mm) to the CS chain (S2) at every phi1 (rad)."""
-    p2 = kin.to_cs(fs_points[None, :, :], np.asarray(phi1)[:, None])
-    d, piece, t = signed_distance(p2, cs_chain, near)
-    interior = _interior(piece, t, len(cs_chain))
-    return DistanceField(np.asarray(phi1), d, interior, piece, t)
+def swept_distances(kin: Kinematics, points: np.ndarray, chain: list[Curve], phi1: np.ndarray,
+                    moving: str = "fs", near: float | None = 0.05) -> DistanceField:
+    """Distances of one profile's points to the other profile's chain at every phi1 (rad).
 
-
-def cs_to_fs_distances(kin: Kinematics, cs_points: np.ndarray, fs_chain: list[Curve],
-                       phi1: np.ndarray, near: float | None = 0.05) -> DistanceField:
-    """Distances of CS points (S2, mm) to the FS chain (S1) at every phi1 (rad)."""
-    p1 = kin.to_fs(cs_points[None, :, :], np.asarray(phi1)[:, None])
-    d, piece, t = signed_distance(p1, fs_chain, near)
-    interior = _interior(piece, t, len(fs_chain))
-    return DistanceField(np.asarray(phi1), d, interior, piece, t)
+    ``moving = "fs"``: FS points (S1, mm) against the CS chain (S2); ``"cs"``: CS points (S2)
+    against the FS chain (S1). ``near`` as in :meth:`Chain.signed_distance`.
+    """
+    phi1 = np.asarray(phi1)
+    to_other = kin.to_cs if moving == "fs" else kin.to_fs
+    d, piece, t = signed_distance(to_other(points[None, :, :], phi1[:, None]), chain, near)
+    return DistanceField(phi1, d, _interior(piece, t, len(chain)), piece, t)
 
 
 def _interior(piece: np.ndarray, t: np.ndarray, n_pieces: int, eps: float = 1e-9) -> np.ndarray:

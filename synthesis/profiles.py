@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .clearance import cs_to_fs_distances, fs_to_cs_distances, parabolic_max
+from .clearance import parabolic_max, swept_distances
 from .curves import Curve, mirror_x
 from .gear import Gear
 
@@ -109,8 +109,8 @@ def penetration(gear: Gear, fs: np.ndarray, cs: np.ndarray, phi1: np.ndarray) ->
     """
     kin = gear.kinematics
     fs_curve, cs_curve = Curve(fs), Curve(cs)
-    df = fs_to_cs_distances(kin, fs, [cs_curve], phi1)
-    dc = cs_to_fs_distances(kin, cs, [fs_curve], phi1)
+    df = swept_distances(kin, fs, [cs_curve], phi1, moving="fs")
+    dc = swept_distances(kin, cs, [fs_curve], phi1, moving="cs")
     pf = parabolic_max(np.where(df.foot_interior, -df.d, -np.inf), phi1)
     pc = parabolic_max(np.where(dc.foot_interior, -dc.d, -np.inf), phi1)
     return np.where(np.isfinite(pf), pf, -np.inf), np.where(np.isfinite(pc), pc, -np.inf)
