@@ -33,9 +33,7 @@ from scipy.signal import find_peaks
 
 from .curves import Chain, Curve
 from .designs import Design
-from .profiles import ToothSide
-
-PIECE_NAMES = ("root_land", "fillet", "dedendum", "addendum", "tip_land")
+from .profiles import PIECE_NAMES, ToothSide
 # largest move of a contact point along the flank between two phi1 steps of one track: the
 # fastest measured (the secondary contact leaving the FS tip) is about 25 um per 0.25 deg
 MAX_JUMP_MM = 0.03

@@ -35,11 +35,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .analysis import PIECE_NAMES
 from .curves import Curve
 from .designs import Design
 from .gear import Gear
-from .profiles import ToothSide
+from .profiles import PIECE_NAMES, ToothSide
 
 BODIES = ("fs", "cs")
 FLANKS = ("left", "right")

@@ -78,7 +78,7 @@ def _normal_difference(ref_side, other_side, shift: float) -> tuple[np.ndarray, 
     piece joints).
     """
     chain = Chain(ref_side.pieces)
-    work = other_side.pieces[1:4]  # fillet, dedendum, addendum: the lands lie on fixed circles
+    work = other_side.pieces[1:5]  # fillet, dedendum, blend, addendum: the lands lie on fixed circles
     pts = np.vstack([c.points for c in work])
     d, _, _ = chain.signed_distance(pts)
     R = np.hypot(pts[:, 0], pts[:, 1] + shift)

@@ -3,7 +3,8 @@
 Conventions. The FS profile lives in S1 (origin on the neutral layer, Y1 along the tooth axis),
 the CS profile in S2 (origin at the gear centre, Y2 through tooth space 0). "Right" is +X. Every
 piece is oriented counter-clockwise about its body's material (material on the left). One side
-of a tooth is the chain ``[root_land, fillet, dedendum, addendum, tip_land]``: for the FS the
+of a tooth is the chain ``[root_land, fillet, dedendum, blend, addendum, tip_land]`` (``blend``:
+the C1 transition across the pitch circle): for the FS the
 right flank of tooth 0 from the middle of the next tooth space (angle +pi/z_f) to the tooth axis;
 for the CS the right side of tooth space 0 from the space centre to the middle of the CS tooth
 (angle +pi/z_c). The other side is the mirror image about the Y axis.
@@ -18,6 +19,8 @@ import numpy as np
 from .clearance import parabolic_max, swept_distances
 from .curves import Curve, mirror_x
 from .gear import Gear
+
+PIECE_NAMES = ("root_land", "fillet", "dedendum", "blend", "addendum", "tip_land")
 
 # samples per piece: dense enough that quintic interpolation error is far below a nanometre
 N_FLANK = 400
@@ -242,6 +245,7 @@ class ToothSide:
     root_land: Curve
     fillet: Curve
     dedendum: Curve
+    blend: Curve
     addendum: Curve
     tip_land: Curve
     frame_offset: float
@@ -250,12 +254,7 @@ class ToothSide:
 
     @property
     def pieces(self) -> list[Curve]:
-        return [self.root_land, self.fillet, self.dedendum, self.addendum, self.tip_land]
-
-    @property
-    def working(self) -> list[Curve]:
-        """Pieces that can touch the mating gear (all but the root land)."""
-        return [self.fillet, self.dedendum, self.addendum, self.tip_land]
+        return [self.root_land, self.fillet, self.dedendum, self.blend, self.addendum, self.tip_land]
 
     def mirrored(self) -> "ToothSide":
         """The opposite side: mirror image about the Y axis, reversed to keep CCW orientation."""
@@ -289,10 +288,9 @@ def assemble_side(addendum: np.ndarray, dedendum: np.ndarray, *, body: str, gear
     ta = point_at_radius(add, r_p + sgn * h, off)
     td = point_at_radius(ded, r_p - sgn * h, off)
     add = Curve(add(np.linspace(ta, 1.0, N_FLANK)), "addendum")
-    ded_pts = ded(np.linspace(0.0, td, N_FLANK))
-    blend = hermite_blend(ded_pts[-1], ded.tangent(np.array([td]))[0], add.points[0],
-                          add.tangent(np.array([0.0]))[0])
-    ded = Curve(np.vstack([ded_pts, blend[1:]]), "dedendum")
+    ded = Curve(ded(np.linspace(0.0, td, N_FLANK)), "dedendum")
+    blend = Curve(hermite_blend(ded.points[-1], ded.tangent(np.array([1.0]))[0], add.points[0],
+                                add.tangent(np.array([0.0]))[0]), "blend")
 
     # fillet: circle tangent to the dedendum at its root end and to the root circle
     e = ded.points[0]
@@ -317,7 +315,7 @@ def assemble_side(addendum: np.ndarray, dedendum: np.ndarray, *, body: str, gear
     _, psi_tip = polar(tip_end)
     tip_axis = 0.0 if fs else pitch
     tip = from_polar(np.hypot(*tip_end), np.linspace(psi_tip, tip_axis, N_ARC)) - np.array([0.0, off])
-    return ToothSide(Curve(root, "root_land"), Curve(fillet, "fillet"), ded, add,
+    return ToothSide(Curve(root, "root_land"), Curve(fillet, "fillet"), ded, blend, add,
                      Curve(tip, "tip_land"), -off if off else 0.0, float(rho), blend_um)
 
 

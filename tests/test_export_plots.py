@@ -146,7 +146,7 @@ def test_profiles_csv_round_trip(result, gear, tmp_path):
         for flank in ("left", "right"):
             for piece, curve in zip(export.PIECE_NAMES, side.pieces):
                 assert counts[(body, flank, piece)] == len(curve.points)
-    assert len(counts) == 2 * 2 * 5
+    assert len(counts) == 2 * 2 * len(export.PIECE_NAMES)
     xy = np.array([[float(r[3]), float(r[4])] for r in rows])
     assert np.isfinite(xy).all()
     # numpy reads the same file, header as field names

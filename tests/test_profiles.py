@@ -85,8 +85,8 @@ def test_side_pieces_join_and_keep_orientation(paper_result, design, body):
     for a, b in zip(pieces[:-1], pieces[1:]):
         # consecutive pieces share their end points (spline interpolation through the samples)
         assert np.linalg.norm(a.points[-1] - b.points[0]) < 1e-9
-    # tangent continuity root land -> fillet -> dedendum -> addendum (the tip corner is a corner)
-    for a, b in zip(pieces[:3], pieces[1:4]):
+    # tangent continuity root land -> fillet -> dedendum -> blend -> addendum (the tip is a corner)
+    for a, b in zip(pieces[:4], pieces[1:5]):
         ta, tb = a.tangent(np.array([1.0]))[0], b.tangent(np.array([0.0]))[0]
         assert np.degrees(np.arccos(np.clip(ta @ tb, -1, 1))) < 0.5
     # material on the left: a point inside the tooth (FS) / the tooth next to the space (CS)
