@@ -25,7 +25,7 @@ TARGET_START_DEG = 9.561  # paper, traditional primary interval
 
 def start_deg(inp, margin_um: float) -> tuple[float, float]:
     add = modify_addenda(inp.gear, replace(inp.modification, margin_um=margin_um))
-    d = traditional(inp.gear, add, inp.clearance_um, inp.blend_um)
+    d = traditional(inp.gear, add, inp.clearance_um, inp.blend_um, inp.blend_min_radius_um)
     a = analyse(d, step_deg=inp.analysis.step_deg, contact_tol_um=inp.analysis.contact_tolerance_um,
                 mesh_tol_um=inp.analysis.mesh_tolerance_um)
     (s, e), = a.intervals_deg["primary"]

@@ -106,6 +106,7 @@ def parse_case(data: dict) -> SynthesisInputs:
     blend = _positive("profile.blend_um", _get(p, "profile", "blend_um", float, 6.0))
     if blend * 1e-3 >= 0.5 * ha * m:
         raise CaseError("profile.blend_um", f"must be below half the addendum ({0.5 * ha * m * 1e3:.0f} um)")
+    blend_radius = _positive("profile.blend_min_radius_um", _get(p, "profile", "blend_min_radius_um", float, 5.0))
     a = data.get("analysis", {})
     if not isinstance(a, dict):
         raise CaseError("analysis", "must be a table")
@@ -122,7 +123,7 @@ def parse_case(data: dict) -> SynthesisInputs:
     for d in designs:
         if d not in DESIGNS:
             raise CaseError("designs", f"unknown design {d!r}; choose from {', '.join(DESIGNS)}")
-    return SynthesisInputs(gear, mod, clearance, blend, ana, tuple(designs))
+    return SynthesisInputs(gear, mod, clearance, blend, blend_radius, ana, tuple(designs))
 
 
 def load_case(path: str | Path) -> SynthesisInputs:

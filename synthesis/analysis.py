@@ -12,7 +12,7 @@ tolerance, found separately for each pairing, as in the paper's table:
 * ``primary``: FS addendum on CS addendum (convex on convex, the lambda = 1/2 S-tooth contact);
 * ``fs_addendum_on_cs_dedendum`` and ``cs_addendum_on_fs_dedendum``: a convex flank on a concave
   one, the secondary (conjugate) contact near the major axis;
-* ``pitch_zone``: either point lies in a pitch blend (within ``blend_um`` of a pitch circle),
+* ``pitch_zone``: either point lies in a pitch blend (the transition across a pitch circle),
   where the S-profile turns from convex to concave;
 * ``dedendum_on_dedendum``: never expected; reported if it occurs.
 
@@ -99,6 +99,8 @@ class MeshingAnalysis:
     min_clearance_phi1_deg: float
     tooth_phi1_deg: np.ndarray
     tooth_clearance_um: np.ndarray
+    tooth_clearance_right_um: np.ndarray
+    tooth_clearance_left_um: np.ndarray
     teeth_in_mesh_sector: int
     teeth_in_mesh_full: int
     flank_s_mm: dict[str, list[float]]
@@ -136,10 +138,11 @@ class MeshingAnalysis:
 ADDENDUM, PITCH, DEDENDUM = 0, 1, 2
 
 
-def _zone(R: np.ndarray, r_p: float, h: float, outward: bool) -> np.ndarray:
-    """Zone of points at radius R: addendum, pitch blend (within h of r_p) or dedendum."""
-    above = R >= r_p + h if outward else R <= r_p - h
-    below = R <= r_p - h if outward else R >= r_p + h
+def _zone(R: np.ndarray, r_p: float, side, outward: bool) -> np.ndarray:
+    """Zone of points at radius R (mm): addendum, pitch blend or dedendum of ``side``."""
+    h_a, h_d = side.blend_um * 1e-3, side.blend_dedendum_um * 1e-3
+    above = R >= r_p + h_a if outward else R <= r_p - h_a
+    below = R <= r_p - h_d if outward else R >= r_p + h_d
     return np.where(above, ADDENDUM, np.where(below, DEDENDUM, PITCH))
 
 
@@ -147,7 +150,7 @@ class _Sweeper:
     """Clearance of the FS flank samples to the CS side at given phi1, with contact zones.
 
     Flank points are told apart by radius: addendum beyond the pitch blend, dedendum inside it,
-    and the pitch zone (the blend, within ``blend_um`` of the pitch circle) in between.
+    and the pitch zone (the blend across the pitch circle) in between.
     """
 
     def __init__(self, design: Design, spacing_um: float):
@@ -157,8 +160,8 @@ class _Sweeper:
         self.pieces = design.cs.pieces
         self.chain = Chain(self.pieces)
         R_fs = np.hypot(self.flank.points[:, 0], self.flank.points[:, 1] + gear.r_m)
-        self.fs_zone = _zone(R_fs, gear.r_pf, design.fs.blend_um * 1e-3, outward=True)
-        self.r_pc, self.h_cs = gear.r_pc, design.cs.blend_um * 1e-3
+        self.fs_zone = _zone(R_fs, gear.r_pf, design.fs, outward=True)
+        self.r_pc, self.cs_side = gear.r_pc, design.cs
 
     def __call__(self, phi1_rad: np.ndarray, stride: int = 1) -> tuple[np.ndarray, np.ndarray | None]:
         """Signed clearance (mm) and the zone of the CS foot, shape (n_phi, n_samples)."""
@@ -171,7 +174,7 @@ class _Sweeper:
         for k, c in enumerate(self.pieces):
             sel = piece == k
             foot_R[sel] = np.hypot(*c(t[sel]).T)
-        return d, _zone(foot_R, self.r_pc, self.h_cs, outward=False)
+        return d, _zone(foot_R, self.r_pc, self.cs_side, outward=False)
 
     def clearance(self, phi1_rad: np.ndarray, stride: int = 1) -> np.ndarray:
         """Smallest signed clearance (mm) over the flank at each phi1 (every ``stride``-th sample)."""
@@ -385,7 +388,9 @@ def analyse(design: Design, *, step_deg: float = 0.25, contact_tol_um: float = 1
     # the double wave repeats every 180 deg, so fold phi1 into [-90, 90]
     ph_t = np.degrees(gear.tooth_phi1(np.arange(gear.z_f)))
     fold = (ph_t + 90.0) % 180.0 - 90.0
-    tooth_clear = np.minimum(sw.clearance(np.radians(fold)), sw.clearance(np.radians(-fold))) * 1e3
+    right = sw.clearance(np.radians(fold)) * 1e3
+    left = sw.clearance(np.radians(-fold)) * 1e3
+    tooth_clear = np.minimum(right, left)
     in_mesh = tooth_clear < mesh_tol_um
     sector = (ph_t % 360.0) < sector_deg
     pieces = {}
@@ -397,6 +402,7 @@ def analyse(design: Design, *, step_deg: float = 0.25, contact_tol_um: float = 1
         meshing_intervals_deg=meshing, double_point_deg=double, reentry_flank_mm=_reentry(tracks),
         min_clearance_um=float(cl_fine.min() * 1e3), min_clearance_phi1_deg=float(fine[np.argmin(cl_fine)]),
         tooth_phi1_deg=ph_t % 360.0, tooth_clearance_um=tooth_clear,
+        tooth_clearance_right_um=right, tooth_clearance_left_um=left,
         teeth_in_mesh_sector=int(np.count_nonzero(in_mesh & sector)),
         teeth_in_mesh_full=int(np.count_nonzero(in_mesh)), flank_s_mm=pieces,
         settings={"step_deg": step_deg, "contact_tolerance_um": contact_tol_um,

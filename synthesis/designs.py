@@ -43,15 +43,18 @@ def _offset(points: np.ndarray, distance: float) -> np.ndarray:
     return c(t) + distance * c.normal(t)
 
 
-def traditional(gear: Gear, add: ModifiedAddenda, clearance_um: float, blend_um: float) -> Design:
+def traditional(gear: Gear, add: ModifiedAddenda, clearance_um: float, blend_um: float,
+                blend_min_radius_um: float = 5.0) -> Design:
     """Backlash-adjusted design: dedenda are offset images of the mating addenda at phi1 = 0."""
     kin = gear.kinematics
     c = clearance_um * 1e-3
     # CS addendum in S1 at the major axis: its right side faces the FS material
     ded_fs = _offset(kin.to_fs(add.cs, 0.0), c)[::-1]
     ded_cs = _offset(kin.to_cs(add.fs, 0.0), c)[::-1]
-    fs = assemble_side(add.fs, ded_fs, body="fs", gear=gear, blend_um=blend_um)
-    cs = assemble_side(add.cs, ded_cs, body="cs", gear=gear, blend_um=blend_um)
+    fs = assemble_side(add.fs, ded_fs, body="fs", gear=gear, blend_um=blend_um,
+                       blend_min_radius_um=blend_min_radius_um)
+    cs = assemble_side(add.cs, ded_cs, body="cs", gear=gear, blend_um=blend_um,
+                       blend_min_radius_um=blend_min_radius_um)
     return Design("traditional", gear, fs, cs, {"clearance_um": clearance_um})
 
 
@@ -122,12 +125,15 @@ def conjugate_dedendum(gear: Gear, addendum: np.ndarray, *, body: str, phi1_max_
     return ded, ConjugateFlank(env, kept, fit.residual_um, (float(fit.radius[0]), float(fit.radius[-1])))
 
 
-def conjugate(gear: Gear, add: ModifiedAddenda, blend_um: float) -> tuple[Design, dict[str, ConjugateFlank]]:
+def conjugate(gear: Gear, add: ModifiedAddenda, blend_um: float,
+              blend_min_radius_um: float = 5.0) -> tuple[Design, dict[str, ConjugateFlank]]:
     """Edge-conjugate design: both dedenda are envelopes of the mating modified addenda."""
     ded_cs, flank_cs = conjugate_dedendum(gear, add.fs, body="cs")
     ded_fs, flank_fs = conjugate_dedendum(gear, add.cs, body="fs")
-    fs = assemble_side(add.fs, ded_fs, body="fs", gear=gear, blend_um=blend_um)
-    cs = assemble_side(add.cs, ded_cs, body="cs", gear=gear, blend_um=blend_um)
+    fs = assemble_side(add.fs, ded_fs, body="fs", gear=gear, blend_um=blend_um,
+                       blend_min_radius_um=blend_min_radius_um)
+    cs = assemble_side(add.cs, ded_cs, body="cs", gear=gear, blend_um=blend_um,
+                       blend_min_radius_um=blend_min_radius_um)
     info = {
         "fit_residual_um": {"fs_dedendum": flank_fs.fit_residual_um, "cs_dedendum": flank_cs.fit_residual_um},
         # phi1 over which the effective edge-conjugate points used on the final dedendum (outside

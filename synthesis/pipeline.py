@@ -39,6 +39,7 @@ class SynthesisInputs:
     modification: Modification = field(default_factory=Modification)
     clearance_um: float = 10.0
     blend_um: float = 6.0
+    blend_min_radius_um: float = 5.0
     analysis: AnalysisSettings = field(default_factory=AnalysisSettings)
     designs: tuple[str, ...] = DESIGNS
 
@@ -89,9 +90,9 @@ def synthesize(inp: SynthesisInputs, progress=None) -> SynthesisResult:
         say(f"{name}: building flanks")
         try:
             if name == "traditional":
-                designs[name] = traditional(inp.gear, add, inp.clearance_um, inp.blend_um)
+                designs[name] = traditional(inp.gear, add, inp.clearance_um, inp.blend_um, inp.blend_min_radius_um)
             elif name == "conjugate":
-                designs[name], flanks = conjugate(inp.gear, add, inp.blend_um)
+                designs[name], flanks = conjugate(inp.gear, add, inp.blend_um, inp.blend_min_radius_um)
             else:
                 raise SynthesisError("designs", f"unknown design {name!r}; choose from {', '.join(DESIGNS)}")
         except SynthesisError:

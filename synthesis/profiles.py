@@ -251,6 +251,7 @@ class ToothSide:
     frame_offset: float
     fillet_radius: float
     blend_um: float = 0.0
+    blend_dedendum_um: float = 0.0
 
     @property
     def pieces(self) -> list[Curve]:
@@ -261,11 +262,11 @@ class ToothSide:
         M = mirror_x()
         return ToothSide(*[p.transformed(M).reversed() for p in self.pieces],
                          frame_offset=self.frame_offset, fillet_radius=self.fillet_radius,
-                         blend_um=self.blend_um)
+                         blend_um=self.blend_um, blend_dedendum_um=self.blend_dedendum_um)
 
 
 def assemble_side(addendum: np.ndarray, dedendum: np.ndarray, *, body: str, gear: Gear,
-                  blend_um: float = 6.0) -> ToothSide:
+                  blend_um: float = 6.0, blend_min_radius_um: float = 5.0) -> ToothSide:
     """Join addendum and dedendum with a C1 blend at the pitch circle, add fillet and lands.
 
     Parameters
@@ -276,21 +277,31 @@ def assemble_side(addendum: np.ndarray, dedendum: np.ndarray, *, body: str, gear
         Concave dedendum from the root end to the pitch circle, in the gear's frame.
     body : {"fs", "cs"}
     blend_um : float
-        Half-width (um, radial) of the blend zone about the pitch circle.
+        Radial extent (um) of the blend on either side of the pitch circle.
+    blend_min_radius_um : float
+        Smallest radius of curvature (um) the blend may have. Where the dedendum is set back
+        from the addendum (the backlash-adjustment step), the blend reaches further down the
+        dedendum, up to a third of its height, until its curvature allows this radius: a sharp
+        kink would be an artificial notch for the FEA and a sliver trap for the mesh.
     """
     fs = body == "fs"
     off = gear.r_m if fs else 0.0  # add to frame Y to get gear-centred coordinates
     r_p, r_tip, r_root = (gear.r_pf, gear.r_af, gear.r_ff) if fs else (gear.r_pc, gear.r_ac, gear.r_fc)
     pitch = (np.pi / gear.z_f) if fs else (np.pi / gear.z_c)
     sgn = 1.0 if fs else -1.0  # +: radius grows along the flank towards the tip
-    add, ded = Curve(addendum, "addendum"), Curve(dedendum, "dedendum")
+    add, ded0 = Curve(addendum, "addendum"), Curve(dedendum, "dedendum")
     h = blend_um * 1e-3
     ta = point_at_radius(add, r_p + sgn * h, off)
-    td = point_at_radius(ded, r_p - sgn * h, off)
     add = Curve(add(np.linspace(ta, 1.0, N_FLANK)), "addendum")
-    ded = Curve(ded(np.linspace(0.0, td, N_FLANK)), "dedendum")
-    blend = Curve(hermite_blend(ded.points[-1], ded.tangent(np.array([1.0]))[0], add.points[0],
-                                add.tangent(np.array([0.0]))[0]), "blend")
+    h_ded, h_max = h, gear.hf * gear.m / 3.0
+    while True:
+        td = point_at_radius(ded0, r_p - sgn * h_ded, off)
+        ded = Curve(ded0(np.linspace(0.0, td, N_FLANK)), "dedendum")
+        blend = Curve(hermite_blend(ded.points[-1], ded.tangent(np.array([1.0]))[0], add.points[0],
+                                    add.tangent(np.array([0.0]))[0]), "blend")
+        if _min_radius(blend) >= blend_min_radius_um * 1e-3 or h_ded >= h_max:
+            break
+        h_ded = min(1.25 * h_ded, h_max)
 
     # fillet: circle tangent to the dedendum at its root end and to the root circle
     e = ded.points[0]
@@ -316,7 +327,15 @@ def assemble_side(addendum: np.ndarray, dedendum: np.ndarray, *, body: str, gear
     tip_axis = 0.0 if fs else pitch
     tip = from_polar(np.hypot(*tip_end), np.linspace(psi_tip, tip_axis, N_ARC)) - np.array([0.0, off])
     return ToothSide(Curve(root, "root_land"), Curve(fillet, "fillet"), ded, blend, add,
-                     Curve(tip, "tip_land"), -off if off else 0.0, float(rho), blend_um)
+                     Curve(tip, "tip_land"), -off if off else 0.0, float(rho), blend_um,
+                     float(h_ded * 1e3))
+
+
+def _min_radius(c: Curve) -> float:
+    """Smallest radius of curvature (mm) of a curve, from its spline derivatives."""
+    _, d1, d2 = c.evaluate(np.linspace(0.0, 1.0, 400))
+    k = np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / np.hypot(d1[:, 0], d1[:, 1]) ** 3
+    return float(1.0 / max(k.max(), 1e-300))
 
 
 def _fillet_radius(e: np.ndarray, nrm: np.ndarray, r_root: float, inside: bool) -> float | None:
