@@ -14,12 +14,17 @@ $(STAMP): pyproject.toml
 	  (apt-get update -qq && apt-get install -y -qq python3-venv) >/dev/null && $(PYTHON) -m venv $(VENV); }
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[test]'
+	@$(BIN)/python -c "import gmsh" 2>/dev/null || { \
+	  echo "gmsh needs X/GL libraries: installing them from Debian"; \
+	  (apt-get update -qq && apt-get install -y -qq libglu1-mesa libxcursor1 libxft2 libxinerama1 libxrender1) >/dev/null; \
+	  $(BIN)/python -c "import gmsh"; }
 	@touch $@
 
-## the main job: the paper comparison (today: synthesis and planar meshing analysis)
+## the main job: the paper comparison (today: synthesis, planar meshing analysis, quick mesh)
 run: $(STAMP)
 	$(BIN)/swg synth cases/paper.toml --out $(OUT)
-	@echo "results in $(OUT)/ (synthesis.json, plots, profiles CSV/DXF)"
+	$(BIN)/swg mesh cases/paper.toml --preset quick --out $(OUT)
+	@echo "results in $(OUT)/ (synthesis.json, plots, profiles CSV/DXF, <design>/mesh.*)"
 
 ## the test suite (what CI runs)
 test: $(STAMP)

@@ -33,7 +33,7 @@ def start_deg(inp, margin_um: float) -> tuple[float, float]:
 
 
 def main() -> None:
-    inp = load_case(ROOT / "cases" / "paper.toml")
+    inp = load_case(ROOT / "cases" / "paper.toml").synthesis
     lo, hi = 0.0, 0.5
     for _ in range(12):
         mid = 0.5 * (lo + hi)

@@ -30,7 +30,7 @@ def row(label: str, inp) -> None:
 
 
 def main() -> None:
-    base = load_case(ROOT / "cases" / "paper.toml")
+    base = load_case(ROOT / "cases" / "paper.toml").synthesis
     print(f"{'input':<28} {'trad primary':>12} {'active':>6} {'sec':>3} {'full':>4}   "
           f"{'conj primary':>12} {'active':>6} {'sec':>3} {'full':>4}   CS conj. action")
     row("paper case", base)

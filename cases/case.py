@@ -12,18 +12,18 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
+from dataclasses import dataclass, field
+
+from meshing.model import MeshSettings
 from synthesis.designs import DESIGNS
+from synthesis.errors import InputError
 from synthesis.gear import Gear
 from synthesis.pipeline import AnalysisSettings, SynthesisInputs
 from synthesis.profiles import Modification
 
 
-class CaseError(ValueError):
+class CaseError(InputError):
     """Invalid case input: ``field`` is the dotted TOML key, the message says how to fix it."""
-
-    def __init__(self, field: str, message: str):
-        super().__init__(f"{field}: {message}")
-        self.field = field
 
 
 def _get(table: dict, section: str, key: str, kind: type, default: Any = None):
@@ -57,8 +57,54 @@ def _nonneg(field: str, v: float) -> float:
     return v
 
 
-def parse_case(data: dict) -> SynthesisInputs:
-    """Validate a parsed case (dict from TOML) and build the synthesis inputs."""
+PRESETS = ("quick", "paper")
+
+
+@dataclass
+class Case:
+    """A validated case: the synthesis inputs and the mesh presets."""
+
+    name: str
+    synthesis: SynthesisInputs
+    mesh: dict[str, MeshSettings] = field(default_factory=dict)
+
+    def mesh_preset(self, preset: str) -> MeshSettings:
+        if preset not in self.mesh:
+            raise CaseError("--preset", f"unknown preset {preset!r}; the case defines {', '.join(self.mesh) or 'none'}")
+        return self.mesh[preset]
+
+
+_MESH_KEYS = {  # key: (type, default); defaults are the quick preset's
+    "flank_size_um": (float, None), "far_flank_size_um": (float, None), "coarse_size_um": (float, None),
+    "rim_layers": (int, 3), "refine_depth_um": (float, 10.0), "grading": (float, 0.8),
+    "engage_clearance_um": (float, 10.0), "curvature_elements": (int, 8), "far_curvature_elements": (int, 3),
+}
+
+
+def parse_mesh(data: dict) -> dict[str, MeshSettings]:
+    """The ``[mesh]`` table: shared inputs and one sub-table per preset."""
+    m = data.get("mesh", {})
+    if not isinstance(m, dict):
+        raise CaseError("mesh", "must be a table")
+    r_out = _get(m, "mesh", "cs_outer_radius_mm", float, 25.0)
+    order = _get(m, "mesh", "element_order", int, 2)
+    out = {}
+    for key, table in m.items():
+        if key in ("cs_outer_radius_mm", "element_order"):
+            continue
+        if key not in PRESETS or not isinstance(table, dict):
+            raise CaseError(f"mesh.{key}", f"unknown key; presets are tables named {', '.join(PRESETS)}")
+        section = f"mesh.{key}"
+        for k in table:
+            if k not in _MESH_KEYS:
+                raise CaseError(f"{section}.{k}", f"unknown key; expected one of {', '.join(_MESH_KEYS)}")
+        values = {k: _get(table, section, k, kind, default) for k, (kind, default) in _MESH_KEYS.items()}
+        out[key] = MeshSettings(**values, cs_outer_radius_mm=r_out, order=order)
+    return out
+
+
+def parse_case(data: dict) -> Case:
+    """Validate a parsed case (dict from TOML) and build its inputs."""
     known = {"name", "description", "gear", "profile", "analysis", "designs", "mesh", "fea"}
     for key in data:
         if key not in known:
@@ -123,10 +169,14 @@ def parse_case(data: dict) -> SynthesisInputs:
     for d in designs:
         if d not in DESIGNS:
             raise CaseError("designs", f"unknown design {d!r}; choose from {', '.join(DESIGNS)}")
-    return SynthesisInputs(gear, mod, clearance, blend, blend_radius, ana, tuple(designs))
+    inputs = SynthesisInputs(gear, mod, clearance, blend, blend_radius, ana, tuple(designs))
+    name = data.get("name", "case")
+    if not isinstance(name, str):
+        raise CaseError("name", "must be a string")
+    return Case(name, inputs, parse_mesh(data))
 
 
-def load_case(path: str | Path) -> SynthesisInputs:
+def load_case(path: str | Path) -> Case:
     """Read and validate a TOML case file."""
     path = Path(path)
     if not path.is_file():

@@ -17,8 +17,9 @@ import time
 from pathlib import Path
 
 from cases.case import CaseError, load_case
+from synthesis.errors import InputError
 from synthesis.designs import DESIGNS
-from synthesis.pipeline import SynthesisError, synthesize
+from synthesis.pipeline import synthesize
 
 EXIT_INPUT = 2
 
@@ -54,7 +55,7 @@ def publish(tmp: Path, out: Path) -> None:
 
 def cmd_synth(args: argparse.Namespace) -> int:
     out = _check_out(args.out)
-    inp = load_case(args.case)
+    inp = load_case(args.case).synthesis
     if args.design:
         inp.designs = tuple(args.design)
     say = _progress(args.quiet)
@@ -81,6 +82,51 @@ def cmd_synth(args: argparse.Namespace) -> int:
         print(json.dumps(summary, indent=2))
     else:
         _print_synth_table(summary)
+    return 0
+
+
+def cmd_mesh(args: argparse.Namespace) -> int:
+    from meshing.pipeline import check_profile, check_settings, mesh_design, write_outputs
+
+    out = _check_out(args.out)
+    case = load_case(args.case)
+    settings = case.mesh_preset(args.preset)
+    inp = case.synthesis
+    if args.design:
+        inp.designs = tuple(args.design)
+    check_settings(settings, inp.gear, f"mesh.{args.preset}")
+    say = _progress(args.quiet)
+    result = synthesize(inp, progress=say)
+    for design in result.designs.values():
+        check_profile(design)
+    import gmsh
+
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
+    gmsh.initialize(["-noenv"], readConfigFiles=False)
+    summary = {}
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        for name, design in result.designs.items():
+            res = mesh_design(gmsh, design, result.analyses[name], settings, args.preset, progress=say)
+            say(f"{name}: {res.summary['elements']} elements, {res.summary['nodes']} nodes, "
+                f"max flank deviation {res.summary['max_flank_deviation_um']:.2g} um, writing files")
+            write_outputs(gmsh, res, tmp / name)
+            (tmp / name / "mesh.json").write_text(json.dumps(res.summary, indent=2) + "\n")
+            summary[name] = res.summary
+            gmsh.model.remove()
+        publish(tmp, out)
+    finally:
+        gmsh.finalize()
+        shutil.rmtree(tmp, ignore_errors=True)
+    if args.json:
+        print(json.dumps({"designs": summary}, indent=2))
+    else:
+        keys = ("nodes", "elements", "element_type", "flank_element_um", "max_flank_deviation_um", "min_quality", "seconds")
+        names = list(summary)
+        print(f"{'':<24}" + "".join(f"  {n:>22}" for n in names))
+        for k in keys:
+            print(f"{k:<24}" + "".join(f"  {str(summary[n][k]):>22}" for n in names))
     return 0
 
 
@@ -121,6 +167,17 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--design", action="append", choices=DESIGNS, help="only this design (repeatable)")
     s.add_argument("--quiet", action="store_true", help="no progress messages on stderr")
     s.set_defaults(func=cmd_synth)
+    m = sub.add_parser("mesh", help="mesh the flexspline and circular spline rings with gmsh",
+                       description="Synthesize the designs, then mesh both 360 deg rings (second-order triangles, "
+                                   "exact flank curves, tagged flanks) and write mesh.msh, mesh.vtu, mesh.npz and a "
+                                   "picture per design.")
+    m.add_argument("case", metavar="CASE", help="TOML case file, e.g. cases/paper.toml")
+    m.add_argument("--out", metavar="DIR", required=True, help="write DIR/<design>/mesh.* here")
+    m.add_argument("--preset", default="quick", help="mesh preset of the case: quick (default) or paper")
+    m.add_argument("--design", action="append", choices=DESIGNS, help="only this design (repeatable)")
+    m.add_argument("--json", action="store_true", help="print the mesh figures as one JSON object on stdout")
+    m.add_argument("--quiet", action="store_true", help="no progress messages on stderr")
+    m.set_defaults(func=cmd_mesh)
     return p
 
 
@@ -129,7 +186,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return args.func(args)
-    except (CaseError, SynthesisError) as e:
+    except InputError as e:
         print(f"swg: error: {e}", file=sys.stderr)
         return EXIT_INPUT
     except OSError as e:

@@ -1,0 +1,1 @@
+"""swg meshing stage: gmsh geometry and second-order mesh of the flexspline and circular spline rings."""

@@ -22,14 +22,13 @@ from .model import WORKING, MeshSettings, RingTopology, build_geometry
 
 @dataclass
 class GeneratedMesh:
-    """What gmsh produced, plus the figures ``swg mesh --json`` reports."""
+    """What gmsh reports of the mesh it made (node counts come from the extracted arrays: the
+    gmsh model also holds the B-splines' construction points)."""
 
-    nodes: int
     elements: int
-    element_type: str
     min_quality: float
     seconds: float
-    engaged: dict[str, list[tuple[int, str]]] = field(default_factory=dict)
+    engaged: list[tuple[int, str]] = field(default_factory=list)
 
 
 def engaged_flanks(design: Design, analysis: MeshingAnalysis, clearance_um: float) -> list[tuple[int, str]]:
@@ -46,40 +45,66 @@ def engaged_flanks(design: Design, analysis: MeshingAnalysis, clearance_um: floa
     return out
 
 
+def _threshold(f, curves: list[int], size: float, dist_min: float, rate: float, coarse: float,
+               sampling: int) -> int:
+    """Size ``size`` (mm) within ``dist_min`` of the curves, then growing by ``rate`` (size per
+    unit distance) up to ``coarse``."""
+    dist_max = dist_min + max(coarse - size, 0.0) / rate
+    dist = f.add("Distance")
+    f.setNumbers(dist, "CurvesList", curves)
+    f.setNumber(dist, "Sampling", sampling)
+    thr = f.add("Threshold")
+    f.setNumber(thr, "InField", dist)
+    f.setNumber(thr, "SizeMin", size)
+    f.setNumber(thr, "SizeMax", coarse)
+    f.setNumber(thr, "DistMin", dist_min)
+    f.setNumber(thr, "DistMax", dist_max)
+    return thr
+
+
 def _size_field(gmsh, design: Design, topo: RingTopology, settings: MeshSettings,
                 engaged: list[tuple[int, str]]) -> None:
+    """Background size field: the smallest of the refinement zones below, never above coarse.
+
+    * engaging flanks: flank size to ``refine_depth_um``;
+    * every other tooth boundary: far-flank size;
+    * pitch blends and fillets: sized by their smallest radius of curvature,
+      ``curvature_elements`` per turn on engaging sides, ``far_curvature_elements`` elsewhere;
+
+    each growing away from its curves by ``grading`` (size per unit distance), so the size never
+    jumps between neighbouring elements (no slivers);
+    * the FS body: at most s / rim_layers.
+    """
+    from synthesis.profiles import _min_radius
+
     f = gmsh.model.mesh.field
     um = 1e-3
-    fine_curves = [topo.pieces[(body, i, side, n)] for body in ("fs", "cs") for i, side in engaged for n in WORKING]
+    coarse = settings.coarse_size_um * um
+    fine = {topo.pieces[(body, i, side, n)] for body in ("fs", "cs") for i, side in engaged for n in WORKING}
     fields = []
-    if fine_curves:
-        dist = f.add("Distance")
-        f.setNumbers(dist, "CurvesList", fine_curves)
-        # samples per curve: a few per flank element on the longest working piece (~0.2 mm)
-        f.setNumber(dist, "Sampling", int(np.ceil(0.25 / (0.5 * settings.flank_size_um * um))))
-        thr = f.add("Threshold")
-        f.setNumber(thr, "InField", dist)
-        f.setNumber(thr, "SizeMin", settings.flank_size_um * um)
-        f.setNumber(thr, "SizeMax", settings.coarse_size_um * um)
-        f.setNumber(thr, "DistMin", settings.refine_depth_um * um)
-        f.setNumber(thr, "DistMax", (settings.refine_depth_um + settings.grading_um) * um)
-        fields.append(thr)
-    # every other tooth boundary gets the far-flank size, graded the same way
-    far = [t for (body, i, side, n), t in topo.pieces.items() if t not in set(fine_curves)]
-    dist2 = f.add("Distance")
-    f.setNumbers(dist2, "CurvesList", far)
-    f.setNumber(dist2, "Sampling", 20)
-    thr2 = f.add("Threshold")
-    f.setNumber(thr2, "InField", dist2)
-    f.setNumber(thr2, "SizeMin", settings.far_flank_size_um * um)
-    f.setNumber(thr2, "SizeMax", settings.coarse_size_um * um)
-    f.setNumber(thr2, "DistMin", 0.5 * settings.refine_depth_um * um)
-    f.setNumber(thr2, "DistMax", settings.grading_um * um)
-    fields.append(thr2)
-    # the FS rim: at least rim_layers elements through its thickness
+    if fine:
+        h = settings.flank_size_um * um
+        # Distance samples per curve: two per flank element on the longest piece (~0.2 mm)
+        fields.append(_threshold(f, sorted(fine), h, settings.refine_depth_um * um, settings.grading,
+                                 coarse, int(np.ceil(0.2 / (0.5 * h)))))
+    far = [t for t in topo.pieces.values() if t not in fine]
+    fields.append(_threshold(f, far, settings.far_flank_size_um * um, 0.5 * settings.refine_depth_um * um,
+                             settings.grading, coarse, 20))
+    engaged_set = set(engaged)
+    for body in ("fs", "cs"):
+        side = getattr(design, body)
+        for name, radius in (("blend", _min_radius(side.blend)), ("fillet", side.fillet_radius)):
+            piece_len = getattr(side, name).length()
+            for near, per_turn in ((True, settings.curvature_elements), (False, settings.far_curvature_elements)):
+                h = min(2.0 * np.pi * radius / per_turn, settings.far_flank_size_um * um)
+                curves = [t for (b, i, s_, n), t in topo.pieces.items()
+                          if b == body and n == name and ((i, s_) in engaged_set) == near]
+                if curves:
+                    fields.append(_threshold(f, curves, h, 2.0 * h, settings.grading, coarse,
+                                             int(np.ceil(piece_len / (0.5 * h))) + 2))
     rim = f.add("Constant")
     f.setNumber(rim, "VIn", design.gear.rim_thickness / settings.rim_layers)
-    f.setNumber(rim, "VOut", settings.coarse_size_um * um)
+    f.setNumber(rim, "VOut", coarse)
     f.setNumbers(rim, "SurfacesList", [topo.surfaces["fs_body"]])
     fields.append(rim)
     mn = f.add("Min")
@@ -87,8 +112,9 @@ def _size_field(gmsh, design: Design, topo: RingTopology, settings: MeshSettings
     f.setAsBackgroundMesh(mn)
     gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
     gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
-    gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", settings.curvature_elements)
-    gmsh.option.setNumber("Mesh.MeshSizeMax", settings.coarse_size_um * um)
+    gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
+    gmsh.option.setNumber("Mesh.MeshSizeMax", coarse)
+    # accuracy of the 1D size integration: the default 1e-9 costs ~10 s on 3000 curves
     gmsh.option.setNumber("Mesh.LcIntegrationPrecision", 1e-3)
 
 
@@ -110,10 +136,7 @@ def generate(gmsh, design: Design, analysis: MeshingAnalysis, settings: MeshSett
     if settings.order > 1:
         say(f"{design.name}: order {settings.order} (mid-side nodes on the B-splines)")
         gmsh.model.mesh.setOrder(settings.order)
-    types, tags, _ = gmsh.model.mesh.getElements(2)
+    _, tags, _ = gmsh.model.mesh.getElements(2)
     etags = np.concatenate(tags)
     q = gmsh.model.mesh.getElementQualities(etags.tolist(), "minSICN")
-    node_tags, _, _ = gmsh.model.mesh.getNodes()
-    name = gmsh.model.mesh.getElementProperties(int(types[0]))[0]
-    return topo, GeneratedMesh(len(node_tags), len(etags), name, float(np.min(q)),
-                               time.perf_counter() - t0, {"flanks": engaged})
+    return topo, GeneratedMesh(len(etags), float(np.min(q)), time.perf_counter() - t0, engaged)

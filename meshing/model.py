@@ -45,12 +45,15 @@ class MeshSettings:
         Least number of elements through the FS rim thickness (sets the FS size limit s / n).
     refine_depth_um : float
         Depth below an engaging flank meshed with the flank size.
-    grading_um : float
-        Distance over which the size grows from the flank size to the coarse size.
+    grading : float
+        Growth of the element size per unit distance away from a refined curve (0.3: each
+        element at most about 30 % larger than its neighbour).
     engage_clearance_um : float
         A flank is refined if its rigid-tooth clearance at its tooth's phi1 is below this.
     curvature_elements : int
-        Elements per full turn on curved boundaries (fillets).
+        Elements per full turn on the fillets and pitch blends of engaging sides.
+    far_curvature_elements : int
+        The same on the other sides (they only need valid, well-shaped elements).
     """
 
     flank_size_um: float
@@ -58,9 +61,10 @@ class MeshSettings:
     coarse_size_um: float
     rim_layers: int = 4
     refine_depth_um: float = 20.0
-    grading_um: float = 300.0
+    grading: float = 0.3
     engage_clearance_um: float = 30.0
     curvature_elements: int = 24
+    far_curvature_elements: int = 6
     cs_outer_radius_mm: float = 25.0
     order: int = 2
 

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 from .analysis import MeshingAnalysis, analyse
 from .designs import DESIGNS, ConjugateFlank, Design, conjugate, traditional
+from .errors import InputError
 from .gear import Gear
 from .profiles import Modification, ModifiedAddenda, modify_addenda
 
@@ -14,12 +15,8 @@ from .profiles import Modification, ModifiedAddenda, modify_addenda
 INTERFERENCE_TOL_UM = 0.05  # far above the geometric error (< 1e-3 um), far below 1 um
 
 
-class SynthesisError(ValueError):
-    """A case whose profiles cannot be built or interfere; ``field`` names the input to change."""
-
-    def __init__(self, field: str, message: str):
-        super().__init__(f"{field}: {message}")
-        self.field = field
+class SynthesisError(InputError):
+    """A case whose profiles cannot be built or interfere."""
 
 
 @dataclass

@@ -13,7 +13,7 @@ PAPER_CASE = ROOT / "cases" / "paper.toml"
 
 @pytest.fixture(scope="session")
 def paper_inputs():
-    return load_case(PAPER_CASE)
+    return load_case(PAPER_CASE).synthesis
 
 
 @pytest.fixture(scope="session")

@@ -1,0 +1,177 @@
+"""Mesh data out of gmsh, into files, and back as a scikit-fem mesh with its tags.
+
+:class:`MeshData` holds the mesh as plain arrays: nodes (only those of elements), 6-node
+triangles with their body, 3-node boundary lines with their physical group. It is written as
+``mesh.msh`` (by gmsh, format 4.1), ``mesh.vtu`` (meshio, one block per cell type, group and
+body ids as cell data) and ``mesh.npz`` (the arrays; the fast way back in).
+
+:func:`to_skfem` builds a :class:`skfem.MeshTri2` whose ``boundaries`` hold every group's facet
+indices and whose ``subdomains`` hold ``fs_body`` and ``cs_body``. scikit-fem's own
+``from_meshio`` loses the line groups of a second-order gmsh mesh (DESIGN-NOTES section 9), so
+:func:`read_msh` rebuilds them from meshio's ``line3`` cell sets by matching facet end nodes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+BODIES = ("fs_body", "cs_body")
+
+
+@dataclass
+class MeshData:
+    """A two-body P2 triangle mesh as arrays (coordinates in mm, gear-centred)."""
+
+    points: np.ndarray      # (N, 2)
+    triangles: np.ndarray   # (M, 6) node indices, gmsh/scikit-fem order: corners, then mid-edges
+    body: np.ndarray        # (M,) 0 = FS, 1 = CS
+    lines: np.ndarray       # (L, 3) node indices: two ends, then the middle
+    line_group: np.ndarray  # (L,) index into group_names
+    group_names: list[str]
+
+    def group(self, name: str) -> np.ndarray:
+        """Boundary lines (rows of ``lines``) of one physical group."""
+        return self.lines[self.line_group == self.group_names.index(name)]
+
+    def save_npz(self, path: str | Path) -> None:
+        np.savez_compressed(path, points=self.points, triangles=self.triangles, body=self.body,
+                            lines=self.lines, line_group=self.line_group,
+                            group_names=np.array(self.group_names))
+
+    @classmethod
+    def load_npz(cls, path: str | Path) -> "MeshData":
+        z = np.load(path)
+        return cls(z["points"], z["triangles"], z["body"], z["lines"], z["line_group"],
+                   [str(s) for s in z["group_names"]])
+
+
+def extract(gmsh) -> MeshData:
+    """Arrays of the current gmsh mesh: elements of the physical groups only, nodes renumbered."""
+    mesh = gmsh.model.mesh
+    tri_nodes, tri_body = [], []
+    names_2d = {}
+    for dim, tag in gmsh.model.getPhysicalGroups(2):
+        names_2d[gmsh.model.getPhysicalName(dim, tag)] = tag
+    for b, name in enumerate(BODIES):
+        for ent in gmsh.model.getEntitiesForPhysicalGroup(2, names_2d[name]):
+            types, _, nodes = mesh.getElements(2, ent)
+            for ty, nd in zip(types, nodes):
+                n = mesh.getElementProperties(int(ty))[3]
+                arr = np.asarray(nd, dtype=np.int64).reshape(-1, n)
+                tri_nodes.append(arr)
+                tri_body.append(np.full(len(arr), b, dtype=np.int8))
+    lines, groups, names = [], [], []
+    for dim, tag in gmsh.model.getPhysicalGroups(1):
+        names.append(gmsh.model.getPhysicalName(dim, tag))
+        for ent in gmsh.model.getEntitiesForPhysicalGroup(dim, tag):
+            types, _, nodes = mesh.getElements(1, ent)
+            for ty, nd in zip(types, nodes):
+                n = mesh.getElementProperties(int(ty))[3]
+                arr = np.asarray(nd, dtype=np.int64).reshape(-1, n)
+                lines.append(arr)
+                groups.append(np.full(len(arr), len(names) - 1, dtype=np.int32))
+    tri = np.vstack(tri_nodes)
+    lin = np.vstack(lines)
+    node_tags, coords, _ = mesh.getNodes()
+    used = np.unique(np.r_[tri.ravel(), lin.ravel()])
+    index = np.full(int(node_tags.max()) + 1, -1, dtype=np.int64)
+    index[node_tags] = np.arange(len(node_tags))
+    xyz = coords.reshape(-1, 3)[index[used], :2]
+    renumber = np.full(int(node_tags.max()) + 1, -1, dtype=np.int64)
+    renumber[used] = np.arange(len(used))
+    return MeshData(xyz, renumber[tri], np.concatenate(tri_body), renumber[lin],
+                    np.concatenate(groups), names)
+
+
+def write_vtu(data: MeshData, path: str | Path) -> None:
+    """VTU with the triangles (cell data ``body``) and boundary lines (cell data ``group``)."""
+    import meshio
+
+    m = meshio.Mesh(
+        np.c_[data.points, np.zeros(len(data.points))],
+        [("triangle6", data.triangles), ("line3", data.lines)],
+        cell_data={"body": [data.body.astype(np.int32), np.full(len(data.lines), -1, np.int32)],
+                   "group": [np.full(len(data.triangles), -1, np.int32), data.line_group.astype(np.int32)]},
+    )
+    m.write(path, file_format="vtu")
+
+
+@dataclass
+class GearMesh:
+    """The scikit-fem mesh with its tags, and the arrays it came from."""
+
+    mesh: object  # skfem.MeshTri2
+    data: MeshData
+
+    @property
+    def boundaries(self) -> dict[str, np.ndarray]:
+        return self.mesh.boundaries
+
+    @property
+    def subdomains(self) -> dict[str, np.ndarray]:
+        return self.mesh.subdomains
+
+
+def _facet_index(mesh, ends: np.ndarray) -> np.ndarray:
+    """Indices of the mesh facets with end nodes ``ends`` (L, 2); -1 where there is none."""
+    f = np.sort(mesh.facets.T, axis=1)
+    n = int(mesh.p.shape[1])
+    key = f[:, 0].astype(np.int64) * n + f[:, 1]
+    order = np.argsort(key)
+    e = np.sort(ends, axis=1)
+    q = e[:, 0].astype(np.int64) * n + e[:, 1]
+    pos = np.searchsorted(key[order], q)
+    pos = np.clip(pos, 0, len(key) - 1)
+    hit = key[order][pos] == q
+    return np.where(hit, order[pos], -1)
+
+
+def to_skfem(data: MeshData) -> GearMesh:
+    """scikit-fem ``MeshTri2`` with ``boundaries`` (every line group) and ``subdomains``."""
+    from skfem import MeshTri2
+
+    from scipy.spatial import cKDTree
+
+    mesh = MeshTri2(data.points.T.copy(), data.triangles.T.copy())
+    # MeshTri2 renumbers the nodes (vertices first): find the line ends by their coordinates
+    dist, ends = cKDTree(mesh.p.T).query(data.points[data.lines[:, :2].ravel()])
+    if dist.max() > 1e-12:
+        raise ValueError("boundary line ends are not mesh vertices")
+    facets = _facet_index(mesh, ends.reshape(-1, 2))
+    if (facets < 0).any():
+        raise ValueError(f"{int((facets < 0).sum())} boundary lines match no mesh facet")
+    boundaries = {name: np.sort(facets[data.line_group == g]).astype(np.int64)
+                  for g, name in enumerate(data.group_names)}
+    subdomains = {name: np.nonzero(data.body == b)[0] for b, name in enumerate(BODIES)}
+    return GearMesh(mesh.with_boundaries(boundaries).with_subdomains(subdomains), data)
+
+
+def read_msh(path: str | Path) -> GearMesh:
+    """Load ``mesh.msh`` through meshio and rebuild the line groups (slow: one block per curve)."""
+    import meshio
+
+    m = meshio.read(path)
+    tri_blocks = [i for i, c in enumerate(m.cells) if c.type == "triangle6"]
+    line_blocks = [i for i, c in enumerate(m.cells) if c.type == "line3"]
+    sets = m.cell_sets
+    tris, body = [], []
+    for b, name in enumerate(BODIES):
+        for i in tri_blocks:
+            idx = sets[name][i]
+            if idx is not None and len(idx):
+                tris.append(m.cells[i].data[idx])
+                body.append(np.full(len(idx), b, np.int8))
+    names = [k for k in sets if k not in BODIES and k != "gmsh:bounding_entities"]
+    lines, groups = [], []
+    for g, name in enumerate(names):
+        for i in line_blocks:
+            idx = sets[name][i]
+            if idx is not None and len(idx):
+                lines.append(m.cells[i].data[idx])
+                groups.append(np.full(len(idx), g, np.int32))
+    data = MeshData(m.points[:, :2].copy(), np.vstack(tris), np.concatenate(body), np.vstack(lines),
+                    np.concatenate(groups), names)
+    return to_skfem(data)
