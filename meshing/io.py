@@ -150,10 +150,18 @@ def to_skfem(data: MeshData) -> GearMesh:
 
 
 def read_msh(path: str | Path) -> GearMesh:
-    """Load ``mesh.msh`` through meshio and rebuild the line groups (slow: one block per curve)."""
+    """Load ``mesh.msh`` through meshio and rebuild the line groups.
+
+    Slow (about 10 s at the quick preset): meshio keeps one cell block per curve and one entry
+    per block in every group. The FEA reads ``mesh.npz`` instead.
+    """
     import meshio
 
-    m = meshio.read(path)
+    return from_meshio(meshio.read(path))
+
+
+def from_meshio(m) -> GearMesh:
+    """GearMesh from a meshio mesh of a gmsh ``mesh.msh`` (its ``cell_sets`` hold the groups)."""
     tri_blocks = [i for i, c in enumerate(m.cells) if c.type == "triangle6"]
     line_blocks = [i for i, c in enumerate(m.cells) if c.type == "line3"]
     sets = m.cell_sets

@@ -120,11 +120,12 @@ def mesh_design(gmsh, design: Design, analysis: MeshingAnalysis, settings: MeshS
 
 
 def write_outputs(gmsh, result: MeshResult, directory: Path) -> None:
-    """mesh.msh (gmsh 4.1, current model), mesh.vtu, mesh.npz and the sector picture."""
+    """mesh.msh (gmsh 4.1 binary, current model), mesh.vtu, mesh.npz and the sector picture."""
     from .plots import plot_sector
 
     directory.mkdir(parents=True, exist_ok=True)
     gmsh.option.setNumber("Mesh.MshFileVersion", 4.1)
+    gmsh.option.setNumber("Mesh.Binary", 1)  # exact coordinates, a third of the size, faster to read
     gmsh.write(str(directory / "mesh.msh"))
     write_vtu(result.data, directory / "mesh.vtu")
     result.data.save_npz(directory / "mesh.npz")
