@@ -1,7 +1,7 @@
 """Sensitivity of the planar figures to the inputs the paper leaves out.
 
 Varies one input of cases/paper.toml at a time (rim thickness, backlash clearance c, contact
-tolerance, blend half-width) and prints the figures the paper reports for both designs.
+tolerance, blend extent and radius) and prints the figures the paper reports for both designs.
 Run: `.venv/bin/python benchmarks/sensitivity.py` (about a minute).
 """
 
@@ -43,6 +43,8 @@ def main() -> None:
         row(f"contact_tolerance_um = {tol}", replace(base, analysis=replace(base.analysis, contact_tolerance_um=tol)))
     for h in (3.0, 10.0):
         row(f"blend_um = {h}", replace(base, blend_um=h))
+    for r in (10.0, 20.0):
+        row(f"blend_min_radius_um = {r}", replace(base, blend_min_radius_um=r))
 
 
 if __name__ == "__main__":
