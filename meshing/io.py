@@ -13,7 +13,7 @@ indices and whose ``subdomains`` hold ``fs_body`` and ``cs_body``. scikit-fem's 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -31,6 +31,7 @@ class MeshData:
     lines: np.ndarray       # (L, 3) node indices: two ends, then the middle
     line_group: np.ndarray  # (L,) index into group_names
     group_names: list[str]
+    body_names: list[str] = field(default_factory=lambda: list(BODIES))  # names of body ids
 
     def group(self, name: str) -> np.ndarray:
         """Boundary lines (rows of ``lines``) of one physical group."""
@@ -39,23 +40,27 @@ class MeshData:
     def save_npz(self, path: str | Path) -> None:
         np.savez_compressed(path, points=self.points, triangles=self.triangles, body=self.body,
                             lines=self.lines, line_group=self.line_group,
-                            group_names=np.array(self.group_names))
+                            group_names=np.array(self.group_names), body_names=np.array(self.body_names))
 
     @classmethod
     def load_npz(cls, path: str | Path) -> "MeshData":
         z = np.load(path)
+        bodies = [str(s) for s in z["body_names"]] if "body_names" in z else list(BODIES)
         return cls(z["points"], z["triangles"], z["body"], z["lines"], z["line_group"],
-                   [str(s) for s in z["group_names"]])
+                   [str(s) for s in z["group_names"]], bodies)
 
 
-def extract(gmsh) -> MeshData:
-    """Arrays of the current gmsh mesh: elements of the physical groups only, nodes renumbered."""
+def extract(gmsh, bodies: tuple[str, ...] = BODIES) -> MeshData:
+    """Arrays of the current gmsh mesh: elements of the physical groups only, nodes renumbered.
+
+    ``bodies`` names the 2D physical groups, in the order of their body ids.
+    """
     mesh = gmsh.model.mesh
     tri_nodes, tri_body = [], []
     names_2d = {}
     for dim, tag in gmsh.model.getPhysicalGroups(2):
         names_2d[gmsh.model.getPhysicalName(dim, tag)] = tag
-    for b, name in enumerate(BODIES):
+    for b, name in enumerate(bodies):
         for ent in gmsh.model.getEntitiesForPhysicalGroup(2, names_2d[name]):
             types, _, nodes = mesh.getElements(2, ent)
             for ty, nd in zip(types, nodes):
@@ -83,7 +88,7 @@ def extract(gmsh) -> MeshData:
     renumber = np.full(int(node_tags.max()) + 1, -1, dtype=np.int64)
     renumber[used] = np.arange(len(used))
     return MeshData(xyz, renumber[tri], np.concatenate(tri_body), renumber[lin],
-                    np.concatenate(groups), names)
+                    np.concatenate(groups), names, list(bodies))
 
 
 def write_vtu(data: MeshData, path: str | Path) -> None:
@@ -133,19 +138,20 @@ def to_skfem(data: MeshData) -> GearMesh:
     """scikit-fem ``MeshTri2`` with ``boundaries`` (every line group) and ``subdomains``."""
     from skfem import MeshTri2
 
-    from scipy.spatial import cKDTree
-
     mesh = MeshTri2(data.points.T.copy(), data.triangles.T.copy())
-    # MeshTri2 renumbers the nodes (vertices first): find the line ends by their coordinates
-    dist, ends = cKDTree(mesh.p.T).query(data.points[data.lines[:, :2].ravel()])
-    if dist.max() > 1e-12:
+    # MeshTri2 renumbers the vertices in the order of np.unique(t[:3]) (high-order input):
+    # map the line ends the same way (by index, never by coordinates: bodies may touch)
+    uniq = np.unique(data.triangles[:, :3])
+    ends = np.searchsorted(uniq, data.lines[:, :2])
+    if not np.array_equal(uniq[np.clip(ends, 0, len(uniq) - 1)], data.lines[:, :2]) or not np.array_equal(
+            mesh.p[:, ends.ravel()].T, data.points[data.lines[:, :2].ravel()]):
         raise ValueError("boundary line ends are not mesh vertices")
     facets = _facet_index(mesh, ends.reshape(-1, 2))
     if (facets < 0).any():
         raise ValueError(f"{int((facets < 0).sum())} boundary lines match no mesh facet")
     boundaries = {name: np.sort(facets[data.line_group == g]).astype(np.int64)
                   for g, name in enumerate(data.group_names)}
-    subdomains = {name: np.nonzero(data.body == b)[0] for b, name in enumerate(BODIES)}
+    subdomains = {name: np.nonzero(data.body == b)[0] for b, name in enumerate(data.body_names)}
     return GearMesh(mesh.with_boundaries(boundaries).with_subdomains(subdomains), data)
 
 

@@ -1,0 +1,1 @@
+"""swg FE stage: linear and total-Lagrangian elasticity on scikit-fem, penalty contact, verification."""

@@ -1,0 +1,205 @@
+"""Penalty contact between curved P2 boundaries: slave quadrature points onto master facets.
+
+Segment-to-segment in the sense of DESIGN-NOTES section 7: the gap is taken at the Gauss points
+of every slave facet, each projected (Newton, closest point) onto the curved quadratic master
+facets found by a KD-tree; node-to-segment with quadratic elements is avoided because it gives
+alternating corner and mid-side pressures. Pressure is ``p = max(0, lambda - eps g)``: pure
+penalty with ``lambda = 0``, augmented Lagrangian when the multipliers ``lambda`` (one per slave
+Gauss point) are updated between solves until the penetration is below a tolerance.
+
+Units: mm, N (per unit thickness), MPa; ``eps`` in MPa/mm (pressure per unit penetration).
+The tangent is the penalty term ``eps B^T B`` with the normal and projection frozen within a
+Newton step (their variation is of order p / eps and curvature, small against it here).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.spatial import cKDTree
+
+GAUSS = 6
+
+
+def _shape(xi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Quadratic Lagrange shape functions on [0, 1], node order (end 0, end 1, middle)."""
+    N = np.stack([(1 - xi) * (1 - 2 * xi), xi * (2 * xi - 1), 4 * xi * (1 - xi)], axis=-1)
+    dN = np.stack([4 * xi - 3, 4 * xi - 1, 4 - 8 * xi], axis=-1)
+    return N, dN
+
+
+@dataclass
+class FacetSet:
+    """Boundary facets of one body as P2 segments: node dofs and reference node positions."""
+
+    facets: np.ndarray    # (F,) mesh facet indices
+    dofs: np.ndarray      # (F, 3, 2) global dofs of (end 0, end 1, middle) x (x, y)
+    X: np.ndarray         # (F, 3, 2) reference positions
+    outward: np.ndarray   # (F,) +1/-1: sign making rot(dx/dxi) the outward normal
+
+    @classmethod
+    def of(cls, basis, facets: np.ndarray) -> "FacetSet":
+        m = basis.mesh
+        facets = np.asarray(facets)
+        ends = m.facets[:, facets]  # (2, F) vertex indices
+        nd = basis.nodal_dofs  # (2, nverts)
+        fd = basis.facet_dofs  # (2, nfacets)
+        dofs = np.stack([nd[:, ends[0]].T, nd[:, ends[1]].T, fd[:, facets].T], axis=1)
+        X = basis.doflocs[0][dofs[..., 0]], basis.doflocs[1][dofs[..., 0]]
+        X = np.stack(X, axis=-1)
+        # outward: the element on the facet lies on the inner side
+        t = m.f2t[0, facets]
+        centroid = m.p[:, m.t[:, t]].mean(axis=1).T  # (F, 2)
+        mid = X[:, 2]
+        tang = X[:, 1] - X[:, 0]
+        rot = np.stack([tang[:, 1], -tang[:, 0]], axis=1)
+        outward = np.sign(np.einsum("ij,ij->i", rot, mid - centroid))
+        return cls(facets, dofs, X, outward)
+
+    def positions(self, u: np.ndarray) -> np.ndarray:
+        """Current node positions (F, 3, 2) for the global displacement vector u."""
+        return self.X + u[self.dofs]
+
+
+@dataclass
+class ContactPair:
+    """One slave facet set against one master facet set.
+
+    Parameters
+    ----------
+    slave, master : FacetSet
+    eps : float
+        Penalty stiffness (MPa/mm).
+    search_mm : float
+        Slave points farther than this from every master node are not projected (no contact).
+    """
+
+    slave: FacetSet
+    master: FacetSet
+    eps: float
+    search_mm: float = 0.05
+    lam: np.ndarray = field(default=None)  # (F_s, GAUSS) augmented-Lagrangian multipliers (MPa)
+
+    def __post_init__(self):
+        xi, w = np.polynomial.legendre.leggauss(GAUSS)
+        self.xi = 0.5 * (xi + 1.0)
+        self.w = 0.5 * w
+        self.N, self.dN = _shape(self.xi)
+        if self.lam is None:
+            self.lam = np.zeros((len(self.slave.facets), GAUSS))
+
+    # -- geometry ----------------------------------------------------------------------------
+    def _slave_points(self, u):
+        xs = self.slave.positions(u)  # (F, 3, 2)
+        x = np.einsum("qa,fak->fqk", self.N, xs)
+        # reference arc length element (small strain: integrate on the undeformed boundary)
+        dX = np.einsum("qa,fak->fqk", self.dN, self.slave.X)
+        jac = np.linalg.norm(dX, axis=-1)
+        return x, jac
+
+    def project(self, u: np.ndarray):
+        """Closest master point of every slave Gauss point.
+
+        Returns (gap (F, Q), master facet (F, Q), eta (F, Q), normal (F, Q, 2), slave points).
+        Gap is +inf where no master facet lies within ``search_mm``.
+        """
+        x, jac = self._slave_points(u)
+        xm = self.master.positions(u)  # (M, 3, 2)
+        tree = cKDTree(xm.reshape(-1, 2))
+        flat = x.reshape(-1, 2)
+        dist, idx = tree.query(flat, k=6, distance_upper_bound=self.search_mm)
+        n_pts = len(flat)
+        best_g = np.full(n_pts, np.inf)
+        best_abs = np.full(n_pts, np.inf)
+        best_f = np.zeros(n_pts, int)
+        best_eta = np.zeros(n_pts)
+        best_n = np.zeros((n_pts, 2))
+        for k in range(idx.shape[1]):
+            ok = np.isfinite(dist[:, k])
+            if not ok.any():
+                continue
+            pts = np.nonzero(ok)[0]
+            fac = idx[pts, k] // 3
+            eta, y, n = _project(flat[pts], xm[fac], self.master.outward[fac])
+            g = np.einsum("ij,ij->i", flat[pts] - y, n)
+            d = np.linalg.norm(flat[pts] - y, axis=1)
+            better = d < best_abs[pts]
+            sel = pts[better]
+            best_abs[sel], best_g[sel], best_f[sel] = d[better], g[better], fac[better]
+            best_eta[sel], best_n[sel] = eta[better], n[better]
+        shp = x.shape[:2]
+        return (best_g.reshape(shp), best_f.reshape(shp), best_eta.reshape(shp),
+                best_n.reshape(shp + (2,)), x, jac)
+
+    # -- residual and tangent ----------------------------------------------------------------
+    def assemble(self, u: np.ndarray, ndofs: int):
+        """Contact force vector (added to the external load side) and penalty tangent.
+
+        Returns ``(f_c, K_c, state)``: f_c (ndofs,), K_c sparse (ndofs, ndofs), and a dict with
+        gap, pressure, weights for reporting.
+        """
+        g, fac, eta, n, x, jac = self.project(u)
+        gg = np.where(np.isfinite(g), g, np.inf)
+        trial = self.lam - self.eps * gg
+        # closed (touching) points count as active so a body held only by contact is not free
+        active = np.isfinite(g) & (trial >= 0.0)
+        p = np.where(active, trial, 0.0)
+        wq = self.w[None, :] * jac  # (F, Q) arc-length weights
+        Fs, Q = g.shape
+        # B: d(gap)/d(dofs) over the 6 nodes (3 slave, 3 master) x 2 components
+        Nm, _ = _shape(eta)  # (F, Q, 3)
+        Ns = np.broadcast_to(self.N[None], (Fs, Q, 3))
+        coef = np.concatenate([Ns, -Nm], axis=-1)  # (F, Q, 6)
+        B = coef[..., :, None] * n[..., None, :]   # (F, Q, 6, 2)
+        dofs = np.concatenate([np.broadcast_to(self.slave.dofs[:, None], (Fs, Q, 3, 2)),
+                               self.master.dofs[fac]], axis=2)  # (F, Q, 6, 2)
+        a = active
+        Ba = B[a].reshape(-1, 12)
+        da = dofs[a].reshape(-1, 12)
+        pa, wa = p[a], wq[a]
+        f = np.zeros(ndofs)
+        np.add.at(f, da.ravel(), (Ba * (pa * wa)[:, None]).ravel())
+        kk = (self.eps * wa)[:, None, None] * Ba[:, :, None] * Ba[:, None, :]
+        rows = np.repeat(da, 12, axis=1).ravel()
+        cols = np.tile(da, (1, 12)).ravel()
+        K = coo_matrix((kk.ravel(), (rows, cols)), shape=(ndofs, ndofs)).tocsr()
+        state = {"gap": g, "pressure": p, "weight": wq, "points": x, "active": active}
+        return f, K, state
+
+    def update_multipliers(self, u: np.ndarray) -> float:
+        """Augmented-Lagrangian update lambda <- max(0, lambda - eps g); returns max penetration."""
+        g = self.project(u)[0]
+        gg = np.where(np.isfinite(g), g, np.inf)
+        self.lam = np.where(np.isfinite(g), np.maximum(0.0, self.lam - self.eps * gg), 0.0)
+        pen = -gg[(self.lam > 0)]
+        return float(pen.max()) if pen.size else 0.0
+
+
+def _project(x: np.ndarray, xm: np.ndarray, outward: np.ndarray, iterations: int = 8):
+    """Closest point on quadratic segments xm (P, 3, 2) to points x (P, 2), eta clamped to [0, 1].
+
+    Returns eta, the point y and the unit outward normal at y.
+    """
+    eta = np.full(len(x), 0.5)
+    for _ in range(iterations):
+        N, dN = _shape(eta)
+        y = np.einsum("pa,pak->pk", N, xm)
+        dy = np.einsum("pa,pak->pk", dN, xm)
+        d2y = 4.0 * (xm[:, 0] + xm[:, 1] - 2.0 * xm[:, 2])
+        r = y - x
+        gp = np.einsum("pk,pk->p", r, dy)
+        hp = np.einsum("pk,pk->p", dy, dy) + np.einsum("pk,pk->p", r, d2y)
+        eta = np.clip(eta - gp / np.where(hp > 0, hp, np.einsum("pk,pk->p", dy, dy)), 0.0, 1.0)
+    N, dN = _shape(eta)
+    y = np.einsum("pa,pak->pk", N, xm)
+    dy = np.einsum("pa,pak->pk", dN, xm)
+    t = dy / np.linalg.norm(dy, axis=1, keepdims=True)
+    n = np.stack([t[:, 1], -t[:, 0]], axis=1) * outward[:, None]
+    return eta, y, n
+
+
+def facet_pressure(state: dict) -> np.ndarray:
+    """Facet-averaged contact pressure (MPa) of every slave facet: integral of p / length."""
+    return (state["pressure"] * state["weight"]).sum(axis=1) / state["weight"].sum(axis=1)

@@ -1,0 +1,90 @@
+"""Small gmsh models for the verification problems (quarter annulus, blocks, roller).
+
+Each builder creates its geometry and physical groups in the current gmsh model; :func:`mesh`
+meshes it (6-node triangles, mid-side nodes on the curves) and returns a scikit-fem mesh with its
+boundaries and bodies, through the same arrays the gear meshes use (:mod:`meshing.io`).
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+from meshing.io import GearMesh, extract, to_skfem
+
+
+def mesh(build: Callable, bodies: tuple[str, ...], order: int = 2) -> GearMesh:
+    """Run ``build(gmsh)`` in a fresh gmsh session, mesh it and convert it."""
+    import gmsh
+
+    gmsh.initialize(["-noenv"], readConfigFiles=False)
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.model.add("verify")
+        build(gmsh)
+        gmsh.model.mesh.generate(2)
+        gmsh.model.mesh.setOrder(order)
+        data = extract(gmsh, bodies)
+    finally:
+        gmsh.finalize()
+    return to_skfem(data)
+
+
+def quarter_annulus(a: float, b: float, size: float) -> Callable:
+    """Quarter ring a < r < b in x, y >= 0; groups ring, inner, outer, x0 (x = 0), y0 (y = 0)."""
+
+    def build(gmsh):
+        g = gmsh.model.geo
+        o = g.addPoint(0, 0, 0)
+        p = [g.addPoint(a, 0, 0), g.addPoint(b, 0, 0), g.addPoint(0, b, 0), g.addPoint(0, a, 0)]
+        y0 = g.addLine(p[0], p[1])
+        outer = g.addCircleArc(p[1], o, p[2])
+        x0 = g.addLine(p[2], p[3])
+        inner = g.addCircleArc(p[3], o, p[0])
+        s = g.addPlaneSurface([g.addCurveLoop([y0, outer, x0, inner])])
+        g.synchronize()
+        gmsh.model.addPhysicalGroup(2, [s], name="ring")
+        for name, c in (("inner", inner), ("outer", outer), ("x0", x0), ("y0", y0)):
+            gmsh.model.addPhysicalGroup(1, [c], name=name)
+        gmsh.option.setNumber("Mesh.MeshSizeMax", size)
+        gmsh.option.setNumber("Mesh.MeshSizeMin", size)
+
+    return build
+
+
+def polar_stress(x: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(r, sigma_rr, sigma_tt) from Cartesian stresses s = (sxx, syy, sxy) at points x (2, ...)."""
+    r = np.hypot(x[0], x[1])
+    c, sn = x[0] / r, x[1] / r
+    srr = s[0] * c**2 + s[1] * sn**2 + 2 * s[2] * c * sn
+    stt = s[0] * sn**2 + s[1] * c**2 - 2 * s[2] * c * sn
+    return r, srr, stt
+
+
+def _rectangle(g, x0, y0, x1, y1, size):
+    p = [g.addPoint(x0, y0, 0, size), g.addPoint(x1, y0, 0, size), g.addPoint(x1, y1, 0, size),
+         g.addPoint(x0, y1, 0, size)]
+    lines = [g.addLine(p[0], p[1]), g.addLine(p[1], p[2]), g.addLine(p[2], p[3]), g.addLine(p[3], p[0])]
+    return g.addPlaneSurface([g.addCurveLoop(lines)]), lines  # bottom, right, top, left
+
+
+def stacked_blocks(width: float, h_lower: float, h_upper: float, size_lower: float,
+                   size_upper: float) -> Callable:
+    """Two blocks touching along y = 0 with non-matching meshes (separate nodes).
+
+    Groups: bodies ``lower``, ``upper``; lines ``{lower,upper}_{bottom,right,top,left}``.
+    """
+
+    def build(gmsh):
+        g = gmsh.model.geo
+        s1, l1 = _rectangle(g, 0.0, -h_lower, width, 0.0, size_lower)
+        s2, l2 = _rectangle(g, 0.0, 0.0, width, h_upper, size_upper)
+        g.synchronize()
+        gmsh.model.addPhysicalGroup(2, [s1], name="lower")
+        gmsh.model.addPhysicalGroup(2, [s2], name="upper")
+        for body, lines in (("lower", l1), ("upper", l2)):
+            for side, c in zip(("bottom", "right", "top", "left"), lines):
+                gmsh.model.addPhysicalGroup(1, [c], name=f"{body}_{side}")
+
+    return build

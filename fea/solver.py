@@ -1,0 +1,85 @@
+"""Newton's method for elastic bodies in penalty contact, with augmented-Lagrangian updates."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.sparse.linalg import spsolve
+
+from .contact import ContactPair
+
+
+class ConvergenceError(RuntimeError):
+    """Newton did not converge; ``history`` holds the residual norms."""
+
+    def __init__(self, message: str, history: list[float]):
+        super().__init__(message)
+        self.history = history
+
+
+@dataclass
+class SolveReport:
+    newton_iterations: int = 0
+    al_updates: int = 0
+    max_penetration_mm: float = 0.0
+    history: list[float] = field(default_factory=list)
+    states: list[dict] = field(default_factory=list)  # per pair, consistent with the returned u
+
+
+def solve_contact(K, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pairs: list[ContactPair],
+                  tol: float = 1e-9, max_iter: int = 40, penetration_tol_mm: float = 1e-5,
+                  max_al: int = 20, progress=None) -> tuple[np.ndarray, SolveReport]:
+    """Solve K u = f_ext + f_contact(u) for u with ``u[fixed]`` held at its given values.
+
+    Newton iterations until the relative residual is below ``tol`` and the active set is stable;
+    then augmented-Lagrangian multiplier updates until the largest penetration is below
+    ``penetration_tol_mm``. Raises :class:`ConvergenceError` with the residual history otherwise.
+    """
+    say = progress or (lambda msg: None)
+    n = K.shape[0]
+    free = np.setdiff1d(np.arange(n), fixed)
+    report = SolveReport()
+    scale = max(np.linalg.norm(f_ext), np.linalg.norm(K @ u), 1e-30)
+    for al in range(max_al + 1):
+        prev_active = None
+        for it in range(max_iter):
+            fc, Kc, states = _contact(pairs, u, n)
+            act = [st["active"] for st in states]
+            r = f_ext + fc - K @ u
+            res = np.linalg.norm(r[free]) / scale
+            report.history.append(float(res))
+            same = prev_active is not None and all(np.array_equal(a, b) for a, b in zip(act, prev_active))
+            say(f"  Newton {it:2d}: residual {res:.3e}")
+            if res < tol and same:
+                break
+            A = (K + Kc)[free][:, free]
+            du = np.zeros(n)
+            du[free] = spsolve(A.tocsc(), r[free])
+            u = u + du
+            report.newton_iterations += 1
+            prev_active = act
+        else:
+            raise ConvergenceError(f"Newton did not converge in {max_iter} iterations", report.history)
+        report.states = states
+        pen = max((float(np.max(-st["gap"][st["active"]], initial=0.0)) for st in states), default=0.0)
+        report.max_penetration_mm = pen
+        report.al_updates = al
+        say(f"  augmented Lagrangian {al}: max penetration {pen * 1e3:.3e} um")
+        if pen < penetration_tol_mm:
+            break
+        for p in pairs:
+            p.update_multipliers(u)
+    return u, report
+
+
+def _contact(pairs, u, n):
+    fc = np.zeros(n)
+    Kc = None
+    states = []
+    for p in pairs:
+        f, K, state = p.assemble(u, n)
+        fc += f
+        Kc = K if Kc is None else Kc + K
+        states.append(state)
+    return fc, Kc, states
