@@ -130,6 +130,25 @@ def cmd_mesh(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_verify(args: argparse.Namespace) -> int:
+    from fea.verify import PROBLEMS
+
+    names = list(PROBLEMS) if args.problem == "all" else [args.problem]
+    say = _progress(args.quiet)
+    checks = []
+    for name in names:
+        say(f"verification problem: {name}")
+        checks += PROBLEMS[name]()
+    ok = all(c.passed for c in checks)
+    if args.json:
+        print(json.dumps({"checks": [c.to_json() for c in checks], "passed": ok}, indent=2))
+    else:
+        for c in checks:
+            print(f"{c.problem:<7} {c.quantity:<45} {c.computed:12.4f} {c.closed_form:12.4f} "
+                  f"{c.error_percent:+8.3f} %  (tol {c.tolerance_percent} %)  {'ok' if c.passed else 'FAILED'}")
+    return 0 if ok else 1
+
+
 def _print_synth_table(summary: dict) -> None:
     def ivs(v):
         return ", ".join(f"{a:.3f}-{b:.3f}" for a, b in v) or "none"
@@ -178,6 +197,14 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--json", action="store_true", help="print the mesh figures as one JSON object on stdout")
     m.add_argument("--quiet", action="store_true", help="no progress messages on stderr")
     m.set_defaults(func=cmd_mesh)
+    v = sub.add_parser("verify", help="run the FE solver on problems with closed-form answers",
+                       description="Lame thick ring, contact patch test, Hertz line contact and the NAFEMS-style "
+                                   "roller: computed value, closed form, error in per cent and the tolerance. "
+                                   "Exit status 1 if any check fails.")
+    v.add_argument("problem", nargs="?", default="all", choices=["all", "lame", "patch", "hertz", "roller"])
+    v.add_argument("--json", action="store_true", help="print the checks as one JSON object on stdout")
+    v.add_argument("--quiet", action="store_true", help="no progress messages on stderr")
+    v.set_defaults(func=cmd_verify)
     return p
 
 

@@ -88,3 +88,49 @@ def stacked_blocks(width: float, h_lower: float, h_upper: float, size_lower: flo
                 gmsh.model.addPhysicalGroup(1, [c], name=f"{body}_{side}")
 
     return build
+
+
+def cylinder_on_block(R: float, width: float, depth: float, h_contact: float, zone: float,
+                      h_far: float, rate: float = 0.3) -> Callable:
+    """Quarter cylinder (x >= 0, below its centre (0, R)) touching a block [0, W] x [-H, 0] at the
+    origin, separate nodes. Elements of size ``h_contact`` within ``zone`` of the contact point,
+    growing at ``rate`` to ``h_far``.
+
+    Groups: bodies ``cylinder``, ``block``; lines ``cyl_arc``, ``cyl_top``, ``cyl_axis``,
+    ``block_top``, ``block_bottom``, ``block_axis``, ``block_right``.
+    """
+
+    def build(gmsh):
+        g = gmsh.model.geo
+        c = g.addPoint(0, R, 0)
+        a0, a1, a2 = g.addPoint(0, 0, 0), g.addPoint(R, R, 0), g.addPoint(0, R, 0)
+        arc = g.addCircleArc(a0, c, a1)
+        top = g.addLine(a1, a2)
+        axis = g.addLine(a2, a0)
+        s1 = g.addPlaneSurface([g.addCurveLoop([arc, top, axis])])
+        b0, b1, b2, b3 = (g.addPoint(0, 0, 0), g.addPoint(0, -depth, 0), g.addPoint(width, -depth, 0),
+                          g.addPoint(width, 0, 0))
+        baxis, bottom, right, btop = g.addLine(b0, b1), g.addLine(b1, b2), g.addLine(b2, b3), g.addLine(b3, b0)
+        s2 = g.addPlaneSurface([g.addCurveLoop([baxis, bottom, right, btop])])
+        g.synchronize()
+        pg = gmsh.model.addPhysicalGroup
+        pg(2, [s1], name="cylinder")
+        pg(2, [s2], name="block")
+        for name, cv in (("cyl_arc", arc), ("cyl_top", top), ("cyl_axis", axis), ("block_top", btop),
+                         ("block_bottom", bottom), ("block_axis", baxis), ("block_right", right)):
+            pg(1, [cv], name=name)
+        f = gmsh.model.mesh.field
+        d2 = f.add("Distance")
+        f.setNumbers(d2, "PointsList", [a0, b0])
+        t2 = f.add("Threshold")
+        f.setNumber(t2, "InField", d2)
+        f.setNumber(t2, "SizeMin", h_contact)
+        f.setNumber(t2, "SizeMax", h_far)
+        f.setNumber(t2, "DistMin", zone)
+        f.setNumber(t2, "DistMax", zone + (h_far - h_contact) / rate)
+        f.setAsBackgroundMesh(t2)
+        gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
+        gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
+        gmsh.option.setNumber("Mesh.MeshSizeMax", h_far)
+
+    return build

@@ -5,9 +5,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.sparse.linalg import spsolve
 
 from .contact import ContactPair
+from .linsolve import solve
 
 
 class ConvergenceError(RuntimeError):
@@ -55,7 +55,7 @@ def solve_contact(K, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pairs:
                 break
             A = (K + Kc)[free][:, free]
             du = np.zeros(n)
-            du[free] = spsolve(A.tocsc(), r[free])
+            du[free] = solve(A, r[free])
             u = u + du
             report.newton_iterations += 1
             prev_active = act

@@ -13,20 +13,24 @@ from skfem import Basis, ElementTriP2, ElementVector, FacetBasis, asm, condense,
 
 from .elasticity import pressure, stiffness, stress_at_points
 from .material import Material
-from .shapes import mesh, polar_stress, quarter_annulus, stacked_blocks
+from .shapes import cylinder_on_block, mesh, polar_stress, quarter_annulus, stacked_blocks
 
 
 @dataclass
 class Check:
+    """One verified quantity; the error is relative to ``scale`` (default: the closed form)."""
+
     problem: str
     quantity: str
     computed: float
     closed_form: float
     tolerance_percent: float
+    scale: float | None = None
 
     @property
     def error_percent(self) -> float:
-        return 100.0 * (self.computed - self.closed_form) / abs(self.closed_form)
+        ref = abs(self.closed_form) if self.scale is None else self.scale
+        return 100.0 * (self.computed - self.closed_form) / ref
 
     @property
     def passed(self) -> bool:
@@ -35,8 +39,8 @@ class Check:
     def to_json(self) -> dict:
         d = asdict(self)
         d["error_percent"] = round(self.error_percent, 4)
-        d["passed"] = self.passed
-        return d
+        d["passed"] = bool(self.passed)
+        return {k: (float(v) if isinstance(v, np.floating) else v) for k, v in d.items()}
 
 
 def lame(a: float = 10.0, b: float = 20.0, p: float = 100.0, size: float = 0.5,
@@ -45,7 +49,8 @@ def lame(a: float = 10.0, b: float = 20.0, p: float = 100.0, size: float = 0.5,
 
     Closed form: sigma_rr = A - B/r^2, sigma_tt = A + B/r^2, A = p a^2/(b^2 - a^2), B = A b^2.
     Checked: the largest hoop and radial stress errors over all quadrature points, relative to
-    the peak hoop stress sigma_tt(a); tolerance 0.5 %.
+    the peak hoop stress sigma_tt(a) (the radial stress vanishes at r = b, so a pointwise
+    relative error means nothing there); tolerance 0.5 %.
     """
     gm = mesh(quarter_annulus(a, b, size), ("ring",))
     m = gm.mesh
@@ -69,13 +74,11 @@ def lame(a: float = 10.0, b: float = 20.0, p: float = 100.0, size: float = 0.5,
     peak = A + B / a**2
     i = np.unravel_index(np.argmax(np.abs(stt - ref_tt)), stt.shape)
     j = np.unravel_index(np.argmax(np.abs(srr - ref_rr)), srr.shape)
+    k = np.unravel_index(np.argmin(r), r.shape)
     return [
-        Check("lame", "hoop stress, worst quadrature point (MPa)", float(stt[i]), float(ref_tt[i]),
-              0.5 * peak / abs(ref_tt[i])),
-        Check("lame", "radial stress, worst quadrature point (MPa)", float(srr[j]), float(ref_rr[j]),
-              0.5 * peak / max(abs(ref_rr[j]), 1e-12)),
-        Check("lame", "peak hoop stress at r = a (MPa)", float(stt[np.unravel_index(np.argmin(r), r.shape)]),
-              float(A + B / np.min(r) ** 2), 0.5),
+        Check("lame", "hoop stress, worst quadrature point (MPa)", float(stt[i]), float(ref_tt[i]), 0.5, peak),
+        Check("lame", "radial stress, worst quadrature point (MPa)", float(srr[j]), float(ref_rr[j]), 0.5, peak),
+        Check("lame", "hoop stress next to the bore (MPa)", float(stt[k]), float(A + B / r[k] ** 2), 0.5),
     ]
 
 
@@ -124,3 +127,109 @@ def patch(p: float = 10.0, eps: float = 1e5, upper: Material = Material(210_000.
     total = float((state["pressure"] * state["weight"]).sum())
     return [Check("patch", "facet pressure, worst slave facet (MPa)", float(worst), p, 0.5),
             Check("patch", "resultant contact force (N/mm)", total, p * 2.0, 0.5)]
+
+
+def _two_body_stiffness(m, e, materials: dict[str, Material], plane: str = "strain"):
+    K = None
+    for name, mat in materials.items():
+        lam, mu = mat.lame(plane)
+        Kb = asm(stiffness, Basis(m, e, elements=m.subdomains[name]), lam=lam, mu=mu)
+        K = Kb if K is None else K + Kb
+    return K
+
+
+def hertz_fit(state: dict) -> tuple[float, float]:
+    """Peak pressure p0 (MPa) and half-width b (mm) of a Hertz ellipse fitted to the Gauss-point
+    pressures: p^2 = p0^2 (1 - x^2 / b^2), least squares over the points above 30 % of the peak
+    (the edge of the band is resolved only to an element)."""
+    p = state["pressure"].ravel()
+    x = state["points"][..., 0].ravel()
+    sel = p > 0.3 * p.max()
+    A = np.c_[np.ones(sel.sum()), x[sel] ** 2]
+    c0, c1 = np.linalg.lstsq(A, p[sel] ** 2, rcond=None)[0]
+    return float(np.sqrt(c0)), float(np.sqrt(-c0 / c1))
+
+
+def _cylinder_on_block(R: float, W: float, H: float, cyl: Material, block: Material, eps: float,
+                       h_contact: float, zone: float, h_far: float, delta: float, steps: int = 1,
+                       progress=None):
+    """Quarter model of a cylinder pushed by ``delta`` onto a block: (line load P, contact state)."""
+    from .contact import ContactPair, FacetSet
+    from .solver import solve_contact
+
+    gm = mesh(cylinder_on_block(R, W, H, h_contact, zone, h_far), ("cylinder", "block"))
+    m = gm.mesh
+    e = ElementVector(ElementTriP2())
+    basis = Basis(m, e)
+    K = _two_body_stiffness(m, e, {"cylinder": cyl, "block": block})
+    n = K.shape[0]
+    top_y = _dofs(basis, m.boundaries["cyl_top"], "u^2")
+    fixed = np.concatenate([_dofs(basis, m.boundaries["cyl_axis"], "u^1"), _dofs(basis, m.boundaries["block_axis"], "u^1"),
+                            _dofs(basis, m.boundaries["block_bottom"], "u^2"), top_y])
+    pair = ContactPair(FacetSet.of(basis, m.boundaries["cyl_arc"]), FacetSet.of(basis, m.boundaries["block_top"]),
+                       eps, search_mm=zone)
+
+    def load(d: float):
+        u = np.zeros(n)
+        rep = None
+        for k in range(1, steps + 1):
+            u[top_y] = -d * k / steps
+            u, rep = solve_contact(K, np.zeros(n), fixed, u, [pair], progress=progress)
+        return -2.0 * float((K @ u)[top_y].sum()), rep.states[0]
+
+    return load
+
+
+def _hertz_checks(problem: str, P: float, R: float, Es: float, state: dict, tol_p0: float, tol_b: float,
+                  p0_ref: float | None = None) -> list[Check]:
+    from .contact import facet_pressure
+
+    p0_h = np.sqrt(P * Es / (np.pi * R)) if p0_ref is None else p0_ref
+    b_h = np.sqrt(4 * P * R / (np.pi * Es))
+    p0, b = hertz_fit(state)
+    return [Check(problem, "peak facet-averaged pressure (MPa)", float(facet_pressure(state).max()), float(p0_h), tol_p0),
+            Check(problem, "peak pressure p0, Hertz fit (MPa)", p0, float(p0_h), tol_p0),
+            Check(problem, "half-width b (mm)", b, float(b_h), tol_b)]
+
+
+def hertz(R: float = 10.0, delta: float = 6e-3, eps: float = 1e7, steel: Material = Material(210_000.0, 0.3),
+          h_contact: float = 0.006, progress=None) -> list[Check]:
+    """Hertz line contact, plane strain: steel cylinder R on a steel block, frictionless.
+
+    Quarter model (symmetry on x = 0); the cylinder's top is pushed down by ``delta`` (mm),
+    the block's bottom is held. The line load P is the reaction (twice the half model's).
+    Closed form: p0 = sqrt(P E* / (pi R)), b = sqrt(4 P R / (pi E*)). Tolerances: p0 1 %, b 2 %.
+    The block is 40 b deep and wide, b / R about 0.016, contact elements b / 26.
+    """
+    b_est = 0.16
+    load = _cylinder_on_block(R, 40 * b_est, 40 * b_est, steel, steel, eps, h_contact, 1.6 * b_est, 1.0,
+                              delta, progress=progress)
+    P, state = load(delta)
+    return _hertz_checks("hertz", P, R, steel.contact_modulus(steel, "strain"), state, 1.0, 2.0)
+
+
+def roller(eps: float = 1e6, progress=None) -> list[Check]:
+    """NAFEMS-style roller: steel cylinder R 50 mm (E 210 GPa) on an aluminium block 200 x 200 mm
+    (E 70 GPa), nu 0.3, plane strain, 35 kN/mm, frictionless. Reference p0 = 3585 MPa
+    (DESIGN-NOTES section 7; b = 6.215 mm, b/R = 0.12, so FE codes sit 1-1.5 % above Hertz).
+
+    The load is reached by a secant iteration on the cylinder's displacement; the remaining load
+    error (below 0.1 %) is scaled out with p0 ~ sqrt(P). Tolerance 2 % on p0.
+    """
+    steel, alu = Material(210_000.0, 0.3), Material(70_000.0, 0.3)
+    R, P_target = 50.0, 35_000.0
+    load = _cylinder_on_block(R, 100.0, 200.0, steel, alu, eps, 0.25, 10.0, 10.0, 0.0, progress=progress)
+    d0, d1 = 0.20, 0.25
+    P0, _ = load(d0)
+    P1, state = load(d1)
+    for _ in range(4):
+        if abs(P1 - P_target) < 1e-3 * P_target:
+            break
+        d0, d1, P0 = d1, d1 + (P_target - P1) * (d1 - d0) / (P1 - P0), P1
+        P1, state = load(d1)
+    Es = steel.contact_modulus(alu, "strain")
+    checks = _hertz_checks("roller", P1, R, Es, state, 2.0, 2.0, p0_ref=3585.0 * np.sqrt(P1 / P_target))
+    return checks[:2]
+
+
+PROBLEMS = {"lame": lame, "patch": patch, "hertz": hertz, "roller": roller}

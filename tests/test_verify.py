@@ -1,0 +1,64 @@
+"""The FE solver against closed forms (DESIGN-NOTES section 7); tolerances from the issue."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fea import verify
+from fea.contact import _project, _shape
+from fea.material import Material
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.mark.parametrize("name", ["lame", "patch", "hertz", "roller"])
+def test_verification_problem(name):
+    checks = verify.PROBLEMS[name]()
+    assert checks
+    for c in checks:
+        # each check carries its own tolerance: Lame 0.5 % (of the peak hoop stress), patch test
+        # 0.5 %, Hertz p0 1 % and b 2 %, roller p0 2 % of the published 3585 MPa
+        assert c.passed, c.to_json()
+
+
+def test_quadratic_shape_functions():
+    xi = np.linspace(0, 1, 11)
+    N, dN = _shape(xi)
+    np.testing.assert_allclose(N.sum(axis=1), 1.0, atol=1e-15)  # partition of unity
+    np.testing.assert_allclose(dN.sum(axis=1), 0.0, atol=1e-14)
+    np.testing.assert_allclose(_shape(np.array([0.0, 1.0, 0.5]))[0], np.eye(3), atol=1e-15)
+
+
+def test_projection_onto_a_circular_p2_segment():
+    # a P2 segment through three points of the unit circle; its closest point to (2 cos t, 2 sin t)
+    # is near the circle point at angle t, and the outward normal points away from the centre
+    a = np.radians([10.0, 40.0, 25.0])
+    seg = np.stack([np.cos(a), np.sin(a)], axis=1)[None]
+    t = np.radians(30.0)
+    x = np.array([[2 * np.cos(t), 2 * np.sin(t)]])
+    # nodes run counter-clockwise (material inside): the right of the tangent is outward, sign +1
+    eta, y, n = _project(x, seg, np.array([1.0]))
+    # the quadratic interpolant of the arc deviates from the circle by ~(15 deg)^4 / 384 ~ 1e-5
+    assert abs(np.hypot(*y[0]) - 1.0) < 1e-4
+    assert np.dot(n[0], y[0]) > 0.999
+    # the residual (x - y) is normal to the segment at the foot
+    assert abs(np.cross(x[0] - y[0], n[0])) < 1e-10
+
+
+def test_contact_modulus():
+    s, a = Material(210_000.0, 0.3), Material(70_000.0, 0.3)
+    # DESIGN-NOTES section 7: steel on aluminium, plane strain: E* = 57 692 MPa
+    assert s.contact_modulus(a, "strain") == pytest.approx(57_692.3, rel=1e-5)
+
+
+def test_swg_verify_json():
+    r = subprocess.run([sys.executable, "-m", "cases.cli", "verify", "lame", "--json", "--quiet"],
+                       capture_output=True, text=True, cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert r.returncode == 0, r.stderr
+    data = json.loads(r.stdout)
+    assert data["passed"] and all({"computed", "closed_form", "error_percent"} <= set(c) for c in data["checks"])
