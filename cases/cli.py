@@ -176,35 +176,33 @@ def _print_synth_table(summary: dict) -> None:
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="swg", description="Strain wave gear S-profile synthesis and contact analysis.")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    s = sub.add_parser("synth", help="synthesize both designs and run the planar meshing analysis",
-                       description="Build the traditional and edge-conjugate S-profiles of a case and analyse "
-                                   "their meshing with rigid teeth (intervals, double-point and re-entry meshing, "
-                                   "teeth in mesh).")
-    s.add_argument("case", metavar="CASE", help="TOML case file, e.g. cases/paper.toml")
-    s.add_argument("--json", action="store_true", help="print the results as one JSON object on stdout")
+    def command(name, func, help_, description, json_help, case=True, design=True):
+        sp = sub.add_parser(name, help=help_, description=description)
+        if case:
+            sp.add_argument("case", metavar="CASE", help="TOML case file, e.g. cases/paper.toml")
+        sp.add_argument("--json", action="store_true", help=json_help)
+        if design:
+            sp.add_argument("--design", action="append", choices=DESIGNS, help="only this design (repeatable)")
+        sp.add_argument("--quiet", action="store_true", help="no progress messages on stderr")
+        sp.set_defaults(func=func)
+        return sp
+
+    s = command("synth", cmd_synth, "synthesize both designs and run the planar meshing analysis",
+                "Build the traditional and edge-conjugate S-profiles of a case and analyse their meshing with "
+                "rigid teeth (intervals, double-point and re-entry meshing, teeth in mesh).",
+                "print the results as one JSON object on stdout")
     s.add_argument("--out", metavar="DIR", help="write profiles (CSV, DXF), plots and synthesis.json to DIR")
-    s.add_argument("--design", action="append", choices=DESIGNS, help="only this design (repeatable)")
-    s.add_argument("--quiet", action="store_true", help="no progress messages on stderr")
-    s.set_defaults(func=cmd_synth)
-    m = sub.add_parser("mesh", help="mesh the flexspline and circular spline rings with gmsh",
-                       description="Synthesize the designs, then mesh both 360 deg rings (second-order triangles, "
-                                   "exact flank curves, tagged flanks) and write mesh.msh, mesh.vtu, mesh.npz and a "
-                                   "picture per design.")
-    m.add_argument("case", metavar="CASE", help="TOML case file, e.g. cases/paper.toml")
+    m = command("mesh", cmd_mesh, "mesh the flexspline and circular spline rings with gmsh",
+                "Synthesize the designs, then mesh both 360 deg rings (second-order triangles, exact flank "
+                "curves, tagged flanks) and write mesh.msh, mesh.vtu, mesh.npz and a picture per design.",
+                "print the mesh figures as one JSON object on stdout")
     m.add_argument("--out", metavar="DIR", required=True, help="write DIR/<design>/mesh.* here")
     m.add_argument("--preset", default="quick", help="mesh preset of the case: quick (default) or paper")
-    m.add_argument("--design", action="append", choices=DESIGNS, help="only this design (repeatable)")
-    m.add_argument("--json", action="store_true", help="print the mesh figures as one JSON object on stdout")
-    m.add_argument("--quiet", action="store_true", help="no progress messages on stderr")
-    m.set_defaults(func=cmd_mesh)
-    v = sub.add_parser("verify", help="run the FE solver on problems with closed-form answers",
-                       description="Lame thick ring, contact patch test, Hertz line contact and the NAFEMS-style "
-                                   "roller: computed value, closed form, error in per cent and the tolerance. "
-                                   "Exit status 1 if any check fails.")
+    v = command("verify", cmd_verify, "run the FE solver on problems with closed-form answers",
+                "Lame thick ring, contact patch test, Hertz line contact and the NAFEMS-style roller: computed "
+                "value, closed form, error in per cent and the tolerance. Exit status 1 if any check fails.",
+                "print the checks as one JSON object on stdout", case=False, design=False)
     v.add_argument("problem", nargs="?", default="all", choices=["all", "lame", "patch", "hertz", "roller"])
-    v.add_argument("--json", action="store_true", help="print the checks as one JSON object on stdout")
-    v.add_argument("--quiet", action="store_true", help="no progress messages on stderr")
-    v.set_defaults(func=cmd_verify)
     return p
 
 

@@ -168,24 +168,22 @@ def read_msh(path: str | Path) -> GearMesh:
 
 def from_meshio(m) -> GearMesh:
     """GearMesh from a meshio mesh of a gmsh ``mesh.msh`` (its ``cell_sets`` hold the groups)."""
-    tri_blocks = [i for i, c in enumerate(m.cells) if c.type == "triangle6"]
-    line_blocks = [i for i, c in enumerate(m.cells) if c.type == "line3"]
     sets = m.cell_sets
-    tris, body = [], []
-    for b, name in enumerate(BODIES):
-        for i in tri_blocks:
-            idx = sets[name][i]
-            if idx is not None and len(idx):
-                tris.append(m.cells[i].data[idx])
-                body.append(np.full(len(idx), b, np.int8))
+
+    def gather(names: list[str], cell_type: str, dtype) -> tuple[np.ndarray, np.ndarray]:
+        """Cells of ``cell_type`` of each named set, and the index of the set of every cell."""
+        blocks = [i for i, c in enumerate(m.cells) if c.type == cell_type]
+        cells, owner = [], []
+        for k, name in enumerate(names):
+            for i in blocks:
+                idx = sets[name][i]
+                if idx is not None and len(idx):
+                    cells.append(m.cells[i].data[idx])
+                    owner.append(np.full(len(idx), k, dtype))
+        return np.vstack(cells), np.concatenate(owner)
+
+    tris, body = gather(list(BODIES), "triangle6", np.int8)
     names = [k for k in sets if k not in BODIES and k != "gmsh:bounding_entities"]
-    lines, groups = [], []
-    for g, name in enumerate(names):
-        for i in line_blocks:
-            idx = sets[name][i]
-            if idx is not None and len(idx):
-                lines.append(m.cells[i].data[idx])
-                groups.append(np.full(len(idx), g, np.int32))
-    data = MeshData(m.points[:, :2].copy(), np.vstack(tris), np.concatenate(body), np.vstack(lines),
-                    np.concatenate(groups), names)
+    lines, groups = gather(names, "line3", np.int32)
+    data = MeshData(m.points[:, :2].copy(), tris, body, lines, groups, names)
     return to_skfem(data)
