@@ -138,7 +138,7 @@ def cmd_verify(args: argparse.Namespace) -> int:
     checks = []
     for name in names:
         say(f"verification problem: {name}")
-        checks += PROBLEMS[name]()
+        checks += PROBLEMS[name](**({"progress": say} if name == "mounting" else {}))
     ok = all(c.passed for c in checks)
     if args.json:
         print(json.dumps({"checks": [c.to_json() for c in checks], "passed": ok}, indent=2))
@@ -199,10 +199,11 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--out", metavar="DIR", required=True, help="write DIR/<design>/mesh.* here")
     m.add_argument("--preset", default="quick", help="mesh preset of the case: quick (default) or paper")
     v = command("verify", cmd_verify, "run the FE solver on problems with closed-form answers",
-                "Lame thick ring, contact patch test, Hertz line contact and the NAFEMS-style roller: computed "
-                "value, closed form, error in per cent and the tolerance. Exit status 1 if any check fails.",
+                "Lame thick ring, contact patch test, Hertz line contact, the NAFEMS-style roller and the "
+                "mounting of a plain ring on the rigid wave generator: computed value, closed form, error in "
+                "per cent and the tolerance. Exit status 1 if any check fails.",
                 "print the checks as one JSON object on stdout", case=False, design=False)
-    v.add_argument("problem", nargs="?", default="all", choices=["all", "lame", "patch", "hertz", "roller"])
+    v.add_argument("problem", nargs="?", default="all", choices=["all", "lame", "patch", "hertz", "roller", "mounting"])
     return p
 
 

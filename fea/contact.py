@@ -14,7 +14,7 @@ Newton step (their variation is of order p / eps and curvature, small against it
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.sparse import coo_matrix
@@ -63,9 +63,79 @@ class FacetSet:
         return self.X + u[self.dofs]
 
 
-@dataclass
-class ContactPair:
-    """One slave facet set against one master facet set.
+class _SlaveContact:
+    """Gauss points of a slave facet set, penalty / augmented-Lagrangian pressure, assembly.
+
+    Subclasses find, for the current slave points, the gap, the master normal and the master's
+    shape-function coefficients and dofs (none for a rigid master): :meth:`master`.
+    """
+
+    def __init__(self, slave: FacetSet, eps: float):
+        self.slave, self.eps = slave, eps
+        xi, w = np.polynomial.legendre.leggauss(GAUSS)
+        self.xi, self.w = 0.5 * (xi + 1.0), 0.5 * w
+        self.N, self.dN = _shape(self.xi)
+        self.lam = np.zeros((len(slave.facets), GAUSS))  # multipliers (MPa) per Gauss point
+
+    def slave_points(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Current slave Gauss points (F, Q, 2) and their reference arc-length weights (F, Q)."""
+        x = np.einsum("qa,fak->fqk", self.N, self.slave.positions(u))
+        # small strain: integrate on the undeformed boundary
+        jac = np.linalg.norm(np.einsum("qa,fak->fqk", self.dN, self.slave.X), axis=-1)
+        return x, self.w[None, :] * jac
+
+    def master(self, u: np.ndarray, x: np.ndarray):
+        """(gap (F, Q), normal (F, Q, 2), coefficients (F, Q, k), dofs (F, Q, k, 2)); gap inf = none."""
+        raise NotImplementedError
+
+    def assemble(self, u: np.ndarray, ndofs: int):
+        """Contact force vector (added to the external load side) and penalty tangent.
+
+        Returns ``(f_c, K_c, state)``: f_c (ndofs,), K_c sparse (ndofs, ndofs), and a dict with
+        gap, pressure, weights, points, normals and the active set for reporting.
+        """
+        x, wq = self.slave_points(u)
+        g, n, cm, dm = self.master(u, x)
+        gg = np.where(np.isfinite(g), g, np.inf)
+        trial = self.lam - self.eps * gg
+        # closed (touching) points count as active so a body held only by contact is not free
+        active = np.isfinite(g) & (trial >= 0.0)
+        p = np.where(active, trial, 0.0)
+        Fs, Q = g.shape
+        # B: d(gap)/d(dofs): slave shape functions along n, master ones against it
+        coef = np.concatenate([np.broadcast_to(self.N[None], (Fs, Q, 3)), -cm], axis=-1)
+        dofs = np.concatenate([np.broadcast_to(self.slave.dofs[:, None], (Fs, Q, 3, 2)), dm], axis=2)
+        k = 2 * coef.shape[-1]
+        Ba = (coef[..., :, None] * n[..., None, :])[active].reshape(-1, k)
+        da = dofs[active].reshape(-1, k)
+        pa, wa = p[active], wq[active]
+        f = np.zeros(ndofs)
+        np.add.at(f, da.ravel(), (Ba * (pa * wa)[:, None]).ravel())
+        kk = (self.eps * wa)[:, None, None] * Ba[:, :, None] * Ba[:, None, :]
+        K = coo_matrix((kk.ravel(), (np.repeat(da, k, axis=1).ravel(), np.tile(da, (1, k)).ravel())),
+                       shape=(ndofs, ndofs)).tocsr()
+        state = {"gap": g, "pressure": p, "weight": wq, "points": x, "normal": n, "active": active}
+        return f, K, state
+
+    def energy(self, u: np.ndarray) -> float:
+        """Contact potential integral of <lambda - eps g>^2 / (2 eps): its gradient is -f_c."""
+        x, wq = self.slave_points(u)
+        g = self.master(u, x)[0]
+        trial = np.where(np.isfinite(g), self.lam - self.eps * np.where(np.isfinite(g), g, 0.0), 0.0)
+        return float(np.sum(wq * np.maximum(trial, 0.0) ** 2) / (2.0 * self.eps))
+
+    def update_multipliers(self, u: np.ndarray) -> float:
+        """Augmented-Lagrangian update lambda <- max(0, lambda - eps g); returns max penetration."""
+        x, _ = self.slave_points(u)
+        g = self.master(u, x)[0]
+        gg = np.where(np.isfinite(g), g, np.inf)
+        self.lam = np.where(np.isfinite(g), np.maximum(0.0, self.lam - self.eps * gg), 0.0)
+        pen = -gg[(self.lam > 0)]
+        return float(pen.max()) if pen.size else 0.0
+
+
+class ContactPair(_SlaveContact):
+    """One slave facet set against one deformable master facet set.
 
     Parameters
     ----------
@@ -76,53 +146,26 @@ class ContactPair:
         Slave points farther than this from every master node are not projected (no contact).
     """
 
-    slave: FacetSet
-    master: FacetSet
-    eps: float
-    search_mm: float = 0.05
-    lam: np.ndarray = field(default=None)  # (F_s, GAUSS) augmented-Lagrangian multipliers (MPa)
+    def __init__(self, slave: FacetSet, master: FacetSet, eps: float, search_mm: float = 0.05):
+        super().__init__(slave, eps)
+        self.master_set, self.search_mm = master, search_mm
 
-    def __post_init__(self):
-        xi, w = np.polynomial.legendre.leggauss(GAUSS)
-        self.xi = 0.5 * (xi + 1.0)
-        self.w = 0.5 * w
-        self.N, self.dN = _shape(self.xi)
-        if self.lam is None:
-            self.lam = np.zeros((len(self.slave.facets), GAUSS))
-
-    # -- geometry ----------------------------------------------------------------------------
-    def _slave_points(self, u):
-        xs = self.slave.positions(u)  # (F, 3, 2)
-        x = np.einsum("qa,fak->fqk", self.N, xs)
-        # reference arc length element (small strain: integrate on the undeformed boundary)
-        dX = np.einsum("qa,fak->fqk", self.dN, self.slave.X)
-        jac = np.linalg.norm(dX, axis=-1)
-        return x, jac
-
-    def project(self, u: np.ndarray):
-        """Closest master point of every slave Gauss point.
-
-        Returns (gap (F, Q), master facet (F, Q), eta (F, Q), normal (F, Q, 2), slave points).
-        Gap is +inf where no master facet lies within ``search_mm``.
-        """
-        x, jac = self._slave_points(u)
-        xm = self.master.positions(u)  # (M, 3, 2)
-        tree = cKDTree(xm.reshape(-1, 2))
+    def master(self, u: np.ndarray, x: np.ndarray):
+        """Closest point on the curved master facets of every slave Gauss point (KD-tree, Newton)."""
+        ms = self.master_set
+        xm = ms.positions(u)  # (M, 3, 2)
         flat = x.reshape(-1, 2)
-        dist, idx = tree.query(flat, k=6, distance_upper_bound=self.search_mm)
+        dist, idx = cKDTree(xm.reshape(-1, 2)).query(flat, k=6, distance_upper_bound=self.search_mm)
         n_pts = len(flat)
-        best_g = np.full(n_pts, np.inf)
-        best_abs = np.full(n_pts, np.inf)
-        best_f = np.zeros(n_pts, int)
-        best_eta = np.zeros(n_pts)
-        best_n = np.zeros((n_pts, 2))
+        best_g, best_abs = np.full(n_pts, np.inf), np.full(n_pts, np.inf)
+        best_f, best_eta, best_n = np.zeros(n_pts, int), np.zeros(n_pts), np.zeros((n_pts, 2))
         for k in range(idx.shape[1]):
             ok = np.isfinite(dist[:, k])
             if not ok.any():
                 continue
             pts = np.nonzero(ok)[0]
             fac = idx[pts, k] // 3
-            eta, y, n = _project(flat[pts], xm[fac], self.master.outward[fac])
+            eta, y, n = _project(flat[pts], xm[fac], ms.outward[fac])
             g = np.einsum("ij,ij->i", flat[pts] - y, n)
             d = np.linalg.norm(flat[pts] - y, axis=1)
             better = d < best_abs[pts]
@@ -130,51 +173,25 @@ class ContactPair:
             best_abs[sel], best_g[sel], best_f[sel] = d[better], g[better], fac[better]
             best_eta[sel], best_n[sel] = eta[better], n[better]
         shp = x.shape[:2]
-        return (best_g.reshape(shp), best_f.reshape(shp), best_eta.reshape(shp),
-                best_n.reshape(shp + (2,)), x, jac)
+        Nm, _ = _shape(best_eta.reshape(shp))
+        return best_g.reshape(shp), best_n.reshape(shp + (2,)), Nm, ms.dofs[best_f.reshape(shp)]
 
-    # -- residual and tangent ----------------------------------------------------------------
-    def assemble(self, u: np.ndarray, ndofs: int):
-        """Contact force vector (added to the external load side) and penalty tangent.
 
-        Returns ``(f_c, K_c, state)``: f_c (ndofs,), K_c sparse (ndofs, ndofs), and a dict with
-        gap, pressure, weights for reporting.
-        """
-        g, fac, eta, n, x, jac = self.project(u)
-        gg = np.where(np.isfinite(g), g, np.inf)
-        trial = self.lam - self.eps * gg
-        # closed (touching) points count as active so a body held only by contact is not free
-        active = np.isfinite(g) & (trial >= 0.0)
-        p = np.where(active, trial, 0.0)
-        wq = self.w[None, :] * jac  # (F, Q) arc-length weights
-        Fs, Q = g.shape
-        # B: d(gap)/d(dofs) over the 6 nodes (3 slave, 3 master) x 2 components
-        Nm, _ = _shape(eta)  # (F, Q, 3)
-        Ns = np.broadcast_to(self.N[None], (Fs, Q, 3))
-        coef = np.concatenate([Ns, -Nm], axis=-1)  # (F, Q, 6)
-        B = coef[..., :, None] * n[..., None, :]   # (F, Q, 6, 2)
-        dofs = np.concatenate([np.broadcast_to(self.slave.dofs[:, None], (Fs, Q, 3, 2)),
-                               self.master.dofs[fac]], axis=2)  # (F, Q, 6, 2)
-        a = active
-        Ba = B[a].reshape(-1, 12)
-        da = dofs[a].reshape(-1, 12)
-        pa, wa = p[a], wq[a]
-        f = np.zeros(ndofs)
-        np.add.at(f, da.ravel(), (Ba * (pa * wa)[:, None]).ravel())
-        kk = (self.eps * wa)[:, None, None] * Ba[:, :, None] * Ba[:, None, :]
-        rows = np.repeat(da, 12, axis=1).ravel()
-        cols = np.tile(da, (1, 12)).ravel()
-        K = coo_matrix((kk.ravel(), (rows, cols)), shape=(ndofs, ndofs)).tocsr()
-        state = {"gap": g, "pressure": p, "weight": wq, "points": x, "active": active}
-        return f, K, state
+class RigidContact(_SlaveContact):
+    """Slave facets against a rigid curve given by its signed distance function.
 
-    def update_multipliers(self, u: np.ndarray) -> float:
-        """Augmented-Lagrangian update lambda <- max(0, lambda - eps g); returns max penetration."""
-        g = self.project(u)[0]
-        gg = np.where(np.isfinite(g), g, np.inf)
-        self.lam = np.where(np.isfinite(g), np.maximum(0.0, self.lam - self.eps * gg), 0.0)
-        pen = -gg[(self.lam > 0)]
-        return float(pen.max()) if pen.size else 0.0
+    ``distance(x)`` returns (signed distance, positive on the free side; unit normal pointing to
+    the free side) for points x (P, 2).
+    """
+
+    def __init__(self, slave: FacetSet, distance, eps: float):
+        super().__init__(slave, eps)
+        self.distance = distance
+
+    def master(self, u: np.ndarray, x: np.ndarray):
+        g, n = self.distance(x.reshape(-1, 2))
+        shp = x.shape[:2]
+        return g.reshape(shp), n.reshape(shp + (2,)), np.zeros(shp + (0,)), np.zeros(shp + (0, 2), dtype=int)
 
 
 def _project(x: np.ndarray, xm: np.ndarray, outward: np.ndarray, iterations: int = 8):

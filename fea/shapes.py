@@ -134,3 +134,26 @@ def cylinder_on_block(R: float, width: float, depth: float, h_contact: float, zo
         gmsh.option.setNumber("Mesh.MeshSizeMax", h_far)
 
     return build
+
+
+def annulus(r_in: float, r_out: float, size: float) -> Callable:
+    """Full ring r_in < r < r_out, nodes at the four axis points; groups ring, inner, outer."""
+
+    def build(gmsh):
+        g = gmsh.model.geo
+        o = g.addPoint(0, 0, 0)
+        loops = []
+        arcs = {}
+        for name, r in (("outer", r_out), ("inner", r_in)):
+            p = [g.addPoint(r * np.sin(k * np.pi / 2), r * np.cos(k * np.pi / 2), 0) for k in range(4)]
+            arcs[name] = [g.addCircleArc(p[k], o, p[(k + 1) % 4]) for k in range(4)]
+            loops.append(g.addCurveLoop(arcs[name]))
+        s = g.addPlaneSurface(loops)
+        g.synchronize()
+        gmsh.model.addPhysicalGroup(2, [s], name="ring")
+        for name, cs in arcs.items():
+            gmsh.model.addPhysicalGroup(1, cs, name=name)
+        gmsh.option.setNumber("Mesh.MeshSizeMax", size)
+        gmsh.option.setNumber("Mesh.MeshSizeMin", size)
+
+    return build

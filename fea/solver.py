@@ -40,13 +40,19 @@ def solve_contact(K, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pairs:
     n = K.shape[0]
     free = np.setdiff1d(np.arange(n), fixed)
     report = SolveReport()
-    scale = max(np.linalg.norm(f_ext), np.linalg.norm(K @ u), 1e-30)
+
+    def potential(v: np.ndarray) -> float:
+        return 0.5 * float(v @ (K @ v)) - float(f_ext @ v) + sum(p.energy(v) for p in pairs)
+
+    scale = None
     for al in range(max_al + 1):
         prev_active = None
         for it in range(max_iter):
             fc, Kc, states = _contact(pairs, u, n)
             act = [st["active"] for st in states]
             r = f_ext + fc - K @ u
+            if scale is None:  # the first contact (or external) force sets the scale
+                scale = max(np.linalg.norm(f_ext), np.linalg.norm(fc), np.linalg.norm(K @ u), 1e-30)
             res = np.linalg.norm(r[free]) / scale
             report.history.append(float(res))
             same = prev_active is not None and all(np.array_equal(a, b) for a, b in zip(act, prev_active))
@@ -56,7 +62,12 @@ def solve_contact(K, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pairs:
             A = (K + Kc)[free][:, free]
             du = np.zeros(n)
             du[free] = solve(A, r[free])
-            u = u + du
+            # backtracking on the total potential (the residual is its negative gradient): the
+            # active set cannot cycle when every step lowers the energy
+            pi0, slope, alpha = potential(u), -float(r @ du), 1.0
+            while alpha > 1e-4 and potential(u + alpha * du) > pi0 + 1e-4 * alpha * slope:
+                alpha *= 0.5
+            u = u + alpha * du
             report.newton_iterations += 1
             prev_active = act
         else:

@@ -62,3 +62,13 @@ def test_swg_verify_json():
     assert r.returncode == 0, r.stderr
     data = json.loads(r.stdout)
     assert data["passed"] and all({"computed", "closed_form", "error_percent"} <= set(c) for c in data["checks"])
+
+
+def test_ring_lifts_off_the_generator_near_the_minor_axis():
+    # the contact forces balance to 1e-8 of their total (roundoff of a 1e-9 residual), the two
+    # holding nodes carry nothing (symmetry), the rim sits on the contour at the major axis
+    checks, info = verify.ring_mounting(steps=3)
+    assert all(c.passed for c in checks), [c.to_json() for c in checks]
+    # contact about each major axis only; the rim stands off the contour at the minor axis
+    assert 10.0 < info["contact_half_angle_deg"] < 80.0
+    assert info["gap_at_minor_axis_um"] > 1.0
