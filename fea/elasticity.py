@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
-from skfem import BilinearForm, LinearForm
-from skfem.helpers import ddot, dot, eye, sym_grad, trace
+from skfem import BilinearForm, Functional, LinearForm, asm
+from skfem.helpers import ddot, dot, eye, grad, sym_grad, trace
 
 
 def stress(eps, lam, mu):
@@ -39,3 +39,81 @@ def stress_at_points(basis, u: np.ndarray, lam: float, mu: float) -> np.ndarray:
     syy = 2 * mu * eps[1, 1] + lam * tr
     sxy = 2 * mu * eps[0, 1]
     return np.array([sxx, syy, sxy])
+
+
+# -- total Lagrangian, St Venant-Kirchhoff ---------------------------------------------------
+def _svk(F, lam, mu):
+    """Green-Lagrange strain E and second Piola-Kirchhoff stress S of the deformation gradient F."""
+    C = np.einsum("ki...,kj...->ij...", F, F)
+    E = 0.5 * (C - eye(np.ones(F.shape[2:]), 2))
+    S = 2.0 * mu * E + lam * eye(trace(E), 2)
+    return E, S
+
+
+def _F(w):
+    G = w["u"].grad
+    return eye(np.ones(G.shape[2:]), 2) + G
+
+
+@LinearForm
+def svk_internal(v, w):
+    """Internal virtual work P : grad v with P = F S (total Lagrangian, reference configuration)."""
+    F = _F(w)
+    _, S = _svk(F, w.lam, w.mu)
+    P = np.einsum("ik...,kj...->ij...", F, S)
+    return ddot(P, grad(v))
+
+
+@BilinearForm
+def svk_tangent(du, v, w):
+    """Consistent tangent of :func:`svk_internal`: grad(du) S + F dS, dS = C : dE."""
+    F = _F(w)
+    _, S = _svk(F, w.lam, w.mu)
+    G = grad(du)
+    FtG = np.einsum("ki...,kj...->ij...", F, G)
+    dE = 0.5 * (FtG + np.swapaxes(FtG, 0, 1))
+    dS = 2.0 * w.mu * dE + w.lam * eye(trace(dE), 2)
+    return ddot(np.einsum("ik...,kj...->ij...", G, S) + np.einsum("ik...,kj...->ij...", F, dS), grad(v))
+
+
+@Functional
+def svk_energy(w):
+    """Stored energy density lambda/2 tr(E)^2 + mu E : E of St Venant-Kirchhoff."""
+    E, _ = _svk(_F(w), w.lam, w.mu)
+    return 0.5 * w.lam * trace(E) ** 2 + w.mu * ddot(E, E)
+
+
+class LinearBulk:
+    """Small-strain bodies: constant stiffness K (internal force K u)."""
+
+    def __init__(self, K):
+        self.K = K
+
+    def internal(self, u: np.ndarray):
+        return self.K @ u, self.K
+
+    def energy(self, u: np.ndarray) -> float:
+        return 0.5 * float(u @ (self.K @ u))
+
+
+class SVKBulk:
+    """Total Lagrangian St Venant-Kirchhoff bodies: internal force and tangent reassembled at u.
+
+    ``parts`` is a list of (basis, lam, mu), one per body (bases restricted to its elements).
+    """
+
+    def __init__(self, parts: list):
+        self.parts = parts
+
+    def internal(self, u: np.ndarray):
+        f, K = None, None
+        for basis, lam, mu in self.parts:
+            uu = basis.interpolate(u)
+            fb = asm(svk_internal, basis, u=uu, lam=lam, mu=mu)
+            Kb = asm(svk_tangent, basis, u=uu, lam=lam, mu=mu)
+            f = fb if f is None else f + fb
+            K = Kb if K is None else K + Kb
+        return f, K
+
+    def energy(self, u: np.ndarray) -> float:
+        return float(sum(svk_energy.assemble(b, u=b.interpolate(u), lam=lam, mu=mu) for b, lam, mu in self.parts))

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .contact import ContactPair
+from .elasticity import LinearBulk
 from .linsolve import solve
 
 
@@ -27,39 +28,45 @@ class SolveReport:
     states: list[dict] = field(default_factory=list)  # per pair, consistent with the returned u
 
 
-def solve_contact(K, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pairs: list[ContactPair],
+def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pairs: list[ContactPair],
                   tol: float = 1e-9, max_iter: int = 40, penetration_tol_mm: float = 1e-5,
                   max_al: int = 20, progress=None) -> tuple[np.ndarray, SolveReport]:
-    """Solve K u = f_ext + f_contact(u) for u with ``u[fixed]`` held at its given values.
+    """Solve f_int(u) = f_ext + f_contact(u) for u with ``u[fixed]`` held at its given values.
+
+    ``bulk`` is a sparse stiffness K (small strain) or an object with ``internal(u) -> (f_int,
+    tangent)`` and ``energy(u)`` (:class:`~fea.elasticity.SVKBulk`, total Lagrangian).
 
     Newton iterations until the relative residual is below ``tol`` and the active set is stable;
     then augmented-Lagrangian multiplier updates until the largest penetration is below
     ``penetration_tol_mm``. Raises :class:`ConvergenceError` with the residual history otherwise.
     """
     say = progress or (lambda msg: None)
-    n = K.shape[0]
+    if not hasattr(bulk, "internal"):
+        bulk = LinearBulk(bulk)
+    n = len(u)
     free = np.setdiff1d(np.arange(n), fixed)
     report = SolveReport()
 
     def potential(v: np.ndarray) -> float:
-        return 0.5 * float(v @ (K @ v)) - float(f_ext @ v) + sum(p.energy(v) for p in pairs)
+        return bulk.energy(v) - float(f_ext @ v) + sum(p.energy(v) for p in pairs)
 
     scale = None
     for al in range(max_al + 1):
         prev_active = None
         for it in range(max_iter):
             fc, Kc, states = _contact(pairs, u, n)
+            f_int, K = bulk.internal(u)
             act = [st["active"] for st in states]
-            r = f_ext + fc - K @ u
+            r = f_ext + fc - f_int
             if scale is None:  # the first contact (or external) force sets the scale
-                scale = max(np.linalg.norm(f_ext), np.linalg.norm(fc), np.linalg.norm(K @ u), 1e-30)
+                scale = max(np.linalg.norm(f_ext), np.linalg.norm(fc), np.linalg.norm(f_int), 1e-30)
             res = np.linalg.norm(r[free]) / scale
             report.history.append(float(res))
             same = prev_active is not None and all(np.array_equal(a, b) for a, b in zip(act, prev_active))
             say(f"  Newton {it:2d}: residual {res:.3e}")
             if res < tol and same:
                 break
-            A = (K + Kc)[free][:, free]
+            A = (K + Kc)[free][:, free] if Kc is not None else K[free][:, free]
             du = np.zeros(n)
             du[free] = solve(A, r[free])
             # backtracking on the total potential (the residual is its negative gradient): the

@@ -1,0 +1,64 @@
+"""Total Lagrangian St Venant-Kirchhoff forms against their defining properties."""
+
+import numpy as np
+from skfem import Basis, ElementTriP2, ElementVector, MeshTri2, asm
+
+from fea.elasticity import stiffness, svk_energy, svk_internal, svk_tangent
+
+LAM, MU = 1.2e5, 8.0e4
+
+
+def _basis():
+    return Basis(MeshTri2.init_circle(3), ElementVector(ElementTriP2()))
+
+
+def _field(b, U):
+    """Dof vector of a displacement given at the dof locations as (2, N)."""
+    u = np.zeros(b.N)
+    for c in (0, 1):
+        for d in (b.nodal_dofs, b.facet_dofs):
+            u[d[c]] = U[c, d[c]]
+    return u
+
+
+def test_tangent_at_rest_is_the_small_strain_stiffness():
+    b = _basis()
+    K0 = asm(svk_tangent, b, u=b.interpolate(np.zeros(b.N)), lam=LAM, mu=MU)
+    Ks = asm(stiffness, b, lam=LAM, mu=MU)
+    # identical forms at F = I: roundoff only
+    assert abs(K0 - Ks).max() < 1e-12 * abs(Ks).max()
+
+
+def test_rigid_rotation_is_stress_free():
+    # frame indifference: a 30 deg rotation has E = 0, so no internal force and no energy
+    # (roundoff of cos^2 + sin^2 on forces of order lambda: 1e-9 relative)
+    b = _basis()
+    th = np.radians(30.0)
+    R = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
+    u = _field(b, R @ b.doflocs - b.doflocs)
+    f = asm(svk_internal, b, u=b.interpolate(u), lam=LAM, mu=MU)
+    assert np.abs(f).max() < 1e-9 * LAM
+    assert abs(svk_energy.assemble(b, u=b.interpolate(u), lam=LAM, mu=MU)) < 1e-12 * LAM
+
+
+def test_tangent_is_consistent():
+    # central differences of the internal force along a random direction, step 1e-6:
+    # truncation O(h^2) and roundoff ~1e-16 / h leave about 1e-9 relative
+    b = _basis()
+    rng = np.random.default_rng(0)
+    u, du = 1e-2 * rng.standard_normal(b.N), rng.standard_normal(b.N)
+    K = asm(svk_tangent, b, u=b.interpolate(u), lam=LAM, mu=MU)
+    h = 1e-6
+    f = [asm(svk_internal, b, u=b.interpolate(u + s * h * du), lam=LAM, mu=MU) for s in (1, -1)]
+    fd = (f[0] - f[1]) / (2 * h)
+    assert np.abs(K @ du - fd).max() < 1e-7 * np.abs(fd).max()
+
+
+def test_internal_force_is_the_energy_gradient():
+    b = _basis()
+    rng = np.random.default_rng(1)
+    u, du = 1e-2 * rng.standard_normal(b.N), rng.standard_normal(b.N)
+    f = asm(svk_internal, b, u=b.interpolate(u), lam=LAM, mu=MU)
+    h = 1e-6
+    W = [svk_energy.assemble(b, u=b.interpolate(u + s * h * du), lam=LAM, mu=MU) for s in (1, -1)]
+    assert abs((W[0] - W[1]) / (2 * h) - f @ du) < 1e-6 * abs(f @ du)
