@@ -22,6 +22,8 @@ from synthesis.designs import DESIGNS
 from synthesis.pipeline import synthesize
 
 EXIT_INPUT = 2
+# names of fea.verify.PROBLEMS (listed here so `swg synth` does not import the FE stage)
+VERIFY_PROBLEMS = ("lame", "patch", "hertz", "roller", "torsion", "mounting")
 
 
 def _progress(quiet: bool):
@@ -203,7 +205,7 @@ def build_parser() -> argparse.ArgumentParser:
                 "mounting of a plain ring on the rigid wave generator: computed value, closed form, error in "
                 "per cent and the tolerance. Exit status 1 if any check fails.",
                 "print the checks as one JSON object on stdout", case=False, design=False)
-    v.add_argument("problem", nargs="?", default="all", choices=["all", "lame", "patch", "hertz", "roller", "mounting"])
+    v.add_argument("problem", nargs="?", default="all", choices=["all", *VERIFY_PROBLEMS])
     return p
 
 

@@ -302,6 +302,31 @@ def ring_mounting(r_m: float = 21.024, s: float = 0.43, w: float = 0.268, size: 
     return checks, info
 
 
+def torsion(a: float = 10.0, b: float = 20.0, theta: float = 1e-3, size: float = 0.5,
+            material: Material = Material(210_000.0, 0.3)) -> list[Check]:
+    """Annulus in torsion: the mean rotation of the inner rim driven by a Lagrange multiplier
+    (the torque step's constraint), the outer rim held, plane strain.
+
+    The multiplier spreads a uniform shear over the inner rim, so the closed form of a ring
+    under a torque T holds: mean inner rotation theta = T / (4 pi mu) (1/a^2 - 1/b^2), that is
+    T = 4 pi mu theta a^2 b^2 / (b^2 - a^2) per unit thickness. Tolerance 0.1 %.
+    """
+    from .constraints import mean_rotation, solve_bordered
+    from .linsolve import solve as lin_solve
+    from .shapes import annulus
+
+    m = mesh(annulus(a, b, size), ("ring",)).mesh
+    basis = Basis(m, ElementVector(ElementTriP2()))
+    lam, mu = material.lame("strain")
+    K = asm(stiffness, basis, lam=lam, mu=mu)
+    c = mean_rotation(basis, m.boundaries["inner"])
+    free = np.setdiff1d(np.arange(basis.N), basis.get_dofs(m.boundaries["outer"]).all())
+    du, T = solve_bordered(lin_solve, K[free][:, free], np.zeros(len(free)), c[free], theta)
+    exact = 4 * np.pi * mu * theta * a**2 * b**2 / (b**2 - a**2)
+    return [Check("torsion", "reaction torque of the driven mean rotation (N mm/mm)", T, float(exact), 0.1),
+            Check("torsion", "mean rotation reached (rad)", float(c[free] @ du), theta, 1e-9)]
+
+
 def mounting(progress=None) -> list[Check]:
     """:func:`ring_mounting` with the paper's FS rim; its figures go to the progress stream."""
     checks, info = ring_mounting(progress=progress)
@@ -310,4 +335,4 @@ def mounting(progress=None) -> list[Check]:
     return checks
 
 
-PROBLEMS = {"lame": lame, "patch": patch, "hertz": hertz, "roller": roller, "mounting": mounting}
+PROBLEMS = {"lame": lame, "patch": patch, "hertz": hertz, "roller": roller, "torsion": torsion, "mounting": mounting}

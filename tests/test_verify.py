@@ -16,13 +16,14 @@ from fea.material import Material
 ROOT = Path(__file__).resolve().parents[1]
 
 
-@pytest.mark.parametrize("name", ["lame", "patch", "hertz", "roller"])
+@pytest.mark.parametrize("name", ["lame", "patch", "hertz", "roller", "torsion"])
 def test_verification_problem(name):
     checks = verify.PROBLEMS[name]()
     assert checks
     for c in checks:
         # each check carries its own tolerance: Lame 0.5 % (of the peak hoop stress), patch test
-        # 0.5 %, Hertz p0 1 % and b 2 %, roller p0 2 % of the published 3585 MPa
+        # 0.5 %, Hertz p0 1 % and b 2 %, roller p0 2 % of the published 3585 MPa, torsion 0.1 %
+        # (measured 3e-5 %: P2 on circular arcs)
         assert c.passed, c.to_json()
 
 
@@ -72,3 +73,9 @@ def test_ring_lifts_off_the_generator_near_the_minor_axis():
     # contact about each major axis only; the rim stands off the contour at the minor axis
     assert 10.0 < info["contact_half_angle_deg"] < 80.0
     assert info["gap_at_minor_axis_um"] > 1.0
+
+
+def test_cli_lists_every_problem():
+    from cases.cli import VERIFY_PROBLEMS
+
+    assert set(VERIFY_PROBLEMS) == set(verify.PROBLEMS)
