@@ -22,6 +22,7 @@ from cases.case import load_case
 from fea.contact import FacetSet, RigidContact
 from fea.elasticity import LinearBulk, SVKBulk, stiffness
 from fea.material import STEEL
+from fea.mounting import guess
 from fea.solver import solve_contact
 from fea.wave_generator import WaveGenerator
 from meshing.io import extract, to_skfem
@@ -36,6 +37,7 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=3)
     ap.add_argument("--preset", default="quick")
     ap.add_argument("--eps", type=float, default=1e6)
+    ap.add_argument("--guess", action="store_true", help="start from the kinematic field in one step")
     args = ap.parse_args()
     import gmsh
 
@@ -72,16 +74,18 @@ def main() -> None:
     results = {}
     for name, bulk in (("small strain", LinearBulk(K)), ("total Lagrangian", SVKBulk([(fs, lam, mu)]))):
         t = time.perf_counter()
-        u = np.zeros(n)
+        u = guess(basis, fs_dofs, gear.kinematics) if args.guess else np.zeros(n)
+        u[fixed] = 0.0
         contact = None
-        for k in range(1, args.steps + 1):
-            wk = WaveGenerator.inextensible(gear.r_m, gear.w0 * gear.m * k / args.steps, gear.rim_thickness / 2)
+        steps = 1 if args.guess else args.steps
+        for k in range(1, steps + 1):
+            wk = WaveGenerator.inextensible(gear.r_m, gear.w0 * gear.m * k / steps, gear.rim_thickness / 2)
             lam_prev = None if contact is None else contact.lam
             contact = RigidContact(slave, wk.distance, args.eps)
             if lam_prev is not None:
                 contact.lam = lam_prev
             u, rep = solve_contact(bulk, np.zeros(n), fixed, u, [contact], max_iter=60)
-            print(f"  {name}: step {k}/{args.steps}, {rep.newton_iterations} Newton iterations, "
+            print(f"  {name}: step {k}/{steps}, {rep.newton_iterations} Newton iterations, "
                   f"penetration {rep.max_penetration_mm * 1e3:.2e} um")
         results[name] = u
         print(f"{name}: {time.perf_counter() - t:.1f} s")
