@@ -45,6 +45,13 @@ def _get(table: dict, section: str, key: str, kind: type, default: Any = None):
     return v
 
 
+def _table(data: dict, name: str) -> dict:
+    t = data.get(name, {})
+    if not isinstance(t, dict):
+        raise CaseError(name, "must be a table")
+    return t
+
+
 def _positive(field: str, v: float) -> float:
     if v <= 0:
         raise CaseError(field, f"must be positive (got {v!r})")
@@ -83,9 +90,7 @@ _MESH_KEYS = {  # key: (type, default); defaults are the quick preset's
 
 def parse_mesh(data: dict) -> dict[str, MeshSettings]:
     """The ``[mesh]`` table: shared inputs and one sub-table per preset."""
-    m = data.get("mesh", {})
-    if not isinstance(m, dict):
-        raise CaseError("mesh", "must be a table")
+    m = _table(data, "mesh")
     r_out = _get(m, "mesh", "cs_outer_radius_mm", float, 25.0)
     order = _get(m, "mesh", "element_order", int, 2)
     out = {}
@@ -135,9 +140,7 @@ def parse_case(data: dict) -> Case:
     if w0 * m >= 0.25 * (r_ff - s / 2):
         raise CaseError("gear.w0", "radial deformation w0 m must be small against the neutral radius")
     gear = Gear(m, z_f, z_c, w0, ha, hf, s)
-    p = data.get("profile", {})
-    if not isinstance(p, dict):
-        raise CaseError("profile", "must be a table")
+    p = _table(data, "profile")
     mod = Modification(
         margin_um=_nonneg("profile.modification_margin_um", _get(p, "profile", "modification_margin_um", float, 0.1)),
         pitch_relief_um=_nonneg("profile.pitch_relief_um", _get(p, "profile", "pitch_relief_um", float, 0.0)),
@@ -153,9 +156,7 @@ def parse_case(data: dict) -> Case:
     if blend * 1e-3 >= 0.5 * ha * m:
         raise CaseError("profile.blend_um", f"must be below half the addendum ({0.5 * ha * m * 1e3:.0f} um)")
     blend_radius = _positive("profile.blend_min_radius_um", _get(p, "profile", "blend_min_radius_um", float, 5.0))
-    a = data.get("analysis", {})
-    if not isinstance(a, dict):
-        raise CaseError("analysis", "must be a table")
+    a = _table(data, "analysis")
     ana = AnalysisSettings(
         contact_tolerance_um=_positive("analysis.contact_tolerance_um", _get(a, "analysis", "contact_tolerance_um", float, 1.0)),
         mesh_tolerance_um=_positive("analysis.mesh_tolerance_um", _get(a, "analysis", "mesh_tolerance_um", float, 3.0)),

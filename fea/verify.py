@@ -43,6 +43,14 @@ class Check:
         return {k: (float(v) if isinstance(v, np.floating) else v) for k, v in d.items()}
 
 
+def _one_body(build, body: str, material: Material, plane: str = "strain"):
+    """Mesh one body and assemble its small-strain stiffness: (mesh, vector P2 basis, K)."""
+    m = mesh(build, (body,)).mesh
+    basis = Basis(m, ElementVector(ElementTriP2()))
+    lam, mu = material.lame(plane)
+    return m, basis, asm(stiffness, basis, lam=lam, mu=mu)
+
+
 def lame(a: float = 10.0, b: float = 20.0, p: float = 100.0, size: float = 0.5,
          material: Material = Material(210_000.0, 0.3)) -> list[Check]:
     """Thick ring under internal pressure p (MPa), plane strain, quarter model with symmetry.
@@ -52,13 +60,9 @@ def lame(a: float = 10.0, b: float = 20.0, p: float = 100.0, size: float = 0.5,
     the peak hoop stress sigma_tt(a) (the radial stress vanishes at r = b, so a pointwise
     relative error means nothing there); tolerance 0.5 %.
     """
-    gm = mesh(quarter_annulus(a, b, size), ("ring",))
-    m = gm.mesh
-    e = ElementVector(ElementTriP2())
-    basis = Basis(m, e)
+    m, basis, K = _one_body(quarter_annulus(a, b, size), "ring", material)
     lam, mu = material.lame("strain")
-    K = asm(stiffness, basis, lam=lam, mu=mu)
-    fb = FacetBasis(m, e, facets=m.boundaries["inner"])
+    fb = FacetBasis(m, basis.elem, facets=m.boundaries["inner"])
     f = asm(pressure, fb, p=p)
     # symmetry: u_x = 0 on x = 0, u_y = 0 on y = 0
     D = np.concatenate([basis.get_dofs(m.boundaries["x0"]).nodal["u^1"],
@@ -252,12 +256,7 @@ def ring_mounting(r_m: float = 21.024, s: float = 0.43, w: float = 0.268, size: 
     from .wave_generator import WaveGenerator
 
     r_in, r_out = r_m - s / 2, r_m + s / 2
-    gm = mesh(annulus(r_in, r_out, size), ("ring",))
-    m = gm.mesh
-    e = ElementVector(ElementTriP2())
-    basis = Basis(m, e)
-    lam, mu = material.lame("strain")
-    K = asm(stiffness, basis, lam=lam, mu=mu)
+    m, basis, K = _one_body(annulus(r_in, r_out, size), "ring", material)
     n = K.shape[0]
     nd = basis.nodal_dofs
     axis = np.nonzero((np.abs(m.p[0, :m.t.max() + 1]) < 1e-9) & (np.abs(np.abs(m.p[1, :m.t.max() + 1]) - r_in) < 1e-9))[0]
@@ -315,10 +314,8 @@ def torsion(a: float = 10.0, b: float = 20.0, theta: float = 1e-3, size: float =
     from .linsolve import solve as lin_solve
     from .shapes import annulus
 
-    m = mesh(annulus(a, b, size), ("ring",)).mesh
-    basis = Basis(m, ElementVector(ElementTriP2()))
+    m, basis, K = _one_body(annulus(a, b, size), "ring", material)
     lam, mu = material.lame("strain")
-    K = asm(stiffness, basis, lam=lam, mu=mu)
     c = mean_rotation(basis, m.boundaries["inner"])
     free = np.setdiff1d(np.arange(basis.N), basis.get_dofs(m.boundaries["outer"]).all())
     du, T = solve_bordered(lin_solve, K[free][:, free], np.zeros(len(free)), c[free], theta)
