@@ -36,7 +36,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--steps", type=int, default=3)
     ap.add_argument("--preset", default="quick")
-    ap.add_argument("--eps", type=float, default=1e6)
+    ap.add_argument("--eps", type=float, default=1e5)
     ap.add_argument("--guess", action="store_true", help="start from the kinematic field in one step")
     args = ap.parse_args()
     import gmsh
