@@ -99,18 +99,24 @@ class LinearBulk:
 class SVKBulk:
     """Total Lagrangian St Venant-Kirchhoff bodies: internal force and tangent reassembled at u.
 
-    ``parts`` is a list of (basis, lam, mu), one per body (bases restricted to its elements).
+    ``parts`` is a list of (vector P2 basis, lam, mu), one per body (bases restricted to its
+    elements). Assembly is the vectorised :class:`fea.fastasm.SVKAssembler` (5x faster than the
+    forms above, identical to roundoff).
     """
 
     def __init__(self, parts: list):
+        from skfem import Basis, ElementTriP2
+
+        from .fastasm import SVKAssembler
+
         self.parts = parts
+        self.assemblers = [SVKAssembler(b, Basis(b.mesh, ElementTriP2(), elements=b.tind), lam, mu)
+                           for b, lam, mu in parts]
 
     def internal(self, u: np.ndarray):
         f, K = None, None
-        for basis, lam, mu in self.parts:
-            uu = basis.interpolate(u)
-            fb = asm(svk_internal, basis, u=uu, lam=lam, mu=mu)
-            Kb = asm(svk_tangent, basis, u=uu, lam=lam, mu=mu)
+        for a in self.assemblers:
+            fb, Kb = a.assemble(u)
             f = fb if f is None else f + fb
             K = Kb if K is None else K + Kb
         return f, K

@@ -62,3 +62,19 @@ def test_internal_force_is_the_energy_gradient():
     h = 1e-6
     W = [svk_energy.assemble(b, u=b.interpolate(u + s * h * du), lam=LAM, mu=MU) for s in (1, -1)]
     assert abs((W[0] - W[1]) / (2 * h) - f @ du) < 1e-6 * abs(f @ du)
+
+
+def test_vectorised_assembly_matches_the_forms():
+    # fea.fastasm builds the same element matrices in one einsum: equal to roundoff
+    from skfem import ElementTriP2
+
+    from fea.fastasm import SVKAssembler
+
+    b = _basis()
+    rng = np.random.default_rng(2)
+    u = 1e-2 * rng.standard_normal(b.N)
+    f, K = SVKAssembler(b, Basis(b.mesh, ElementTriP2()), LAM, MU).assemble(u)
+    f0 = asm(svk_internal, b, u=b.interpolate(u), lam=LAM, mu=MU)
+    K0 = asm(svk_tangent, b, u=b.interpolate(u), lam=LAM, mu=MU)
+    assert np.abs(f - f0).max() < 1e-12 * np.abs(f0).max()
+    assert abs(K - K0).max() < 1e-12 * abs(K0).max()

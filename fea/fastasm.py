@@ -1,0 +1,71 @@
+"""Vectorised total Lagrangian St Venant-Kirchhoff assembly for vector P2 triangles.
+
+scikit-fem assembles a bilinear form by calling it once per pair of local basis functions
+(144 calls for vector P2); the SVK tangent then takes 5 s on the quick flexspline. Here the
+whole element matrix comes from one einsum over the scalar shape-function gradients:
+``K = integral (B^T D B + delta_cd grad N_j . S grad N_i)`` with B the nonlinear strain matrix
+(Voigt, engineering shear) and S the second Piola-Kirchhoff stress. Checked against the forms
+of :mod:`fea.elasticity` to roundoff (tests/test_elasticity.py).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.sparse import coo_matrix
+
+
+class SVKAssembler:
+    """Internal force and tangent of one body; ``vector`` and ``scalar`` are P2 bases on the
+    same elements (scikit-fem numbers vector local dof k as scalar function k // 2, component
+    k % 2)."""
+
+    def __init__(self, vector, scalar, lam: float, mu: float):
+        self.vb = vector
+        self.lam, self.mu = lam, mu
+        self.dN = np.stack([b[0].grad for b in scalar.basis])  # (6, 2, nel, nq)
+        self.dx = vector.dx  # (nel, nq)
+        self.dofs = vector.element_dofs  # (12, nel)
+        self.D = np.array([[lam + 2 * mu, lam, 0.0], [lam, lam + 2 * mu, 0.0], [0.0, 0.0, mu]])
+        nel = self.dofs.shape[1]
+        self.rows = np.broadcast_to(self.dofs[:, None, :], (12, 12, nel)).ravel()
+        self.cols = np.broadcast_to(self.dofs[None, :, :], (12, 12, nel)).ravel()
+
+    def assemble(self, u: np.ndarray):
+        """(internal force vector, tangent matrix) at the displacement u."""
+        dN = self.dN
+        ue = u[self.dofs]  # (12, nel)
+        ux, uy = ue[0::2], ue[1::2]  # (6, nel)
+        # deformation gradient F_cl = delta_cl + sum_i u_ic dN_i/dx_l, shape (2, 2, nel, nq)
+        H = np.stack([np.einsum("ie,ileq->leq", ux, dN), np.einsum("ie,ileq->leq", uy, dN)])
+        F = H.copy()
+        F[0, 0] += 1.0
+        F[1, 1] += 1.0
+        C = np.einsum("kieq,kjeq->ijeq", F, F)
+        E = 0.5 * C
+        E[0, 0] -= 0.5
+        E[1, 1] -= 0.5
+        trE = E[0, 0] + E[1, 1]
+        S = 2 * self.mu * E
+        S[0, 0] += self.lam * trE
+        S[1, 1] += self.lam * trE
+        # nonlinear strain matrix B (3, 12, nel, nq): local dof k = (i, c)
+        nel, nq = self.dx.shape
+        B = np.empty((3, 6, 2, nel, nq))
+        for c in (0, 1):
+            B[0, :, c] = F[c, 0][None] * dN[:, 0]
+            B[1, :, c] = F[c, 1][None] * dN[:, 1]
+            B[2, :, c] = F[c, 0][None] * dN[:, 1] + F[c, 1][None] * dN[:, 0]
+        B = B.reshape(3, 12, nel, nq)
+        Sv = np.stack([S[0, 0], S[1, 1], S[0, 1]])  # Voigt (3, nel, nq)
+        f = np.einsum("vkeq,veq,eq->ke", B, Sv, self.dx)
+        DB = np.einsum("vw,wkeq->vkeq", self.D, B)
+        Km = np.einsum("vkeq,vleq,eq->kle", B, DB, self.dx)
+        G = np.einsum("ileq,lmeq,jmeq,eq->ije", dN, S, dN, self.dx)  # (6, 6, nel)
+        Km = Km.reshape(6, 2, 6, 2, nel)
+        Km[:, 0, :, 0] += G
+        Km[:, 1, :, 1] += G
+        n = self.vb.N
+        fint = np.zeros(n)
+        np.add.at(fint, self.dofs.ravel(), f.ravel())
+        K = coo_matrix((Km.reshape(12, 12, nel).ravel(), (self.rows, self.cols)), shape=(n, n)).tocsr()
+        return fint, K
