@@ -8,6 +8,7 @@ import numpy as np
 
 from .contact import ContactPair
 from .elasticity import LinearBulk
+from .constraints import solve_bordered
 from .linsolve import solve
 
 
@@ -26,11 +27,13 @@ class SolveReport:
     max_penetration_mm: float = 0.0
     history: list[float] = field(default_factory=list)
     states: list[dict] = field(default_factory=list)  # per pair, consistent with the returned u
+    reaction: float = 0.0  # generalised reaction of the constraint (torque, N mm per unit thickness)
 
 
 def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pairs: list[ContactPair],
                   tol: float = 1e-9, max_iter: int = 40, penetration_tol_mm: float = 1e-5,
-                  max_al: int = 20, progress=None) -> tuple[np.ndarray, SolveReport]:
+                  max_al: int = 20, progress=None, constraint: tuple | None = None
+                  ) -> tuple[np.ndarray, SolveReport]:
     """Solve f_int(u) = f_ext + f_contact(u) for u with ``u[fixed]`` held at its given values.
 
     ``bulk`` is a sparse stiffness K (small strain) or an object with ``internal(u) -> (f_int,
@@ -39,6 +42,11 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
     Newton iterations until the relative residual is below ``tol`` and the active set is stable;
     then augmented-Lagrangian multiplier updates until the largest penetration is below
     ``penetration_tol_mm``. Raises :class:`ConvergenceError` with the residual history otherwise.
+
+    ``constraint = (c, theta)`` adds the linear constraint c . u = theta (a driven mean rotation,
+    :mod:`fea.constraints`); its reaction (the torque) is ``report.reaction``. The first step
+    meets the constraint exactly (full step); later steps stay on it, so the potential restricted
+    to the constraint remains a valid merit function for the line search.
     """
     say = progress or (lambda msg: None)
     if not hasattr(bulk, "internal"):
@@ -58,8 +66,11 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
             f_int, K = bulk.internal(u)
             act = [st["active"] for st in states]
             r = f_ext + fc - f_int
-            if scale is None:  # the first contact (or external) force sets the scale
-                scale = max(np.linalg.norm(f_ext), np.linalg.norm(fc), np.linalg.norm(f_int), 1e-30)
+            if constraint is not None:
+                r = r + constraint[0] * report.reaction  # the constraint's force on the structure
+            # the largest load seen (external, contact, internal, constraint) sets the scale
+            scale = max(scale or 0.0, np.linalg.norm(f_ext), np.linalg.norm(fc), np.linalg.norm(f_int),
+                        abs(report.reaction) * (np.linalg.norm(constraint[0]) if constraint else 0.0), 1e-30)
             res = np.linalg.norm(r[free]) / scale
             report.history.append(float(res))
             same = prev_active is not None and all(np.array_equal(a, b) for a, b in zip(act, prev_active))
@@ -68,11 +79,22 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
                 break
             A = (K + Kc)[free][:, free] if Kc is not None else K[free][:, free]
             du = np.zeros(n)
-            du[free] = solve(A, r[free])
+            g = 0.0
+            if constraint is None:
+                du[free] = solve(A, r[free])
+            else:
+                c, theta = constraint
+                g = theta - float(c @ u)
+                du[free], dT = solve_bordered(solve, A, r[free], c[free], g)
+                report.reaction += dT
             # backtracking on the total potential (the residual is its negative gradient): the
             # active set cannot cycle when every step lowers the energy
             pi0, slope, alpha = potential(u), -float(r @ du), 1.0
-            while alpha > 1e-4 and potential(u + alpha * du) > pi0 + 1e-4 * alpha * slope:
+            if constraint is not None:
+                pi0 -= report.reaction * float(constraint[0] @ u)
+            while abs(g) < 1e-15 and alpha > 1e-4 and (potential(u + alpha * du)
+                                                       - (report.reaction * float(constraint[0] @ (u + alpha * du))
+                                                          if constraint is not None else 0.0)) > pi0 + 1e-4 * alpha * slope:
                 alpha *= 0.5
             u = u + alpha * du
             report.newton_iterations += 1

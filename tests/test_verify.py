@@ -79,3 +79,21 @@ def test_cli_lists_every_problem():
     from cases.cli import VERIFY_PROBLEMS
 
     assert set(VERIFY_PROBLEMS) == set(verify.PROBLEMS)
+
+
+def test_newton_with_the_driven_rotation_reproduces_the_torsion_torque():
+    # the same annulus in torsion through solve_contact's constraint path (Newton, no contact):
+    # the reaction must equal the closed-form torque to the discretisation error (3e-7 measured)
+    from fea.constraints import mean_rotation
+    from fea.shapes import annulus
+    from fea.solver import solve_contact
+
+    a, b, theta = 10.0, 20.0, 1e-3
+    mat = Material(210_000.0, 0.3)
+    m, basis, K = verify._one_body(annulus(a, b, 0.5), "ring", mat)
+    c = mean_rotation(basis, m.boundaries["inner"])
+    fixed = basis.get_dofs(m.boundaries["outer"]).all()
+    u, rep = solve_contact(K, np.zeros(basis.N), fixed, np.zeros(basis.N), [], constraint=(c, theta))
+    mu = mat.lame("strain")[1]
+    assert c @ u == pytest.approx(theta, rel=1e-12)
+    assert rep.reaction == pytest.approx(4 * np.pi * mu * theta * a**2 * b**2 / (b**2 - a**2), rel=1e-5)
