@@ -71,7 +71,7 @@ def lame(a: float = 10.0, b: float = 20.0, p: float = 100.0, size: float = 0.5,
                         basis.get_dofs(m.boundaries["y0"]).facet["u^2"]])
     u = solve(*condense(K, f, D=D))
     s = stress_at_points(basis, u, lam, mu)
-    r, srr, stt = polar_stress(basis.global_coordinates().value, s)
+    r, srr, stt = polar_stress(np.asarray(basis.global_coordinates()), s)
     A = p * a**2 / (b**2 - a**2)
     B = A * b**2
     ref_tt, ref_rr = A + B / r**2, A - B / r**2

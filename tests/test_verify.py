@@ -48,7 +48,8 @@ def test_projection_onto_a_circular_p2_segment():
     assert abs(np.hypot(*y[0]) - 1.0) < 1e-4
     assert np.dot(n[0], y[0]) > 0.999
     # the residual (x - y) is normal to the segment at the foot
-    assert abs(np.cross(x[0] - y[0], n[0])) < 1e-10
+    d = x[0] - y[0]
+    assert abs(d[0] * n[0][1] - d[1] * n[0][0]) < 1e-10
 
 
 def test_contact_modulus():
