@@ -87,14 +87,14 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
                 g = theta - float(c @ u)
                 du[free], dT = solve_bordered(solve, A, r[free], c[free], g)
                 report.reaction += dT
-            # backtracking on the total potential (the residual is its negative gradient): the
-            # active set cannot cycle when every step lowers the energy
-            pi0, slope, alpha = potential(u), -float(r @ du), 1.0
-            if constraint is not None:
-                pi0 -= report.reaction * float(constraint[0] @ u)
-            while abs(g) < 1e-15 and alpha > 1e-4 and (potential(u + alpha * du)
-                                                       - (report.reaction * float(constraint[0] @ (u + alpha * du))
-                                                          if constraint is not None else 0.0)) > pi0 + 1e-4 * alpha * slope:
+            # backtracking on the total potential (the residual is its negative gradient), less
+            # the constraint's work: the active set cannot cycle when every step lowers it. A step
+            # that still has to meet the constraint (g != 0) is taken whole.
+            def merit(v: np.ndarray) -> float:
+                return potential(v) - (report.reaction * float(constraint[0] @ v) if constraint else 0.0)
+
+            pi0, slope, alpha = merit(u), -float(r @ du), 1.0
+            while abs(g) < 1e-15 and alpha > 1e-4 and merit(u + alpha * du) > pi0 + 1e-4 * alpha * slope:
                 alpha *= 0.5
             u = u + alpha * du
             report.newton_iterations += 1

@@ -44,11 +44,11 @@ class Check:
 
 
 def _one_body(build, body: str, material: Material, plane: str = "strain"):
-    """Mesh one body and assemble its small-strain stiffness: (mesh, vector P2 basis, K)."""
+    """Mesh one body and assemble its small-strain stiffness: (mesh, vector P2 basis, K, lam, mu)."""
     m = mesh(build, (body,)).mesh
     basis = Basis(m, ElementVector(ElementTriP2()))
     lam, mu = material.lame(plane)
-    return m, basis, asm(stiffness, basis, lam=lam, mu=mu)
+    return m, basis, asm(stiffness, basis, lam=lam, mu=mu), lam, mu
 
 
 def lame(a: float = 10.0, b: float = 20.0, p: float = 100.0, size: float = 0.5,
@@ -60,8 +60,7 @@ def lame(a: float = 10.0, b: float = 20.0, p: float = 100.0, size: float = 0.5,
     the peak hoop stress sigma_tt(a) (the radial stress vanishes at r = b, so a pointwise
     relative error means nothing there); tolerance 0.5 %.
     """
-    m, basis, K = _one_body(quarter_annulus(a, b, size), "ring", material)
-    lam, mu = material.lame("strain")
+    m, basis, K, lam, mu = _one_body(quarter_annulus(a, b, size), "ring", material)
     fb = FacetBasis(m, basis.elem, facets=m.boundaries["inner"])
     f = asm(pressure, fb, p=p)
     # symmetry: u_x = 0 on x = 0, u_y = 0 on y = 0
@@ -110,13 +109,7 @@ def patch(p: float = 10.0, eps: float = 1e5, upper: Material = Material(210_000.
     m = gm.mesh
     e = ElementVector(ElementTriP2())
     basis = Basis(m, e)
-    bodies = {"lower": lower, "upper": upper}
-    K = None
-    for name, mat in bodies.items():
-        lam, mu = mat.lame("strain")
-        b = Basis(m, e, elements=m.subdomains[name])
-        Kb = asm(stiffness, b, lam=lam, mu=mu)
-        K = Kb if K is None else K + Kb
+    K = _two_body_stiffness(m, e, {"lower": lower, "upper": upper})
     f = asm(pressure, FacetBasis(m, e, facets=m.boundaries["upper_top"]), p=p)
     fixed = np.concatenate([_dofs(basis, m.boundaries["lower_left"], "u^1"),
                             _dofs(basis, m.boundaries["upper_left"], "u^1"),
@@ -256,7 +249,7 @@ def ring_mounting(r_m: float = 21.024, s: float = 0.43, w: float = 0.268, size: 
     from .wave_generator import WaveGenerator
 
     r_in, r_out = r_m - s / 2, r_m + s / 2
-    m, basis, K = _one_body(annulus(r_in, r_out, size), "ring", material)
+    m, basis, K, _, _ = _one_body(annulus(r_in, r_out, size), "ring", material)
     n = K.shape[0]
     nd = basis.nodal_dofs
     axis = np.nonzero((np.abs(m.p[0, :m.t.max() + 1]) < 1e-9) & (np.abs(np.abs(m.p[1, :m.t.max() + 1]) - r_in) < 1e-9))[0]
@@ -314,8 +307,7 @@ def torsion(a: float = 10.0, b: float = 20.0, theta: float = 1e-3, size: float =
     from .linsolve import solve as lin_solve
     from .shapes import annulus
 
-    m, basis, K = _one_body(annulus(a, b, size), "ring", material)
-    lam, mu = material.lame("strain")
+    m, basis, K, _, mu = _one_body(annulus(a, b, size), "ring", material)
     c = mean_rotation(basis, m.boundaries["inner"])
     free = np.setdiff1d(np.arange(basis.N), basis.get_dofs(m.boundaries["outer"]).all())
     du, T = solve_bordered(lin_solve, K[free][:, free], np.zeros(len(free)), c[free], theta)

@@ -16,6 +16,7 @@ import numpy as np
 
 from synthesis.analysis import MeshingAnalysis
 from synthesis.designs import Design
+from synthesis.profiles import min_radius
 
 from .model import WORKING, MeshSettings, RingTopology, build_geometry
 
@@ -75,8 +76,6 @@ def _size_field(gmsh, design: Design, topo: RingTopology, settings: MeshSettings
     jumps between neighbouring elements (no slivers);
     * the FS body: at most s / rim_layers.
     """
-    from synthesis.profiles import _min_radius
-
     f = gmsh.model.mesh.field
     um = 1e-3
     coarse = settings.coarse_size_um * um
@@ -93,7 +92,7 @@ def _size_field(gmsh, design: Design, topo: RingTopology, settings: MeshSettings
     engaged_set = set(engaged)
     for body in ("fs", "cs"):
         side = getattr(design, body)
-        for name, radius in (("blend", _min_radius(side.blend)), ("fillet", side.fillet_radius)):
+        for name, radius in (("blend", min_radius(side.blend)), ("fillet", side.fillet_radius)):
             piece_len = getattr(side, name).length()
             for near, per_turn in ((True, settings.curvature_elements), (False, settings.far_curvature_elements)):
                 h = min(2.0 * np.pi * radius / per_turn, settings.far_flank_size_um * um)

@@ -103,8 +103,7 @@ class Curve:
 
     # -- projection ----------------------------------------------------------------------
     def project(self, p: np.ndarray, near: float | None = None, iterations: int = 4,
-                t0: np.ndarray | None = None, dist0: np.ndarray | None = None
-                ) -> tuple[np.ndarray, np.ndarray]:
+                t0: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Closest points on the curve to ``p`` (..., 2).
 
         Returns ``(t, signed_distance)``; the distance (mm) is positive on the right of the
@@ -112,7 +111,8 @@ class Curve:
         the end point. With ``near`` (mm), only points whose nearest sample lies within that
         distance are refined by Newton's method; the others keep the distance to the nearest
         sample, signed by the local tangent (exact enough far from the curve, and cheap).
-        ``t0``/``dist0`` (flattened) replace the KD-tree search when the caller has them.
+        ``t0`` (flattened starting parameters) replaces the KD-tree search; every point is
+        then refined.
         """
         p = np.asarray(p, dtype=float)
         shape = p.shape[:-1]
@@ -120,9 +120,10 @@ class Curve:
         if t0 is None:
             dist0, idx = self._tree.query(q)
             t = self._t[idx].copy()
+            sel = np.arange(len(q)) if near is None else np.nonzero(dist0 < near)[0]
         else:
             t = np.asarray(t0, dtype=float).copy()
-        sel = np.arange(len(q)) if near is None else np.nonzero(dist0 < near)[0]
+            sel = np.arange(len(q))
         qs, ts = q[sel], t[sel]
         for _ in range(iterations):
             c, d1, d2 = self.evaluate(ts)

@@ -299,7 +299,7 @@ def assemble_side(addendum: np.ndarray, dedendum: np.ndarray, *, body: str, gear
         ded = Curve(ded0(np.linspace(0.0, td, N_FLANK)), "dedendum")
         blend = Curve(hermite_blend(ded.points[-1], ded.tangent(np.array([1.0]))[0], add.points[0],
                                     add.tangent(np.array([0.0]))[0]), "blend")
-        if _min_radius(blend) >= blend_min_radius_um * 1e-3 or h_ded >= h_max:
+        if min_radius(blend) >= blend_min_radius_um * 1e-3 or h_ded >= h_max:
             break
         h_ded = min(1.25 * h_ded, h_max)
 
@@ -331,7 +331,7 @@ def assemble_side(addendum: np.ndarray, dedendum: np.ndarray, *, body: str, gear
                      float(h_ded * 1e3))
 
 
-def _min_radius(c: Curve) -> float:
+def min_radius(c: Curve) -> float:
     """Smallest radius of curvature (mm) of a curve, from its spline derivatives."""
     _, d1, d2 = c.evaluate(np.linspace(0.0, 1.0, 400))
     k = np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / np.hypot(d1[:, 0], d1[:, 1]) ** 3

@@ -91,10 +91,9 @@ def test_newton_with_the_driven_rotation_reproduces_the_torsion_torque():
 
     a, b, theta = 10.0, 20.0, 1e-3
     mat = Material(210_000.0, 0.3)
-    m, basis, K = verify._one_body(annulus(a, b, 0.5), "ring", mat)
+    m, basis, K, _, mu = verify._one_body(annulus(a, b, 0.5), "ring", mat)
     c = mean_rotation(basis, m.boundaries["inner"])
     fixed = basis.get_dofs(m.boundaries["outer"]).all()
     u, rep = solve_contact(K, np.zeros(basis.N), fixed, np.zeros(basis.N), [], constraint=(c, theta))
-    mu = mat.lame("strain")[1]
     assert c @ u == pytest.approx(theta, rel=1e-12)
     assert rep.reaction == pytest.approx(4 * np.pi * mu * theta * a**2 * b**2 / (b**2 - a**2), rel=1e-5)
