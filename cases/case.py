@@ -1,8 +1,9 @@
 """Case files: TOML in, validated inputs out, one clear error for bad input.
 
-A case file has the sections ``[gear]``, ``[profile]``, ``[analysis]`` and an optional list
-``designs``. Every value has a unit in its name. :func:`load_case` raises :class:`CaseError`
-naming the offending field and the fix; the CLI turns it into one line and exit status 2.
+A case file has the sections ``[gear]``, ``[profile]``, ``[analysis]``, the optional ``[mesh]``,
+``[fea]`` and ``[paper]`` (the paper's figures, not an input) and an optional list ``designs``.
+Every value has a unit in its name. :func:`load_case` raises :class:`CaseError` naming the
+offending field and the fix; the CLI turns it into one line and exit status 2.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from dataclasses import dataclass, field
 from fea.gear_model import FEASettings
 from fea.material import Material
 from meshing.model import MeshSettings
+from postprocess.compare import DESIGN_FIGURES, OVERALL_FIGURES
 from synthesis.designs import DESIGNS
 from synthesis.errors import InputError
 from synthesis.gear import Gear
@@ -67,7 +69,8 @@ def _nonneg(field: str, v: float) -> float:
 
 
 PRESETS = ("quick", "paper")
-KEY_VERSION = 1  # bump when a stage's code changes what it computes from the same inputs
+# Bump a stage's version when its code changes what it computes from the same inputs.
+KEY_VERSION = {"synth": 1, "mesh": 1, "solve": 2}
 
 
 @dataclass
@@ -79,20 +82,25 @@ class Case:
     mesh: dict[str, MeshSettings] = field(default_factory=dict)
     fea: FEASettings = field(default_factory=FEASettings)
     data: dict = field(default_factory=dict)  # the parsed TOML, for content keys
+    paper: dict = field(default_factory=dict)  # the paper's figures ([paper]), for the comparison
 
     def key(self, stage: str, preset: str | None = None) -> str:
         """Content key of a stage's inputs: reuse an earlier result only when it matches.
 
-        ``mesh`` depends on every table but [fea]; ``solve`` on all of them.
+        ``synth`` depends on [gear], [profile], [analysis]; ``mesh`` on every table but [fea];
+        ``solve`` on all of them. The ``designs`` list never enters: a design's result does not
+        depend on which others are run. Nor does [paper]: it holds the paper's figures for the
+        comparison, not inputs, and editing it must not force re-meshing or re-solving.
         """
         import hashlib
         import json
 
-        tables = {k: v for k, v in self.data.items() if k not in ("name", "description")}
-        if stage == "mesh":
+        tables = {k: v for k, v in self.data.items() if k not in ("name", "description", "designs", "paper")}
+        if stage == "synth":
+            tables = {k: v for k, v in tables.items() if k in ("gear", "profile", "analysis")}
+        elif stage == "mesh":
             tables.pop("fea", None)
-            tables.pop("designs", None)
-        blob = json.dumps({"stage": stage, "preset": preset, "tables": tables, "version": KEY_VERSION},
+        blob = json.dumps({"stage": stage, "preset": preset, "tables": tables, "version": KEY_VERSION[stage]},
                           sort_keys=True, default=str)
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
@@ -131,7 +139,7 @@ def parse_mesh(data: dict) -> dict[str, MeshSettings]:
 
 def parse_case(data: dict) -> Case:
     """Validate a parsed case (dict from TOML) and build its inputs."""
-    known = {"name", "description", "gear", "profile", "analysis", "designs", "mesh", "fea"}
+    known = {"name", "description", "gear", "profile", "analysis", "designs", "mesh", "fea", "paper"}
     for key in data:
         if key not in known:
             raise CaseError(key, f"unknown top-level key; expected one of {', '.join(sorted(known))}")
@@ -195,7 +203,7 @@ def parse_case(data: dict) -> Case:
     name = data.get("name", "case")
     if not isinstance(name, str):
         raise CaseError("name", "must be a string")
-    return Case(name, inputs, parse_mesh(data), parse_fea(data), data)
+    return Case(name, inputs, parse_mesh(data), parse_fea(data), data, parse_paper(data))
 
 
 def _material(f: dict, section: str) -> Material:
@@ -223,7 +231,18 @@ _FEA_KEYS = {  # TOML key: (FEASettings field, type, default, check)
     "contact_search_um": ("search_um", float, 30.0, "positive"),
     "newton_tol": ("tol", float, 1e-7, "positive"),
     "max_newton_iterations": ("max_iter", int, 40, "positive"),
+    "torque_levels": ("torque_levels", list, [0.25, 0.5, 1.0], "levels"),
 }
+
+
+def _levels(v: list) -> tuple[float, ...]:
+    """Torque levels: positive fractions of torque_nm including 1.0, solved in the given order."""
+    fix = "write fractions of torque_nm in load order, e.g. [0.25, 0.5, 1.0, 2.0]"
+    if not v or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and 0 < x <= 10 for x in v):
+        raise CaseError("fea.torque_levels", f"must be a list of numbers in (0, 10] (got {v!r}); {fix}")
+    if 1.0 not in v or len(set(v)) != len(v):
+        raise CaseError("fea.torque_levels", f"must contain 1.0 (the requested torque) once (got {v!r}); {fix}")
+    return tuple(float(x) for x in v)
 
 
 def parse_fea(data: dict) -> FEASettings:
@@ -238,7 +257,9 @@ def parse_fea(data: dict) -> FEASettings:
         if key == "wave_generator_deflection_mm" and key not in f:
             values[name] = None
             continue
-        if check == "positive":
+        if check == "levels":
+            v = _levels(v)
+        elif check == "positive":
             _positive(f"fea.{key}", v)
         elif check == "nonneg":
             _nonneg(f"fea.{key}", v)
@@ -251,6 +272,55 @@ def parse_fea(data: dict) -> FEASettings:
         raise CaseError("fea.penetration_tol_um", "must be far below 1 um (the clearances are a few um); use 0.05")
     return FEASettings(**values, flexspline=_material(f, "fea.flexspline"),
                        circular_spline=_material(f, "fea.circular_spline"))
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _paper_value(field: str, v: Any) -> float | int | list[list[float]]:
+    """A reference figure: a finite number, or a list of [start, end] pairs (intervals, [] = none)."""
+    if _is_number(v):
+        return v
+    fix = "write a number, or a list of [start, end] pairs such as [[9.561, 49.589]] ([] for none)"
+    if not isinstance(v, list):
+        raise CaseError(field, f"must be a number or a list of intervals (got {v!r}); {fix}")
+    out = []
+    for item in v:
+        if not (isinstance(item, list) and len(item) == 2 and all(_is_number(x) for x in item)):
+            raise CaseError(field, f"entry {item!r} is not a [start, end] pair of numbers; {fix}")
+        if item[0] > item[1]:
+            raise CaseError(field, f"interval {item!r} starts after it ends; write [start, end]")
+        out.append([float(item[0]), float(item[1])])
+    return out
+
+
+def _paper_figures(table: dict, section: str, known: tuple[str, ...]) -> dict:
+    out = {}
+    for k, v in table.items():
+        if k not in known:
+            raise CaseError(f"{section}.{k}", f"unknown figure; expected one of {', '.join(known)}")
+        out[k] = _paper_value(f"{section}.{k}", v)
+    return out
+
+
+def parse_paper(data: dict) -> dict:
+    """The optional ``[paper]`` table: the paper's figures, keyed as the computed ones.
+
+    Overall figures (e.g. ``stress_reduction_percent``) sit at the top; per-design figures in
+    ``[paper.<design>]``. Key names are those of :data:`postprocess.compare.FIGURES`, so a typo
+    is an error rather than a figure silently left out of the comparison.
+    """
+    t = _table(data, "paper")
+    out: dict = {}
+    for k, v in t.items():
+        if isinstance(v, dict):
+            if k not in DESIGNS:
+                raise CaseError(f"paper.{k}", f"unknown design table; name it after a design: {', '.join(DESIGNS)}")
+            out[k] = _paper_figures(v, f"paper.{k}", DESIGN_FIGURES)
+        else:
+            out.update(_paper_figures({k: v}, "paper", OVERALL_FIGURES))
+    return out
 
 
 def load_case(path: str | Path) -> Case:

@@ -9,14 +9,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import shutil
 import sys
-import tempfile
 import time
 from pathlib import Path
 
 from cases.case import CaseError, load_case
+from cases.run import design_mesh, publish, run_case, solve_design, staging, write_synthesis
 from synthesis.errors import InputError
 from synthesis.designs import DESIGNS
 from synthesis.pipeline import synthesize
@@ -46,41 +44,17 @@ def _check_out(out: str | None) -> Path | None:
     return p
 
 
-def publish(tmp: Path, out: Path) -> None:
-    """Move every file of ``tmp`` into ``out`` (created if needed), replacing same-named files."""
-    out.mkdir(parents=True, exist_ok=True)
-    for src in sorted(tmp.rglob("*")):
-        if src.is_file():
-            dst = out / src.relative_to(tmp)
-            dst.parent.mkdir(parents=True, exist_ok=True)
-            os.replace(src, dst)
-
-
 def cmd_synth(args: argparse.Namespace) -> int:
     out = _check_out(args.out)
-    inp = load_case(args.case).synthesis
+    case = load_case(args.case)
+    inp = case.synthesis
     if args.design:
         inp.designs = tuple(args.design)
     say = _progress(args.quiet)
     result = synthesize(inp, progress=say)
     summary = result.to_json()
     if out is not None:
-        from synthesis import export, plots
-
-        out.parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
-        try:
-            say(f"writing profiles and plots to {out}")
-            for name, design in result.designs.items():
-                d = tmp / name
-                d.mkdir()
-                export.write_profiles_csv(design, d / "profiles.csv")
-                export.write_dxf(design, d)
-            plots.plot_all(result, tmp)
-            (tmp / "synthesis.json").write_text(json.dumps(summary, indent=2) + "\n")
-            publish(tmp, out)
-        finally:
-            shutil.rmtree(tmp, ignore_errors=True)
+        write_synthesis(result, out, case.key("synth") if not args.design else None, say)
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
@@ -113,25 +87,23 @@ def cmd_mesh(args: argparse.Namespace) -> int:
     out, case, settings, result, say = _meshable_designs(args)
     import gmsh
 
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
     gmsh.initialize(["-noenv"], readConfigFiles=False)
     summary = {}
     try:
-        gmsh.option.setNumber("General.Terminal", 0)
-        for name, design in result.designs.items():
-            res = mesh_design(gmsh, design, result.analyses[name], settings, args.preset, progress=say)
-            say(f"{name}: {res.summary['elements']} elements, {res.summary['nodes']} nodes, "
-                f"max flank deviation {res.summary['max_flank_deviation_um']:.2g} um, writing files")
-            write_outputs(gmsh, res, tmp / name)
-            (tmp / name / "mesh.json").write_text(json.dumps(res.summary, indent=2) + "\n")
-            (tmp / name / "mesh.key").write_text(case.key("mesh", args.preset) + "\n")
-            summary[name] = res.summary
-            gmsh.model.remove()
-        publish(tmp, out)
+        with staging(out, "mesh") as tmp:
+            gmsh.option.setNumber("General.Terminal", 0)
+            for name, design in result.designs.items():
+                res = mesh_design(gmsh, design, result.analyses[name], settings, args.preset, progress=say)
+                say(f"{name}: {res.summary['elements']} elements, {res.summary['nodes']} nodes, "
+                    f"max flank deviation {res.summary['max_flank_deviation_um']:.2g} um, writing files")
+                write_outputs(gmsh, res, tmp / name)
+                (tmp / name / "mesh.json").write_text(json.dumps(res.summary, indent=2) + "\n")
+                (tmp / name / "mesh.key").write_text(case.key("mesh", args.preset) + "\n")
+                summary[name] = res.summary
+                gmsh.model.remove()
+            publish(tmp, out)
     finally:
         gmsh.finalize()
-        shutil.rmtree(tmp, ignore_errors=True)
     if args.json:
         print(json.dumps({"designs": summary}, indent=2))
     else:
@@ -143,70 +115,57 @@ def cmd_mesh(args: argparse.Namespace) -> int:
     return 0
 
 
-def _design_mesh(case, name: str, design, analysis, preset: str, out: Path, tmp: Path, say):
-    """MeshData of one design: reuse out/<design>/mesh.npz when its content key matches, else
-    mesh it and write the mesh files into ``tmp`` (published with the design's results)."""
-    from meshing.io import MeshData
-    from meshing.pipeline import mesh_alone
-
-    key = case.key("mesh", preset)
-    old = out / name
-    if (old / "mesh.key").is_file() and (old / "mesh.key").read_text().strip() == key and (old / "mesh.npz").is_file():
-        say(f"{name}: reusing {old / 'mesh.npz'} (inputs unchanged)")
-        return MeshData.load_npz(old / "mesh.npz")
-    res = mesh_alone(design, analysis, case.mesh_preset(preset), preset, progress=say, write_to=tmp)
-    say(f"{name}: {res.summary['elements']} elements, {res.summary['nodes']} nodes")
-    (tmp / "mesh.json").write_text(json.dumps(res.summary, indent=2) + "\n")
-    (tmp / "mesh.key").write_text(key + "\n")
-    return res.data
-
-
 def cmd_solve(args: argparse.Namespace) -> int:
-    from fea.gear_model import GearModel, ModelError
-    from meshing.io import to_skfem
-    from postprocess.results import evaluate, write_contact_csv, write_vtu
+    from fea.gear_model import ModelError
 
     out, case, _, result, say = _meshable_designs(args)
-    inp = case.synthesis
-    out.mkdir(parents=True, exist_ok=True)
     summary = {}
     for name, design in result.designs.items():
-        t0 = time.perf_counter()
-        tmp = Path(tempfile.mkdtemp(prefix=f".{name}.tmp-", dir=out))
         try:
-            data = _design_mesh(case, name, design, result.analyses[name], args.preset, out, tmp, say)
-            model = GearModel(to_skfem(data), inp.gear, case.fea)
-            say(f"{name}: {model.dofs} dofs, torque {case.fea.torque_nm} N m, face width {case.fea.face_width_mm} mm, "
-                f"plane {case.fea.plane}, {case.fea.formulation.replace('_', ' ')}")
-            u0, rep = model.mount(progress=say)
-            overlap = model.check_mounted(u0)
-            say(f"{name}: mounted in {rep.newton_iterations} Newton iterations; largest FS-CS overlap {overlap:.3f} um")
-            sol = model.load(u0, progress=say)
-            s, c, st = evaluate(model, sol, time.perf_counter() - t0)
-            s["mounted_overlap_um"] = round(overlap, 4)
-            s["preset"] = args.preset
-            say(f"{name}: peak contact pressure {s['peak_contact_pressure_mpa']:.2f} MPa, "
-                f"{s['teeth_in_contact']} teeth in contact, writing results")
-            write_contact_csv(model, sol.states[1], c, tmp / "contact.csv")
-            write_vtu(model, sol, c, st, tmp / "result.vtu")
-            (tmp / "summary.json").write_text(json.dumps(s, indent=2) + "\n")
-            publish(tmp, out / name)
+            summary[name] = solve_design(case, name, design, result.analyses[name], args.preset, out, say)
         except ModelError as e:
             print(f"swg: {name}: {e}", file=sys.stderr)
             return EXIT_MODEL
-        finally:
-            shutil.rmtree(tmp, ignore_errors=True)
-        summary[name] = s
     if args.json:
         print(json.dumps({"designs": summary}, indent=2))
     else:
-        keys = ("peak_contact_pressure_mpa", "teeth_in_contact", "two_band_teeth", "max_von_mises_mpa",
-                "reaction_torque_nm", "wave_generator_torque_nm", "max_penetration_um", "newton_iterations",
-                "dofs", "seconds")
-        names = list(summary)
-        print(f"{'':<28}" + "".join(f"  {n:>14}" for n in names))
-        for k in keys:
-            print(f"{k:<28}" + "".join(f"  {str(summary[n][k]):>14}" for n in names))
+        _print_fea_table(summary)
+    return 0
+
+
+def _print_fea_table(summary: dict) -> None:
+    keys = ("peak_contact_pressure_mpa", "peak_flank_pressure_mpa", "teeth_in_contact", "two_band_teeth",
+            "max_von_mises_mpa", "reaction_torque_nm", "wave_generator_torque_nm", "max_penetration_um",
+            "newton_iterations", "dofs", "seconds")
+    names = list(summary)
+    print(f"{'':<28}" + "".join(f"  {n:>14}" for n in names))
+    for k in keys:
+        print(f"{k:<28}" + "".join(f"  {str(summary[n][k]):>14}" for n in names))
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from fea.gear_model import ModelError
+
+    out = _check_out(args.out)
+    case = load_case(args.case)
+    case.mesh_preset(args.preset)  # an unknown preset fails before any work
+    if args.design:
+        case.synthesis.designs = tuple(args.design)
+    say = _progress(args.quiet)
+    try:
+        run = run_case(case, args.preset, out, say)
+    except ModelError as e:
+        print(f"swg: {e}", file=sys.stderr)
+        return EXIT_MODEL
+    say(f"report: {out / 'report.html'}")
+    if args.json:
+        print(json.dumps(run, indent=2))
+    else:
+        _print_fea_table({n: d["fea"] for n, d in run["designs"].items()})
+        if "stress_reduction_percent" in run:
+            print(f"peak contact pressure reduction, conjugate against traditional: "
+                  f"{run['stress_reduction_percent']:.2f} % (paper {case.paper.get('stress_reduction_percent', '-')} %)")
+        print(f"report: {out / 'report.html'}")
     return 0
 
 
@@ -221,12 +180,10 @@ def cmd_export(args: argparse.Namespace) -> int:
         raise CaseError("fea.circular_spline", "the deck writer takes one material for both bodies; "
                                                "export with equal [fea.flexspline] and [fea.circular_spline]")
     thickness = fea.face_width_mm if fea.plane == "stress" else 1.0
-    out.mkdir(parents=True, exist_ok=True)
     written = {}
     for name, design in result.designs.items():
-        tmp = Path(tempfile.mkdtemp(prefix=f".{name}.tmp-", dir=out))
-        try:
-            data = _design_mesh(case, name, design, result.analyses[name], args.preset, out, tmp, say)
+        with staging(out, name) as tmp:
+            data = design_mesh(case, name, design, result.analyses[name], args.preset, out, tmp, say)
             # ccx forces are totals over the section thickness: in plane stress that is the whole
             # torque; in plane strain (1 mm) the torque per mm of face width
             torque = fea.torque_nm * 1e3 / (1.0 if fea.plane == "stress" else fea.face_width_mm)
@@ -237,8 +194,6 @@ def cmd_export(args: argparse.Namespace) -> int:
             write_inp(tmp / "gear.inp", spec)
             publish(tmp, out / name)
             written[name] = str(out / name / "gear.inp")
-        finally:
-            shutil.rmtree(tmp, ignore_errors=True)
     if args.json:
         print(json.dumps({"decks": written}, indent=2))
     else:
@@ -290,11 +245,22 @@ def _print_synth_table(summary: dict) -> None:
         print(f"{label:<{w}}" + "".join(f"  {f(summary['designs'][n]):>28}" for n in names))
 
 
+class _Parser(argparse.ArgumentParser):
+    """Usage errors as one line, like every other bad input (``--help`` still shows usage)."""
+
+    def error(self, message: str):
+        self.exit(EXIT_INPUT, f"swg: error: {message} (see `{self.prog} --help`)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="swg", description="Strain wave gear S-profile synthesis and contact analysis.")
+    p = _Parser(prog="swg", description="Strain wave gear S-profile synthesis and contact analysis.")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    def command(name, func, help_, description, json_help, case=True, design=True):
+    def command(name, func, help_, description, json_help, case=True, design=True, out=None):
+        """A subcommand; ``out`` (help text) adds the required --out DIR and the --preset option."""
         sp = sub.add_parser(name, help=help_, description=description)
+        if out is not None:
+            sp.add_argument("--out", metavar="DIR", required=True, help=out)
+            sp.add_argument("--preset", default="quick", help="mesh preset of the case: quick (default) or paper")
         if case:
             sp.add_argument("case", metavar="CASE", help="TOML case file, e.g. cases/paper.toml")
         sp.add_argument("--json", action="store_true", help=json_help)
@@ -309,26 +275,28 @@ def build_parser() -> argparse.ArgumentParser:
                 "rigid teeth (intervals, double-point and re-entry meshing, teeth in mesh).",
                 "print the results as one JSON object on stdout")
     s.add_argument("--out", metavar="DIR", help="write profiles (CSV, DXF), plots and synthesis.json to DIR")
-    m = command("mesh", cmd_mesh, "mesh the flexspline and circular spline rings with gmsh",
+    command("mesh", cmd_mesh, "mesh the flexspline and circular spline rings with gmsh",
                 "Synthesize the designs, then mesh both 360 deg rings (second-order triangles, exact flank "
                 "curves, tagged flanks) and write mesh.msh, mesh.vtu, mesh.npz and a picture per design.",
-                "print the mesh figures as one JSON object on stdout")
-    m.add_argument("--out", metavar="DIR", required=True, help="write DIR/<design>/mesh.* here")
-    m.add_argument("--preset", default="quick", help="mesh preset of the case: quick (default) or paper")
-    so = command("solve", cmd_solve, "mesh, mount and load the 360 deg gear model (FE contact)",
+                "print the mesh figures as one JSON object on stdout", out="write DIR/<design>/mesh.* here")
+    command("solve", cmd_solve, "mesh, mount and load the 360 deg gear model (FE contact)",
                  "Mesh each design (or reuse DIR/<design>/mesh.npz when its inputs are unchanged), mount the "
                  "flexspline on the rigid wave generator, apply the case torque and write result.vtu, contact.csv "
                  "and summary.json per design. Exit status 3 when the model cannot be solved as set up.",
-                 "print the FE figures as one JSON object on stdout")
-    so.add_argument("--out", metavar="DIR", required=True, help="write DIR/<design>/ here")
-    so.add_argument("--preset", default="quick", help="mesh preset of the case: quick (default) or paper")
+                 "print the FE figures as one JSON object on stdout", out="write DIR/<design>/ here")
+    command("run", cmd_run, "the whole comparison: synthesis, mesh, FE solve of every design, report",
+                "Run every stage for every design of the case, reusing the stages whose inputs did not change "
+                "(a rerun after an interruption picks up where it stopped), then write DIR/report.html: the "
+                "comparison with the paper, contact-pattern maps, pressure along the flanks, load shares, sector "
+                "renders and the torque sweep. Exit status 3 when the FE model cannot be solved as set up.",
+                "print designs, stress reduction and the paper comparison as one JSON object on stdout",
+                out="write DIR/report.html and DIR/<design>/ here")
     ex = command("export", cmd_export, "write the gear model as a CalculiX/Abaqus input deck",
                  "Mesh each design (or reuse DIR/<design>/mesh.npz) and write DIR/<design>/gear.inp: both rings, "
                  "the wave generator as a driven ring of elements, all flank contact pairs with the case's penalty "
-                 "and friction, mounting then torque (docs/calculix.md).", "print the deck paths as JSON")
+                 "and friction, mounting then torque (docs/calculix.md).", "print the deck paths as JSON",
+                 out="write DIR/<design>/gear.inp here")
     ex.add_argument("--format", choices=["inp"], default="inp", help="deck format (inp: CalculiX/Abaqus)")
-    ex.add_argument("--out", metavar="DIR", required=True, help="write DIR/<design>/gear.inp here")
-    ex.add_argument("--preset", default="quick", help="mesh preset of the case: quick (default) or paper")
     v = command("verify", cmd_verify, "run the FE solver on problems with closed-form answers",
                 "Lame thick ring, contact patch test, Hertz line contact, the NAFEMS-style roller and the "
                 "mounting of a plain ring on the rigid wave generator: computed value, closed form, error in "

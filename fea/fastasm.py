@@ -11,7 +11,7 @@ of :mod:`fea.elasticity` to roundoff (tests/test_elasticity.py).
 from __future__ import annotations
 
 import numpy as np
-from scipy.sparse import coo_matrix
+from scipy.sparse import coo_matrix, csr_matrix
 
 
 class SVKAssembler:
@@ -27,8 +27,17 @@ class SVKAssembler:
         self.dofs = vector.element_dofs  # (12, nel)
         self.D = np.array([[lam + 2 * mu, lam, 0.0], [lam, lam + 2 * mu, 0.0], [0.0, 0.0, mu]])
         nel = self.dofs.shape[1]
-        self.rows = np.broadcast_to(self.dofs[:, None, :], (12, 12, nel)).ravel()
-        self.cols = np.broadcast_to(self.dofs[None, :, :], (12, 12, nel)).ravel()
+        rows = np.broadcast_to(self.dofs[:, None, :], (12, 12, nel)).ravel()
+        cols = np.broadcast_to(self.dofs[None, :, :], (12, 12, nel)).ravel()
+        # the CSR pattern never changes: map every element entry to its slot once, then each
+        # assembly is one bincount (COO to CSR conversion was a third of the assembly time)
+        n = vector.N
+        P = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n)).tocsr()
+        P.sum_duplicates()
+        P.sort_indices()
+        keys = np.repeat(np.arange(n, dtype=np.int64), np.diff(P.indptr)) * n + P.indices
+        self.slot = np.searchsorted(keys, rows.astype(np.int64) * n + cols)
+        self.indptr, self.indices = P.indptr, P.indices
 
     def assemble(self, u: np.ndarray):
         """(internal force vector, tangent matrix) at the displacement u."""
@@ -76,7 +85,8 @@ class SVKAssembler:
         Km[:, 0, :, 0] += G
         Km[:, 1, :, 1] += G
         n = self.vb.N
-        fint = np.zeros(n)
-        np.add.at(fint, self.dofs.ravel(), f.ravel())
-        K = coo_matrix((Km.reshape(12, 12, nel).ravel(), (self.rows, self.cols)), shape=(n, n)).tocsr()
+        fint = np.bincount(self.dofs.ravel(), weights=f.ravel(), minlength=n)
+        data = np.bincount(self.slot, weights=Km.reshape(12, 12, nel).ravel(), minlength=len(self.indices))
+        K = csr_matrix((data, self.indices, self.indptr), shape=(n, n))
+        K.has_sorted_indices = True  # and no duplicates: nothing may rewrite the shared pattern
         return fint, K

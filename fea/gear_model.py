@@ -36,6 +36,12 @@ from .solver import ConvergenceError, SolveReport, solve_contact
 from .wave_generator import WaveGenerator
 
 
+# Engagement steps are solved loosely: 1e-4 of the residual scale and 1 um of penetration
+# move their torque by well under 1 %, and only the next step's size depends on it.
+ENGAGE_TOL = 1e-4
+ENGAGE_PENETRATION_UM = 1.0
+
+
 class ModelError(RuntimeError):
     """A setup the model cannot carry (generator that does not fit, torque the teeth cannot
     carry, no convergence): the CLI prints it and exits with status 3."""
@@ -61,6 +67,10 @@ class FEASettings:
     max_iter: int = 40
     engage_fraction: float = 0.1
     max_cutbacks: int = 4
+    # Torque levels (fractions of torque_nm) solved in this order after the engagement: the
+    # load steps of every solve and the torque sweep of the report; 1.0 is the headline state.
+    # A fixed list keeps the friction load history the same whatever else is asked for.
+    torque_levels: tuple[float, ...] = (0.25, 0.5, 1.0)
 
 
 @dataclass
@@ -86,6 +96,7 @@ class GearSolution:
     history: list[float] = field(default_factory=list)
     rotation_rad: float = 0.0   # mean FS rim rotation from the mounted state
     max_penetration_um: float = 0.0
+    torque_nm: float = 0.0      # the applied torque of this state
 
     @property
     def newton_iterations(self) -> int:
@@ -177,11 +188,17 @@ class GearModel:
             return SVKBulk(parts)
         return SumBulk([SVKBulk(parts[:1]), linear(parts[1:])])
 
-    def _solve(self, bulk, f_ext, fixed, u, pairs, progress, constraint=None) -> tuple[np.ndarray, SolveReport]:
+    def _solve(self, bulk, f_ext, fixed, u, pairs, progress, constraint=None, loose=False
+               ) -> tuple[np.ndarray, SolveReport]:
+        """``loose``: a state only passed through (an engagement step, whose torque merely aims the
+        next step), solved to ENGAGE_TOL and ENGAGE_PENETRATION_UM without waiting for the
+        active set to settle."""
         s = self.settings
-        return solve_contact(bulk, f_ext, fixed, u, pairs, tol=s.tol, max_iter=s.max_iter,
-                             penetration_tol_mm=s.penetration_tol_um * 1e-3, progress=progress,
-                             constraint=constraint)
+        tol, pen = (max(s.tol, ENGAGE_TOL), max(s.penetration_tol_um, ENGAGE_PENETRATION_UM)) if loose else \
+            (s.tol, s.penetration_tol_um)
+        return solve_contact(bulk, f_ext, fixed, u, pairs, tol=tol, max_iter=s.max_iter,
+                             penetration_tol_mm=pen * 1e-3, progress=progress, constraint=constraint,
+                             settle=not loose)
 
     def mount(self, progress=None) -> tuple[np.ndarray, SolveReport]:
         """Push the FS onto the generator (FS-CS contact off). Returns (u, report)."""
@@ -230,16 +247,28 @@ class GearModel:
         v[1::2] += np.where(fs[1::2], s * x + c * y, 0.0)
         return v
 
-    def load(self, u_mounted: np.ndarray, progress=None) -> GearSolution:
-        """Engage the teeth under a driven rotation, then apply the requested torque in steps."""
+    def load(self, u_mounted: np.ndarray, progress=None, on_level=None) -> GearSolution:
+        """Engage the teeth under a driven rotation, then apply the torque levels in turn
+        (``settings.torque_levels``). Returns the state at the requested torque (level 1.0);
+        ``on_level(solution)`` is called with the state of every level as it is reached."""
+        if 1.0 not in self.settings.torque_levels:
+            raise ValueError("settings.torque_levels must contain 1.0, the requested torque")
         sol = GearSolution(u_mounted.copy(), u_mounted, [])
         theta0 = float(self.rotation @ u_mounted)
         u, done, torque, rep = self._engage(u_mounted, theta0, sol, progress)
-        u, rep = self._apply_torque(u, theta0, done, torque, sol, progress, rep)
-        sol.u, sol.states = u, rep.states
-        sol.rotation_rad = float(self.rotation @ u) - theta0
-        sol.max_penetration_um = rep.max_penetration_mm * 1e3
-        return sol
+        history = [(0.0, 0.0), (done, torque)]  # (rotation, model torque) of the solved states
+        level, result = torque / self._target, None
+        for goal in self.settings.torque_levels:
+            u, rep = self._apply_torque(u, theta0, level, goal, history, sol, progress)
+            level = goal
+            snap = GearSolution(u, u_mounted, rep.states, list(sol.steps), list(sol.history),
+                                float(self.rotation @ u) - theta0, rep.max_penetration_mm * 1e3,
+                                goal * self.settings.torque_nm)
+            if on_level is not None:
+                on_level(snap)
+            if goal == 1.0:
+                result = snap
+        return result
 
     @property
     def _target(self) -> float:
@@ -263,7 +292,7 @@ class GearModel:
             try:
                 u_try, rep = self._solve(self.bulk, np.zeros(self.dofs), self.cs_fixed,
                                          self.turn(u, d_theta - done), self.pairs, progress,
-                                         constraint=(c, theta0 + d_theta))
+                                         constraint=(c, theta0 + d_theta), loose=True)
             except ConvergenceError as e:
                 reached = (f"the teeth carried {torque / self.scale / 1e3:.3g} N m at {done * 1e6:.1f} urad of the "
                            f"{s.torque_nm:.3g} N m requested; " if done > 0 else "")
@@ -280,20 +309,20 @@ class GearModel:
             # torque grows faster than linearly as teeth engage: aim at the fraction, at most x4
             d_theta *= 4.0 if torque <= 0 else min(4.0, max(1.3, s.engage_fraction * target / torque))
 
-    def _apply_torque(self, u: np.ndarray, theta0: float, done: float, torque: float, sol: GearSolution,
-                      progress, rep: SolveReport):
-        """Torque control from the engaged state, cut back when Newton fails; the engagement may
-        have overshot a small torque, and then this step unloads to it. Returns (u, report)."""
+    def _apply_torque(self, u: np.ndarray, theta0: float, level: float, goal: float, history: list,
+                      sol: GearSolution, progress):
+        """Torque control from ``level`` to ``goal`` (fractions of the requested torque), cut back
+        when Newton fails; goal may lie below level (the engagement may have overshot a small
+        torque: this unloads to it). ``history`` collects (rotation, model torque). Returns (u,
+        report)."""
         say = progress or (lambda msg: None)
         s, c, target = self.settings, self.rotation, self._target
         pitch = 2 * np.pi / self.gear.z_f
-        level, step = torque / target, 1.0 - torque / target
-        cut = 0
-        history = [(0.0, 0.0), (done, torque)]  # (rotation, model torque) of the solved states
-        while abs(1.0 - level) > 1e-12:
-            nxt = 1.0 if abs(step) >= abs(1.0 - level) else level + step
+        step, cut, rep = goal - level, 0, None
+        while rep is None or abs(goal - level) > 1e-12:
+            nxt = goal if abs(step) >= abs(goal - level) else level + step
             (r0, t0_), (r1, t1_) = history[-2:]
-            k = (t1_ - t0_) / (r1 - r0) if r1 > r0 else 0.0
+            k = (t1_ - t0_) / (r1 - r0) if r1 != r0 else 0.0
             pred = 0.7 * (nxt * target - t1_) / k if k > 0 else 0.0  # contact stiffens: aim short
             t0 = time.perf_counter()
             say(f"torque step: {nxt * s.torque_nm:.3f} N m ({100 * nxt:.0f} %)")

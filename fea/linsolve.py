@@ -6,8 +6,14 @@ a wheel (with MKL). SuperLU stays the fallback so swg runs wherever scipy does.
 
 Symmetric systems (frictionless contact) use PARDISO's symmetric indefinite factorisation
 (mtype -2, the upper triangle only): 20-30 % faster than the general LU on the FS tangent
-(169k dofs: 2.3 s against 2.9 s). A solver object per matrix type keeps its factorisation, so
-a second solve with the same matrix (several right-hand sides) costs only the substitution.
+(169k dofs: 2.3 s against 2.9 s).
+
+PARDISO's symbolic analysis (fill-reducing ordering, phase 11) costs two to four times its
+numerical factorisation on these matrices (342k dofs: 0.68 s against 0.18 s; the solve 0.09 s).
+It depends only on the sparsity pattern, and a Newton step changes the pattern only where
+contact points switch (DESIGN-NOTES section 8). So every matrix is embedded in the union of the
+patterns analysed so far (:class:`_Pardiso`): the analysis is redone only when a new coupling
+appears, and otherwise a Newton step costs one numerical factorisation and one substitution.
 """
 
 from __future__ import annotations
@@ -24,7 +30,57 @@ except ImportError:  # pragma: no cover
     pypardiso = None
     BACKEND = "superlu"
 
-_SOLVERS: dict[int, object] = {}
+_SOLVERS: dict[int, "_Pardiso"] = {}
+# a value no stiffness entry can cancel: union-pattern entries that A lacks are this, not 0
+_TINY = 1e-300
+# relative residual above which a solve with a reused analysis is redone from a fresh one
+_REFINE_TOL = 1e-8
+
+
+class _Pardiso:
+    """One PARDISO handle of a matrix type, keeping its symbolic analysis across solves."""
+
+    def __init__(self, mtype: int):
+        self.mtype = mtype
+        self.handle = pypardiso.PyPardisoSolver(mtype=mtype)
+        self.pattern = None  # csr, data _TINY: the union of the patterns analysed
+        self.analyses = 0
+
+    def _phase(self, phase: int, M, b):
+        self.handle.set_phase(phase)
+        return self.handle._call_pardiso(M, b)
+
+    def solve(self, M, b: np.ndarray, A=None) -> np.ndarray:
+        """x with A x = b, where M is what PARDISO takes (A, or its upper triangle when symmetric)."""
+        A = M if A is None else A
+        P = self.pattern
+        fresh = P is None or P.shape != M.shape
+        E = M.tocsr(copy=True) if fresh else (M + P).tocsr()  # M's values on the union pattern
+        E.sum_duplicates()
+        E.sort_indices()
+        fresh = fresh or E.nnz != P.nnz
+        self.handle._check_A(E)
+        b = self.handle._check_b(E, b)
+        if fresh:
+            self._analyse(E)
+        self._phase(22, E, b)
+        x = self._phase(33, E, b)
+        if not fresh and _residual(A, x, b) > _REFINE_TOL:
+            self._analyse(E)  # an ordering for other values pivots badly: start afresh
+            self._phase(22, E, b)
+            x = self._phase(33, E, b)
+        return x
+
+    def _analyse(self, E) -> None:
+        self.pattern = E.copy()
+        self.pattern.data[:] = _TINY
+        self._phase(11, E, np.zeros((E.shape[0], 1)))
+        self.analyses += 1
+
+
+def _residual(M, x: np.ndarray, b: np.ndarray) -> float:
+    r = M @ x - b
+    return float(np.linalg.norm(r) / max(np.linalg.norm(b), 1e-300))
 
 
 def solve(A, b: np.ndarray, backend: str | None = None, symmetric: bool = False) -> np.ndarray:
@@ -35,7 +91,7 @@ def solve(A, b: np.ndarray, backend: str | None = None, symmetric: bool = False)
         mtype = -2 if symmetric else 11
         solver = _SOLVERS.get(mtype)
         if solver is None:
-            solver = _SOLVERS[mtype] = pypardiso.PyPardisoSolver(mtype=mtype)
+            solver = _SOLVERS[mtype] = _Pardiso(mtype)
         M = triu(A, format="csr") if symmetric else csr_matrix(A)
-        return solver.solve(M, b)
+        return solver.solve(M, b, A)
     return spsolve(A.tocsc(), b)

@@ -37,14 +37,14 @@ class SolveReport:
 def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pairs: list[ContactPair],
                   tol: float = 1e-9, max_iter: int = 40, penetration_tol_mm: float = 1e-5,
                   max_al: int = 20, progress=None, constraint: tuple | None = None,
-                  loose_tol: float = 1e-5) -> tuple[np.ndarray, SolveReport]:
+                  loose_tol: float = 1e-5, settle: bool = True) -> tuple[np.ndarray, SolveReport]:
     """Solve f_int(u) = f_ext + f_contact(u) for u with ``u[fixed]`` held at its given values.
 
     ``bulk`` is a sparse stiffness K (small strain) or an object with ``internal(u) -> (f_int,
     tangent)`` and ``energy(u)`` (:class:`~fea.elasticity.SVKBulk`, total Lagrangian).
 
-    Newton iterations until the relative residual is below ``tol`` and the active set is stable;
-    then augmented-Lagrangian multiplier updates until the largest penetration is below
+    Newton iterations until the relative residual is below ``tol`` and the active set is stable
+    (``settle=False``: below ``tol`` is enough, for a state only passed through); then augmented-Lagrangian multiplier updates until the largest penetration is below
     ``penetration_tol_mm``. Raises :class:`ConvergenceError` with the residual history otherwise.
 
     ``constraint = (c, theta)`` adds the linear constraint c . u = theta (a driven mean rotation,
@@ -70,7 +70,7 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
         target = loose
         while True:
             u, states = _newton(bulk, f_ext, free, u, pairs, n, target, max_iter, constraint, report, say,
-                                potential)
+                                potential, settle)
             pen = max((float(np.max(-st["gap"][st["active"]], initial=0.0)) for st in states), default=0.0)
             if pen >= penetration_tol_mm or target <= tol:
                 break
@@ -90,7 +90,7 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
     return u, report
 
 
-def _newton(bulk, f_ext, free, u, pairs, n, tol, max_iter, constraint, report, say, potential):
+def _newton(bulk, f_ext, free, u, pairs, n, tol, max_iter, constraint, report, say, potential, settle=True):
     """Newton iterations with a stable active set and backtracking; returns (u, states)."""
     prev_active = report.last_active  # a converged earlier call counts as a stable active set
     scale = report.scale
@@ -108,7 +108,7 @@ def _newton(bulk, f_ext, free, u, pairs, n, tol, max_iter, constraint, report, s
         report.scale = scale
         res = np.linalg.norm(r[free]) / scale
         report.history.append(float(res))
-        same = prev_active is not None and all(np.array_equal(a, b) for a, b in zip(act, prev_active))
+        same = not settle or (prev_active is not None and all(np.array_equal(a, b) for a, b in zip(act, prev_active)))
         say(f"  Newton {it:2d}: residual {res:.3e}")
         if res < tol and same:
             report.last_active = act

@@ -107,6 +107,19 @@ def evaluate(model: GearModel, sol: GearSolution, seconds: float) -> tuple[dict,
     return summary, c, st
 
 
+def level_summary(model: GearModel, sol: GearSolution) -> dict:
+    """The contact figures of one torque level (the torque sweep): no stresses, no files."""
+    c = contact(model, sol.states[1])
+    return {"torque_nm": round(sol.torque_nm, 6),
+            "peak_contact_pressure_mpa": round(c["peak_gauss"], 3),
+            "peak_facet_pressure_mpa": round(c["peak_facet"], 3),
+            **{k: c["summary"][k] for k in ("peak_flank_pressure_mpa", "teeth_in_contact", "two_band_teeth",
+                                            "edge_contact_teeth")},
+            "rotation_urad": round(sol.rotation_rad * 1e6, 4),
+            "max_penetration_um": round(sol.max_penetration_um, 5),
+            "newton_iterations": sol.newton_iterations}
+
+
 def write_contact_csv(model: GearModel, state: dict, c: dict, path: Path) -> None:
     """One row per contact point (slave Gauss point with positive pressure)."""
     p, g, x = state["pressure"], state["gap"], state["points"]

@@ -48,13 +48,15 @@ def _pairing_colour(pairing: str) -> str:
     return f"C{k % 10}"
 
 
-def _new_figure(width: float, height: float) -> Figure:
+def new_figure(width: float, height: float) -> Figure:
+    """A constrained-layout figure of ``width`` x ``height`` inches on its own Agg canvas."""
     fig = Figure(figsize=(width, height), layout="constrained")
     FigureCanvasAgg(fig)
     return fig
 
 
-def _save(fig: Figure, path: str | os.PathLike) -> Path:
+def save_png(fig: Figure, path: str | os.PathLike) -> Path:
+    """Write ``fig`` as a PNG (dpi :data:`DPI`) atomically: a temporary file renamed onto ``path``."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     with atomic_target(path) as tmp:
@@ -108,7 +110,7 @@ def plot_tooth_pairs(result: SynthesisResult, path: str | os.PathLike) -> Path:
     gear = result.inputs.gear
     designs = result.designs
     both = "traditional" in designs and "conjugate" in designs
-    fig = _new_figure(13.0, 10.0 if both else 5.5)
+    fig = new_figure(13.0, 10.0 if both else 5.5)
     gs = fig.add_gridspec(2 if both else 1, 2)
     ax, axz = fig.add_subplot(gs[0, 0]), fig.add_subplot(gs[0, 1])
     outlines = {}
@@ -168,7 +170,7 @@ def plot_tooth_pairs(result: SynthesisResult, path: str | os.PathLike) -> Path:
             a.set_title(f"{label}: normal difference of the designs (> 0: conjugate has more material)",
                         fontsize=9)
             a.grid(True, lw=0.3, alpha=0.5)
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 def _window(centre: np.ndarray, w: float):
@@ -203,7 +205,7 @@ def plot_clearance(result: SynthesisResult, path: str | os.PathLike, *, linthres
     -------
     Path
     """
-    fig = _new_figure(11.0, 6.0)
+    fig = new_figure(11.0, 6.0)
     ax = fig.add_subplot()
     top = 1.0
     for k, (name, a) in enumerate(result.analyses.items()):
@@ -239,7 +241,7 @@ def plot_clearance(result: SynthesisResult, path: str | os.PathLike, *, linthres
     ax.set_title("Minimum clearance of FS tooth 0's right flank to CS tooth space 0")
     ax.grid(True, which="both", lw=0.3, alpha=0.5)
     ax.legend(fontsize=8, loc="lower right")
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 # -- contact position ----------------------------------------------------------------------
@@ -263,7 +265,7 @@ def plot_contact_position(result: SynthesisResult, path: str | os.PathLike) -> P
     """
     analyses = result.analyses
     n = len(analyses)
-    fig = _new_figure(7.0 * n, 6.5)
+    fig = new_figure(7.0 * n, 6.5)
     axes = fig.subplots(1, n, sharey=True, squeeze=False)[0]
     ends = [t.phi1[-1] for a in analyses.values() for t in a.tracks]
     x_hi = min(90.0, 10.0 * np.ceil((max(ends, default=80.0) + 5.0) / 10.0))
@@ -296,7 +298,7 @@ def plot_contact_position(result: SynthesisResult, path: str | os.PathLike) -> P
     axes[0].set_ylabel("contact position s on the FS right flank (mm from the fillet start)")
     all_s = [v for a in analyses.values() for v in np.ravel(list(a.flank_s_mm.values()))]
     axes[0].set_ylim(min(all_s) - 0.01, max(all_s) + 0.01)
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 def plot_all(result: SynthesisResult, directory: str | os.PathLike) -> list[Path]:

@@ -24,3 +24,28 @@ def paper_result(paper_inputs):
 @pytest.fixture(scope="session")
 def gear(paper_inputs):
     return paper_inputs.gear
+
+
+def run_cli(argv: list[str]) -> tuple[int, str, str]:
+    """``swg ARGV`` in this process: (exit status, stdout, stderr)."""
+    import contextlib
+    import io
+
+    from cases.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = main(argv)
+    return code, out.getvalue(), err.getvalue()
+
+
+@pytest.fixture(scope="session")
+def small_run(tmp_path_factory):
+    """`swg run` of the small demonstration gear (cases/small.toml), both designs, once per
+    session (about 3 min): (out folder, the --json object, stderr)."""
+    import json
+
+    d = tmp_path_factory.mktemp("run")
+    code, out, err = run_cli(["run", str(ROOT / "cases" / "small.toml"), "--out", str(d), "--json"])
+    assert code == 0, err[-3000:]
+    return d, json.loads(out), err

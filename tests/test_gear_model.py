@@ -1,6 +1,6 @@
 """The gear model end to end on the small demonstration gear (cases/small.toml, 60/62 teeth).
 
-`swg solve` runs once per module for the conjugate design; the tests check equilibrium and the
+`swg run` solves both designs once per session (tests/conftest.py); these tests check equilibrium and the
 contact solution against physical truths, the files it writes, and the exit status 3 of setups
 that cannot be solved. Tolerances: the Newton tolerance is 1e-7 of the largest force, so the
 torque balance closes far below 0.1 %; contact-force moments integrate the same Gauss-point
@@ -9,9 +9,7 @@ pressures the solver used, so they match the reaction to the residual's size as 
 
 from __future__ import annotations
 
-import contextlib
 import csv
-import io
 import json
 from pathlib import Path
 
@@ -19,25 +17,17 @@ import numpy as np
 import pytest
 
 from cases.case import load_case
-from cases.cli import main
+from conftest import run_cli as _run
 
 ROOT = Path(__file__).resolve().parents[1]
 SMALL = ROOT / "cases" / "small.toml"
 
 
-def _run(argv: list[str]) -> tuple[int, str, str]:
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        code = main(argv)
-    return code, out.getvalue(), err.getvalue()
-
-
 @pytest.fixture(scope="module")
-def solved(tmp_path_factory):
-    d = tmp_path_factory.mktemp("solve")
-    code, out, err = _run(["solve", str(SMALL), "--design", "conjugate", "--out", str(d), "--json"])
-    assert code == 0, err[-2000:]
-    return d, json.loads(out)["designs"]["conjugate"], err
+def solved(small_run):
+    """The conjugate design of the session's run: (out folder, its summary, stderr)."""
+    d, run, err = small_run
+    return d, run["designs"]["conjugate"]["fea"], err
 
 
 def test_summary_has_the_issue_keys(solved):

@@ -1,0 +1,246 @@
+"""The stages of a case run one after another, each reused when its inputs did not change.
+
+``swg run`` = synthesis -> mesh -> solve per design -> postprocess (plots, renders, report).
+Every stage writes into a temporary folder and publishes it whole (:func:`publish`), with a
+``*.key`` file holding the content key of its inputs (:meth:`cases.case.Case.key`); a rerun
+reuses every stage whose key file matches, so a run interrupted after one design's solve
+picks up at the next design.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+import time
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Iterator
+
+from synthesis.pipeline import SynthesisResult
+
+
+def publish(tmp: Path, out: Path) -> None:
+    """Move every file of ``tmp`` into ``out`` (created if needed), replacing same-named files."""
+    out.mkdir(parents=True, exist_ok=True)
+    for src in sorted(tmp.rglob("*")):
+        if src.is_file():
+            dst = out / src.relative_to(tmp)
+            dst.parent.mkdir(parents=True, exist_ok=True)
+            os.replace(src, dst)
+
+
+@contextmanager
+def staging(out: Path, name: str) -> Iterator[Path]:
+    """A temporary folder beside ``out`` (same file system: renames are atomic), removed at
+    the end; publish it with :func:`publish` before leaving the block to keep its files."""
+    out.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{name}.tmp-", dir=out))
+    try:
+        yield tmp
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def matches(folder: Path, stage: str, key: str, *needed: str) -> bool:
+    """Whether ``folder`` holds a finished ``stage`` for inputs of content ``key``."""
+    f = folder / f"{stage}.key"
+    return f.is_file() and f.read_text().strip() == key and all((folder / n).is_file() for n in needed)
+
+
+def write_synthesis(result: SynthesisResult, out: Path, key: str | None = None, say=None) -> dict:
+    """Profiles (CSV, DXF per design), the planar plots and synthesis.json into ``out``.
+    Returns the ``swg synth --json`` object."""
+    from synthesis import export, plots
+
+    say = say or (lambda msg: None)
+    summary = result.to_json()
+    with staging(out, "synthesis") as tmp:
+        say(f"writing profiles and plots to {out}")
+        for name, design in result.designs.items():
+            d = tmp / name
+            d.mkdir()
+            export.write_profiles_csv(design, d / "profiles.csv")
+            export.write_dxf(design, d)
+        plots.plot_all(result, tmp)
+        (tmp / "synthesis.json").write_text(json.dumps(summary, indent=2) + "\n")
+        if key is not None:
+            (tmp / "synth.key").write_text(key + "\n")
+        publish(tmp, out)
+    return summary
+
+
+def design_mesh(case, name: str, design, analysis, preset: str, out: Path, tmp: Path, say):
+    """MeshData of one design: reuse out/<design>/mesh.npz when its content key matches, else
+    mesh it and write the mesh files into ``tmp`` (published with the design's results)."""
+    from meshing.io import MeshData
+    from meshing.pipeline import mesh_alone
+
+    key = case.key("mesh", preset)
+    old = out / name
+    if matches(old, "mesh", key, "mesh.npz", "mesh.json"):
+        say(f"{name}: reusing {old / 'mesh.npz'} (inputs unchanged)")
+        return MeshData.load_npz(old / "mesh.npz")
+    res = mesh_alone(design, analysis, case.mesh_preset(preset), preset, progress=say, write_to=tmp)
+    say(f"{name}: {res.summary['elements']} elements, {res.summary['nodes']} nodes")
+    (tmp / "mesh.json").write_text(json.dumps(res.summary, indent=2) + "\n")
+    (tmp / "mesh.key").write_text(key + "\n")
+    return res.data
+
+
+def solve_design(case, name: str, design, analysis, preset: str, out: Path, say) -> dict:
+    """Mesh (or reuse), mount, load and evaluate one design; publish out/<design>/ (result.vtu,
+    contact.csv, summary.json with the torque sweep, solve.key). Returns the summary. Raises
+    fea.gear_model.ModelError when the model cannot be solved as set up."""
+    from fea.gear_model import GearModel
+    from meshing.io import to_skfem
+    from postprocess.results import evaluate, level_summary, write_contact_csv, write_vtu
+
+    fea = case.fea
+    t0 = time.perf_counter()
+    with staging(out, name) as tmp:
+        data = design_mesh(case, name, design, analysis, preset, out, tmp, say)
+        model = GearModel(to_skfem(data), case.synthesis.gear, fea)
+        say(f"{name}: {model.dofs} dofs, torque {fea.torque_nm} N m, face width {fea.face_width_mm} mm, "
+            f"plane {fea.plane}, {fea.formulation.replace('_', ' ')}, friction {fea.friction}")
+        u0, rep = model.mount(progress=say)
+        overlap = model.check_mounted(u0)
+        say(f"{name}: mounted in {rep.newton_iterations} Newton iterations; largest FS-CS overlap {overlap:.3f} um")
+        sweep = []
+        sol = model.load(u0, progress=say, on_level=lambda lv: sweep.append(level_summary(model, lv)))
+        s, c, st = evaluate(model, sol, time.perf_counter() - t0)
+        s["mounted_overlap_um"] = round(overlap, 4)
+        s["preset"] = preset
+        s["sweep"] = sweep
+        say(f"{name}: peak contact pressure {s['peak_contact_pressure_mpa']:.2f} MPa, "
+            f"{s['teeth_in_contact']} teeth in contact, writing results")
+        write_contact_csv(model, sol.states[1], c, tmp / "contact.csv")
+        write_vtu(model, sol, c, st, tmp / "result.vtu")
+        (tmp / "summary.json").write_text(json.dumps(s, indent=2) + "\n")
+        (tmp / "solve.key").write_text(case.key("solve", preset) + "\n")
+        publish(tmp, out / name)
+    return s
+
+
+def solved(case, name: str, preset: str, out: Path) -> dict | None:
+    """The summary of an earlier solve of this design with the same inputs, or None."""
+    folder = out / name
+    if matches(folder, "solve", case.key("solve", preset), "summary.json", "contact.csv", "result.vtu"):
+        return json.loads((folder / "summary.json").read_text())
+    return None
+
+
+def run_case(case, preset: str, out: Path, say) -> dict:
+    """Synthesis, mesh and solve of every design of ``case`` (each reused when its inputs are
+    unchanged), then the comparison: plots, sector renders and DIR/report.html. Returns the
+    ``swg run --json`` object."""
+    from synthesis.pipeline import synthesize
+    from meshing.pipeline import check_profile, check_settings
+
+    check_settings(case.mesh_preset(preset), case.synthesis.gear, f"mesh.{preset}")
+    result = synthesize(case.synthesis, progress=say)
+    for design in result.designs.values():
+        check_profile(design)
+    key = case.key("synth")
+    if matches(out, "synth", key, "synthesis.json"):
+        say("synthesis: outputs unchanged, kept")
+        planar = json.loads((out / "synthesis.json").read_text())
+    else:
+        planar = write_synthesis(result, out, key, say)
+    designs = {}
+    for name, design in result.designs.items():
+        fea = solved(case, name, preset, out)
+        if fea is not None:
+            say(f"{name}: reusing the solve in {out / name} (inputs unchanged)")
+        else:
+            fea = solve_design(case, name, design, result.analyses[name], preset, out, say)
+        designs[name] = {"planar": planar["designs"][name],
+                         "mesh": json.loads((out / name / "mesh.json").read_text()),
+                         "fea": fea, "sweep": fea.get("sweep", [])}
+    return report(case, preset, out, designs, say)
+
+
+def report(case, preset: str, out: Path, designs: dict, say) -> dict:
+    """Plots, renders and report.html of solved designs; returns the ``swg run --json`` object."""
+    from postprocess import compare, plots
+    from postprocess.report import write_report
+
+    run = {"case": case.name, "preset": preset, "designs": designs}
+    names = list(designs)
+    if "traditional" in designs and "conjugate" in designs:
+        run["stress_reduction_percent"] = round(compare.stress_reduction_percent(
+            designs["traditional"]["fea"]["peak_contact_pressure_mpa"],
+            designs["conjugate"]["fea"]["peak_contact_pressure_mpa"]), 3)
+    run["paper"] = compare.compare(designs, case.paper, z_f=case.synthesis.gear.z_f)
+    say("plotting the contact patterns, load shares and torque sweep")
+    with staging(out, "report") as tmp:
+        data = {n: plots.load_design(out / n) for n in names}
+        images = {"contact_map": plots.plot_contact_map(data, tmp / "contact_map.png"),
+                  "flank_pressure": plots.plot_flank_pressure(data, tmp / "flank_pressure.png"),
+                  "load_share": plots.plot_load_share(data, tmp / "load_share.png"),
+                  "sweep": plots.plot_sweep({n: d["sweep"] for n, d in designs.items()}, tmp / "torque_sweep.png")}
+        images.update(_renders(out, names, data, tmp, say))
+        for p in ("tooth_pairs.png", "clearance.png", "contact_position.png"):
+            images[p.removesuffix(".png")] = out / p
+        say("writing report.html")
+        write_report(run, images, tmp / "report.html", notes=_notes(designs))
+        (tmp / "run.json").write_text(json.dumps(run, indent=2) + "\n")
+        publish(tmp, out)
+    return run
+
+
+def meshing_zone_deg(contact_csv: Path) -> tuple[float, float]:
+    """Centre and half-width (deg from the major axis, +y) of the force-weighted meshing zone on
+    the +y half of the gear (the other half repeats it): where the sector pictures look."""
+    import numpy as np
+
+    rows = np.genfromtxt(contact_csv, delimiter=",", names=True, dtype=None, encoding=None)
+    x, y, p = (np.atleast_1d(rows[k]).astype(float) for k in ("x_mm", "y_mm", "pressure_mpa"))
+    half = y > 0
+    if not half.any():
+        return 0.0, 15.0
+    ang = np.degrees(np.arctan2(x[half], y[half]))
+    centre = float(np.average(ang, weights=p[half]))
+    return centre, float(min(30.0, max(8.0, np.max(np.abs(ang - centre)) + 2.0)))
+
+
+def _renders(out: Path, names: list[str], data: dict, tmp: Path, say) -> dict:
+    """Sector renders of every design on one view and one colour scale; a design whose picture
+    cannot be made gets (None, reason)."""
+    from postprocess import render
+
+    centre, half = meshing_zone_deg(out / names[0] / "contact.csv")
+    vtus = [out / n / "result.vtu" for n in names]
+    images = {}
+    try:
+        vm, pr = render.sector_ranges(vtus, centre_deg=centre, half_width_deg=half)
+    except RuntimeError as e:
+        return {f"render_{n}": (None, str(e)) for n in names}
+    for n, v in zip(names, vtus):
+        say(f"{n}: rendering the sector {centre - half:.0f} to {centre + half:.0f} deg")
+        try:
+            images[f"render_{n}"] = render.render_sector(v, tmp / f"sector_{n}.png", centre_deg=centre,
+                                                         half_width_deg=half, clim=vm, pressure_clim=pr)
+        except RuntimeError as e:
+            images[f"render_{n}"] = (None, str(e))
+    return images
+
+
+def _notes(designs: dict) -> list[str]:
+    """Caveats a reader of the comparison needs, drawn from the results themselves."""
+    notes = []
+    for name, d in designs.items():
+        f = d["fea"]
+        if f.get("edge_contact_teeth"):
+            notes.append(f"{name}: FS teeth {f['edge_contact_teeth']} bear on a corner of the tooth (tip or "
+                         f"root edge; the profiles have no tip rounding): the pressure there is singular and "
+                         f"grows with mesh refinement. Away from these edges the peak is "
+                         f"{f['peak_flank_pressure_mpa']:.1f} MPa (headline {f['peak_contact_pressure_mpa']:.1f} MPa).")
+        if f.get("preset") == "quick":
+            notes.append(f"{name}: quick preset (30 um flank elements): contact pressures are not mesh-converged "
+                         "(up to 2x off, docs/fea.md); the paper preset (4 um) is within 0.3 %.")
+    notes.append("The torque, face width, rim thickness, clearance and friction are not in the paper (case-file "
+                 "inputs with their sources in cases/paper.toml); absolute pressures depend on them, the "
+                 "comparison of the designs less so.")
+    return notes

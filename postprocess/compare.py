@@ -1,0 +1,343 @@
+"""The computed figures against the paper's: values, deviations and the report's leading table.
+
+:func:`compare` pairs each figure swg computes (planar analysis of ``swg synth`` and the FE
+summary of ``swg solve``) with the number the paper publishes for it (the case's ``[paper]``
+table, :attr:`cases.case.Case.paper`) and returns the ``"paper"`` object of ``swg run --json``.
+A figure the paper has no number for is still listed (paper value None), so the report shows
+what swg computed beside the paper's figures; a figure swg has not computed (no FE run) has a
+computed value of None.
+
+Deviations are computed minus paper: absolute in the figure's unit, and relative (percent of the
+paper value) for scalar figures whose unit is not itself a percentage. Intervals deviate end by
+end, in deg.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+Interval = list[float]  # [start, end], deg
+
+
+@dataclass(frozen=True)
+class Figure:
+    """One compared figure.
+
+    ``name`` is the key in ``[paper.<design>]`` (``scope == "design"``) or ``[paper]``
+    (``scope == "overall"``); ``kind`` is ``"number"`` or ``"intervals"``; ``digits`` the
+    decimals shown; ``statement`` the paper's words per design where it gives no number.
+    """
+
+    name: str
+    label: str
+    unit: str
+    scope: str
+    kind: str
+    digits: int
+    get: Callable[..., Any]
+    swg_only: bool = False
+    statement: dict[str, str] = field(default_factory=dict)
+
+
+def _planar(key: str) -> Callable[..., Any]:
+    return lambda d, **_: d.get("planar", {}).get(key)
+
+
+def _fea(key: str) -> Callable[..., Any]:
+    return lambda d, **_: d.get("fea", {}).get(key)
+
+
+def _primary(d: dict, **_) -> Any:
+    # the paper's primary interval is addendum-on-addendum contact: swg's "primary" pairing
+    return d.get("planar", {}).get("intervals_by_pairing_deg", {}).get("primary")
+
+
+def _engaged_percent(d: dict, z_f: int | None = None, **_) -> float | None:
+    full = d.get("planar", {}).get("teeth_in_mesh_full")
+    if full is None or not z_f:
+        return None
+    return 100.0 * full / z_f
+
+
+def _increase(key: str, source: str) -> Callable[..., Any]:
+    """Relative increase, percent, of ``key`` from the baseline design to the candidate."""
+    def get(base: dict, cand: dict, **_) -> float | None:
+        b, c = base.get(source, {}).get(key), cand.get(source, {}).get(key)
+        return None if b is None or c is None or b == 0 else 100.0 * (c - b) / b
+    return get
+
+
+def _reduction(key: str) -> Callable[..., Any]:
+    def get(base: dict, cand: dict, **_) -> float | None:
+        b, c = base.get("fea", {}).get(key), cand.get("fea", {}).get(key)
+        return None if b is None or c is None or b == 0 else stress_reduction_percent(b, c)
+    return get
+
+
+# The rows of the report's table, in order. Paper statements cite paper.txt by section.
+FIGURES: tuple[Figure, ...] = (
+    Figure("primary_intervals_deg", "primary meshing interval", "deg", "design", "intervals", 3, _primary),
+    Figure("secondary_intervals_deg", "secondary meshing interval", "deg", "design", "intervals", 3,
+           _planar("secondary_intervals_deg")),
+    Figure("active_angle_deg", "total active angle", "deg", "design", "number", 2, _planar("active_angle_deg")),
+    Figure("teeth_in_mesh_sector", "teeth in mesh, 90 deg sector", "teeth", "design", "number", 0,
+           _planar("teeth_in_mesh_sector")),
+    Figure("teeth_in_mesh_full", "teeth in mesh, full circle", "teeth", "design", "number", 0,
+           _planar("teeth_in_mesh_full")),
+    Figure("teeth_engaged_percent", "flexspline teeth engaged", "%", "design", "number", 1, _engaged_percent),
+    Figure("teeth_in_mesh_increase_percent", "increase of teeth in mesh vs traditional", "%", "overall", "number", 1,
+           _increase("teeth_in_mesh_sector", "planar")),
+    # "Design Instance and Meshing Analysis", items 1 and 2: both phenomena, no numbers
+    Figure("double_point_phi1_deg", "double-point meshing", "deg", "design", "intervals", 3,
+           _planar("double_point_phi1_deg"), statement={"conjugate": "occurs (no number)"}),
+    Figure("reentry_count", "re-entry meshing, flank stretches", "", "design", "number", 0,
+           _planar("reentry_count"), statement={"conjugate": "occurs (no number)"}),
+    Figure("peak_contact_pressure_mpa", "peak contact pressure", "MPa", "design", "number", 2,
+           _fea("peak_contact_pressure_mpa")),
+    Figure("peak_flank_pressure_mpa", "peak contact pressure away from tip-edge contacts", "MPa",
+           "design", "number", 2, _fea("peak_flank_pressure_mpa"), swg_only=True),
+    Figure("teeth_in_contact", "teeth in contact (FE)", "teeth", "design", "number", 0, _fea("teeth_in_contact")),
+    # "Finite Element Analysis and Contact Stress Validation": "On several teeth in the conjugate design"
+    Figure("two_band_teeth", "teeth with two contact bands (FE)", "teeth", "design", "number", 0,
+           _fea("two_band_teeth"), statement={"conjugate": "several"}),
+    Figure("stress_reduction_percent", "peak contact stress reduction vs traditional", "%", "overall", "number", 2,
+           _reduction("peak_contact_pressure_mpa")),
+    Figure("flank_stress_reduction_percent", "stress reduction away from tip-edge contacts", "%", "overall",
+           "number", 2, _reduction("peak_flank_pressure_mpa"), swg_only=True),
+)
+
+DESIGN_FIGURES = tuple(f.name for f in FIGURES if f.scope == "design")
+OVERALL_FIGURES = tuple(f.name for f in FIGURES if f.scope == "overall")
+BASELINE, CANDIDATE = "traditional", "conjugate"
+
+
+def stress_reduction_percent(trad_peak: float, conj_peak: float) -> float:
+    """Reduction of the peak contact stress, percent of the traditional peak.
+
+    Parameters
+    ----------
+    trad_peak, conj_peak : float
+        Peak contact pressure of the traditional (baseline) and conjugate design, MPa.
+
+    Returns
+    -------
+    float
+        ``100 (trad_peak - conj_peak) / trad_peak``, %; negative when the conjugate peak is higher.
+    """
+    if trad_peak == 0:
+        raise ValueError("the traditional peak is zero: no reduction can be stated")
+    return 100.0 * (trad_peak - conj_peak) / trad_peak
+
+
+def pair(names: list[str]) -> tuple[str, str] | None:
+    """(baseline, candidate) design names: traditional and conjugate, else the first two."""
+    if BASELINE in names and CANDIDATE in names:
+        return BASELINE, CANDIDATE
+    return (names[0], names[1]) if len(names) >= 2 else None
+
+
+def _overlap(a: Interval, b: Interval) -> float:
+    return min(a[1], b[1]) - max(a[0], b[0])
+
+
+def interval_deviation(computed: list[Interval], paper: list[Interval]) -> tuple[list[list[float]], str]:
+    """Deviation of each paper interval's ends from its best-matching computed interval.
+
+    Each paper interval is matched with the computed interval it overlaps most (or lies
+    nearest to); computed intervals nobody matched are named in the note, so a count mismatch
+    is not hidden.
+
+    Returns
+    -------
+    deviations : list of [float, float]
+        Per paper interval, [start, end] of computed minus paper, deg ([] when either side is empty).
+    note : str
+        Unmatched intervals, or "".
+    """
+    if not paper or not computed:
+        if paper == computed:
+            return [], ""
+        what = "computed" if computed else "paper"
+        other = "paper gives none" if computed else "swg computes none"
+        return [], f"{other}; {what}: " + ", ".join(_span(i, 3) for i in (computed or paper))
+    used: set[int] = set()
+    out = []
+    for p in paper:
+        j = max(range(len(computed)), key=lambda k: _overlap(computed[k], p))
+        used.add(j)
+        out.append([_round(computed[j][0] - p[0]), _round(computed[j][1] - p[1])])
+    extra = [computed[k] for k in range(len(computed)) if k not in used]
+    note = ("also computed: " + ", ".join(_span(i, 3) for i in extra)) if extra else ""
+    return out, note
+
+
+def _round(x: float) -> float:
+    # deviations of rounded inputs: drop float noise, keep 1e-6 of the unit
+    return round(float(x), 6)
+
+
+def _number_entry(computed: Any, paper: Any, unit: str) -> dict:
+    if computed is None or paper is None:
+        return {"deviation": None, "deviation_percent": None}
+    dev = _round(computed - paper)
+    pct = None if unit == "%" or paper == 0 else _round(100.0 * (computed - paper) / abs(paper))
+    return {"deviation": dev, "deviation_percent": pct}
+
+
+def _entry(fig: Figure, design: str | None, computed: Any, paper: Any) -> dict:
+    e = {"name": fig.name, "label": fig.label, "design": design, "unit": fig.unit, "kind": fig.kind,
+         "swg_only": fig.swg_only, "computed": computed, "paper": paper}
+    if fig.kind == "intervals":
+        if computed is None or paper is None:
+            e.update(deviation=None, deviation_percent=None)
+        else:
+            dev, note = interval_deviation(computed, paper)
+            e.update(deviation=dev, deviation_percent=None)
+            if note:
+                e["note"] = note
+    else:
+        e.update(_number_entry(computed, paper, fig.unit))
+    if design is not None and design in fig.statement:
+        e["paper_statement"] = fig.statement[design]
+    return e
+
+
+def compare(designs: dict[str, dict], paper: dict, z_f: int | None = None) -> dict:
+    """Every figure of :data:`FIGURES`, computed against the paper's.
+
+    Parameters
+    ----------
+    designs : dict
+        ``{NAME: {"planar": <swg synth --json designs[NAME]>, "fea": <summary.json>}}``;
+        either part may be missing (its figures are then computed as None).
+    paper : dict
+        The case's ``[paper]`` table: overall figures at the top, per-design figures in
+        sub-tables named after the designs.
+    z_f : int, optional
+        Flexspline teeth, for the percentage of teeth engaged (omitted without it).
+
+    Returns
+    -------
+    dict
+        ``{"baseline", "candidate", "designs", "figures": [entry, ...]}``; an entry has ``name``,
+        ``label``, ``design`` (None for overall figures), ``unit``, ``kind``, ``swg_only``,
+        ``computed``, ``paper``, ``deviation`` (computed - paper, in ``unit``; per paper
+        interval ``[start, end]`` in deg), ``deviation_percent`` (of the paper value; None for
+        intervals and percentages) and optionally ``note`` and ``paper_statement``.
+    """
+    names = list(designs)
+    bc = pair(names)
+    figures = []
+    for fig in FIGURES:
+        if fig.scope == "design":
+            for name in names:
+                computed = fig.get(designs[name], z_f=z_f)
+                figures.append(_entry(fig, name, computed, paper.get(name, {}).get(fig.name)))
+        elif bc is not None:
+            computed = fig.get(designs[bc[0]], designs[bc[1]])
+            figures.append(_entry(fig, None, computed, paper.get(fig.name)))
+    return {"baseline": bc[0] if bc else None, "candidate": bc[1] if bc else None,
+            "designs": names, "figures": figures}
+
+
+# --- the report's leading table -----------------------------------------------------------
+
+@dataclass
+class Cell:
+    """One design's three columns of a row, as display text."""
+
+    computed: str = ""
+    paper: str = ""
+    deviation: str = ""
+
+
+@dataclass
+class Row:
+    """One row of the comparison table: the figure (label and unit) and a cell per design."""
+
+    figure: str
+    cells: dict[str, Cell]
+    swg_only: bool = False
+    overall: bool = False
+
+
+def _span(i: Interval, digits: int) -> str:
+    return f"{i[0]:.{digits}f}–{i[1]:.{digits}f}"
+
+
+def format_value(value: Any, kind: str, digits: int) -> str:
+    """Display text of a figure's value: numbers to ``digits`` decimals, intervals as a-b lists."""
+    if value is None:
+        return ""
+    if kind == "intervals":
+        return ", ".join(_span(i, digits) for i in value) if value else "none"
+    return f"{value:.{digits}f}"
+
+
+def format_deviation(entry: dict, digits: int) -> str:
+    """Display text of an entry's deviation: ``+1.23 MPa (+0.9 %)`` or ``-0.014 / +0.206`` per interval."""
+    dev = entry.get("deviation")
+    note = entry.get("note", "")
+    if dev is None:
+        return ""
+    if entry["kind"] == "intervals":
+        text = "; ".join(f"{a:+.{digits}f} / {b:+.{digits}f}" for a, b in dev) or ("match" if not note else "")
+        return "; ".join(t for t in (text, note) if t)
+    text = f"{dev:+.{digits}f}"
+    if entry.get("deviation_percent") is not None:
+        text += f" ({entry['deviation_percent']:+.1f} %)"
+    return text
+
+
+def _label(fig: Figure) -> str:
+    # counts read as counts: "teeth in mesh (teeth)" says nothing
+    text = f"{fig.label} ({fig.unit})" if fig.unit and fig.unit != "teeth" else fig.label
+    return f"{text}, swg only" if fig.swg_only else text
+
+
+def comparison_rows(comparison: dict) -> list[Row]:
+    """The rows of the report's leading table, in :data:`FIGURES` order.
+
+    Parameters
+    ----------
+    comparison : dict
+        :func:`compare`'s output.
+
+    Returns
+    -------
+    list of Row
+        Per-design figures give a cell per design; overall figures (increase, reduction) sit in
+        the candidate's cell, the baseline's reading "baseline", as in the paper's table.
+    """
+    by_key = {(e["name"], e["design"]): e for e in comparison["figures"]}
+    names = comparison["designs"]
+    rows = []
+    for fig in FIGURES:
+        cells = {}
+        if fig.scope == "design":
+            for name in names:
+                e = by_key.get((fig.name, name))
+                if e is not None:
+                    paper = format_value(e["paper"], fig.kind, fig.digits) or e.get("paper_statement", "")
+                    cells[name] = Cell(format_value(e["computed"], fig.kind, fig.digits), paper,
+                                       format_deviation(e, fig.digits))
+        else:
+            e = by_key.get((fig.name, None))
+            if e is None:
+                continue
+            cells[comparison["baseline"]] = Cell("baseline", "" if fig.swg_only else "baseline", "")
+            cells[comparison["candidate"]] = Cell(format_value(e["computed"], fig.kind, fig.digits),
+                                                  format_value(e["paper"], fig.kind, fig.digits),
+                                                  format_deviation(e, fig.digits))
+        rows.append(Row(_label(fig), cells, fig.swg_only, fig.scope == "overall"))
+    return rows
+
+
+def find(comparison: dict, name: str, design: str | None = None) -> dict | None:
+    """The entry of figure ``name`` (and ``design``; None for overall figures), or None."""
+    for e in comparison.get("figures", []):
+        if e["name"] == name and e["design"] == design:
+            return e
+    return None

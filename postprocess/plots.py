@@ -1,0 +1,458 @@
+"""Figures of the comparison report: contact map, flank pressure, load share, torque sweep.
+
+Inputs are plain data read from solved designs' output folders (:func:`load_design`), so the
+figures can be redrawn without the FE model. Figures are drawn on matplotlib's Agg canvas
+through :func:`synthesis.plots.new_figure` (no pyplot state, no screen) and written atomically
+by :func:`synthesis.plots.save_png`; every ``plot_*`` function writes one PNG and returns its path.
+
+Angles: the position of a contact point on the gear is its angle from the wave generator's major
+axis (+y), ``degrees(arctan2(x, y))``, positive towards +x. It is wrapped into
+[``ANGLE_START``, ``ANGLE_START`` + 360) deg = [-90, 270) deg so that neither major axis (0 and
+180 deg), where the teeth mesh, is split across the ends of the axis.
+
+Units: mm for positions and the flank coordinate s (from the FS root along the flank), MPa for
+pressures, N m for torques, deg for angles.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from matplotlib.colors import LogNorm
+from matplotlib.figure import Figure
+from matplotlib.ticker import MultipleLocator
+
+from synthesis.plots import DESIGN_COLOURS, new_figure, save_png
+
+from .contact import MIN_FRACTION
+
+ANGLE_START = -90.0
+# marker per flank side: the side is told by the marker because the same flank coordinate s
+# (root to tip) is used on both flanks
+SIDE_MARKERS = {"right": "^", "left": "v", "tip": "D"}
+RANK_STYLES = ("-", "--", ":", "-.")
+RANK_MARKERS = ("o", "s", "^", "D")
+CMAP = "viridis"
+# the contact map's colour scale falls back to this percentile of all contact-point pressures
+# when a summary lacks the away-from-edges peak
+FALLBACK_PERCENTILE = 98.0
+
+
+@dataclass
+class DesignResult:
+    """One solved design: its summary and its contact points (one per contact Gauss point).
+
+    Attributes
+    ----------
+    name : str
+        Design name (the folder's name).
+    summary : dict
+        ``summary.json`` as read.
+    tooth : ndarray of int
+        FS tooth id of each contact point.
+    side : ndarray of str
+        ``right``, ``left`` or ``tip``.
+    s_mm, x_mm, y_mm : ndarray
+        Flank coordinate from the FS root (mm) and position (mm) of each point.
+    pressure_mpa : ndarray
+        Contact pressure (MPa).
+    gap_um : ndarray
+        Normal gap (um, negative: penetration).
+    """
+
+    name: str
+    summary: dict
+    tooth: np.ndarray
+    side: np.ndarray
+    s_mm: np.ndarray
+    x_mm: np.ndarray
+    y_mm: np.ndarray
+    pressure_mpa: np.ndarray
+    gap_um: np.ndarray
+    folder: Path | None = field(default=None, compare=False)
+
+    @property
+    def angle_deg(self) -> np.ndarray:
+        """Angle (deg) of every contact point from the major axis, in [-90, 270)."""
+        return contact_angle_deg(self.x_mm, self.y_mm)
+
+    @property
+    def load_share(self) -> dict[int, float]:
+        """Share of the torque per tooth (fraction), from ``summary.json``'s ``load_share``."""
+        return {int(k): float(v) for k, v in self.summary.get("load_share", {}).items()}
+
+    @property
+    def edge_teeth(self) -> list[int]:
+        """Teeth whose contact reaches the end of the FS flank (``edge_contact_teeth``)."""
+        return [int(t) for t in self.summary.get("edge_contact_teeth", [])]
+
+
+def contact_angle_deg(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Angle (deg) of the points (x, y) (mm) from the major axis +y, wrapped into [-90, 270)."""
+    a = np.degrees(np.arctan2(x, y))
+    return (a - ANGLE_START) % 360.0 + ANGLE_START
+
+
+def load_design(folder: str | os.PathLike, name: str | None = None) -> DesignResult:
+    """Read ``folder/summary.json`` and ``folder/contact.csv`` of a solved design.
+
+    Parameters
+    ----------
+    folder : path-like
+        A design's output folder of ``swg solve``.
+    name : str, optional
+        Design name; the folder's name by default.
+
+    Returns
+    -------
+    DesignResult
+    """
+    folder = Path(folder)
+    summary = json.loads((folder / "summary.json").read_text())
+    with open(folder / "contact.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+
+    def col(key: str, dtype=float) -> np.ndarray:
+        return np.array([dtype(r[key]) for r in rows], dtype=dtype)
+
+    return DesignResult(name=name or folder.name, summary=summary, tooth=col("tooth", int),
+                        side=np.array([r["side"] for r in rows], dtype=str), s_mm=col("s_mm"),
+                        x_mm=col("x_mm"), y_mm=col("y_mm"), pressure_mpa=col("pressure_mpa"),
+                        gap_um=col("gap_um"), folder=folder)
+
+
+def _colour(name: str, k: int) -> str:
+    return DESIGN_COLOURS.get(name, f"C{k + 2}")
+
+
+def tooth_angles(design: DesignResult) -> dict[int, float]:
+    """Mean angle (deg, in [-90, 270)) of each contacted tooth's contact points.
+
+    The mean is taken on the circle so that a tooth straddling the wrap angle stays whole.
+    """
+    out = {}
+    a = np.radians(design.angle_deg)
+    for t in np.unique(design.tooth):
+        m = design.tooth == t
+        mean = np.degrees(np.arctan2(np.sin(a[m]).mean(), np.cos(a[m]).mean()))
+        out[int(t)] = float((mean - ANGLE_START) % 360.0 + ANGLE_START)
+    return out
+
+
+def most_loaded_teeth(design: DesignResult, n: int) -> list[int]:
+    """The ``n`` teeth with the largest ``load_share``, largest first (ties: smaller id first)."""
+    return _largest(design.load_share, n)
+
+
+def _largest(share: dict[int, float], n: int) -> list[int]:
+    return sorted(share, key=lambda t: (-share[t], t))[:n]
+
+
+# -- contact map ---------------------------------------------------------------------------
+def pressure_scale(designs: dict[str, DesignResult]) -> tuple[float, float, str]:
+    """Common colour limits (MPa) of the contact map and how the top was chosen.
+
+    The top is the largest away-from-edges peak (``peak_flank_pressure_mpa``) of the designs:
+    the few tip-edge points above it are singular (their value grows with mesh refinement)
+    and would squeeze every ordinary band into the bottom colour. If a summary lacks that
+    figure, the top is the 98th percentile of all designs' contact-point pressures. The
+    bottom is ``MIN_FRACTION`` (2 %) of the top, postprocess.contact's threshold of a contact
+    point, so the logarithmic scale spans the loads that count as contact.
+
+    Returns
+    -------
+    (vmin, vmax, note) : float, float, str
+        ``note`` says what the top is, for the colourbar label.
+    """
+    pressures = np.concatenate([d.pressure_mpa for d in designs.values()] + [np.zeros(0)])
+    flank = [d.summary.get("peak_flank_pressure_mpa") for d in designs.values()]
+    if designs and all(f is not None and f > 0 for f in flank):
+        vmax, note = float(max(flank)), "largest away-from-edges peak"
+    elif pressures.size:
+        vmax, note = float(np.percentile(pressures, FALLBACK_PERCENTILE)), f"{FALLBACK_PERCENTILE:g}th percentile"
+    else:
+        vmax, note = 1.0, "no contact"
+    if pressures.size:
+        vmax = min(vmax, float(pressures.max()))
+    vmax = max(vmax, 1e-6)
+    return MIN_FRACTION * vmax, vmax, note
+
+
+def angle_windows(designs: dict[str, DesignResult], *, gap_deg: float = 20.0, pad_deg: float = 4.0
+                  ) -> list[tuple[float, float]]:
+    """Angle ranges (deg) that hold every design's contact points, for a broken angle axis.
+
+    The teeth mesh in two zones around the two ends of the major axis, a quarter of the
+    circle or less each: drawing the whole circle would leave most of the picture empty. The
+    contact angles of all designs are split where consecutive ones are more than ``gap_deg``
+    apart, and each group is padded by ``pad_deg``. Without any contact: the whole circle.
+    """
+    a = np.sort(np.concatenate([d.angle_deg for d in designs.values()] + [np.zeros(0)]))
+    if not a.size:
+        return [(ANGLE_START, ANGLE_START + 360.0)]
+    cut = np.nonzero(np.diff(a) > gap_deg)[0]
+    lo = np.r_[a[0], a[cut + 1]]
+    hi = np.r_[a[cut], a[-1]]
+    return [(float(l - pad_deg), float(h + pad_deg)) for l, h in zip(lo, hi)]
+
+
+def contact_map_figure(designs: dict[str, DesignResult]) -> Figure:
+    """The contact-pattern map (see :func:`plot_contact_map`) as an unsaved figure.
+
+    Every panel's scatter uses the one :class:`~matplotlib.colors.LogNorm` that the colourbar
+    shows (``fig.axes[i].collections[j].norm``).
+    """
+    n = max(len(designs), 1)
+    windows = angle_windows(designs)
+    fig = new_figure(14.0, 3.3 * n + 1.0)
+    axes = fig.subplots(n, len(windows), sharex="col", sharey=True, squeeze=False,
+                        width_ratios=[hi - lo for lo, hi in windows])
+    vmin, vmax, note = pressure_scale(designs)
+    norm = LogNorm(vmin=vmin, vmax=vmax)
+    mappable = None
+    s_max = max([float(d.s_mm.max()) for d in designs.values() if d.s_mm.size] + [0.1])
+    for row, (name, d) in zip(axes, designs.items()):
+        for ax, (lo, hi) in zip(row, windows):
+            mappable = _contact_points(ax, d, norm, vmax, lo, hi) or mappable
+            _tooth_axis(ax, d, lo, hi)
+            ax.set_xlim(lo, hi)
+            ax.xaxis.set_major_locator(MultipleLocator(10.0))
+            ax.grid(True, lw=0.3, alpha=0.5)
+        peak = d.summary.get("peak_flank_pressure_mpa")
+        row[0].set_title(f"{name}: {d.summary.get('teeth_in_contact', len(np.unique(d.tooth)))} teeth in "
+                         f"contact, away-from-edges peak {peak if peak is not None else float('nan'):.0f} MPa, "
+                         f"edge-contact teeth {d.edge_teeth}", fontsize=9, loc="left")
+        row[0].set_ylabel("s on the FS flank (mm from the root)\nmarker: flank side")
+        handles = {}
+        for ax in row:
+            for h, lab in zip(*ax.get_legend_handles_labels()):
+                handles.setdefault(lab, h)
+        if handles:
+            row[-1].legend(handles.values(), handles.keys(), fontsize=7, loc="upper right")
+    axes[0, 0].set_ylim(0.0, 1.08 * s_max)
+    fig.supxlabel("angle of the contact point from the major axis (deg), degrees(arctan2(x, y));"
+                  " the axis is broken where no tooth is in contact", fontsize=10)
+    if mappable is None:  # no contact anywhere: still show the (nominal) scale
+        from matplotlib.cm import ScalarMappable
+
+        mappable = ScalarMappable(norm=norm, cmap=CMAP)
+    fig.colorbar(mappable, ax=axes.ravel().tolist(), extend="max", pad=0.01,
+                 label=f"contact pressure (MPa), log scale, one for all panels;\n"
+                       f"top {vmax:.0f} MPa = {note}; points above it ringed")
+    fig.suptitle("Contact pattern on the flexspline flanks (contact Gauss points; tooth ids on top)")
+    return fig
+
+
+def _contact_points(ax, d: DesignResult, norm, vmax: float, lo: float, hi: float):
+    """Scatter of one design's contact points within the angles [lo, hi] (deg), a marker per
+    flank side; returns a mappable (None when no point is drawn)."""
+    a = d.angle_deg
+    window = (a >= lo) & (a <= hi)
+    mappable = None
+    for side, marker in SIDE_MARKERS.items():
+        m = window & (d.side == side)
+        if not m.any():
+            continue
+        order = np.argsort(d.pressure_mpa[m])  # high pressures drawn last, on top
+        label = f"{side} flank" if side != "tip" else "tip land (s from its right end)"
+        mappable = ax.scatter(a[m][order], d.s_mm[m][order], c=d.pressure_mpa[m][order], norm=norm, cmap=CMAP,
+                              marker=marker, s=16, lw=0, label=label)
+    hot = window & (d.pressure_mpa > vmax)
+    if hot.any():
+        ax.scatter(a[hot], d.s_mm[hot], s=50, facecolors="none", edgecolors="k", lw=0.8,
+                   label=f"above the colour scale (max {d.pressure_mpa.max():.0f} MPa)")
+    return mappable
+
+
+def _tooth_axis(ax, d: DesignResult, lo: float, hi: float, *, spacing_deg: float = 4.0) -> None:
+    """Tooth ids along the top edge, sparsely: the edge-contact teeth and multiples of 5.
+
+    A label closer than ``spacing_deg`` to one already placed is dropped (edge-contact teeth
+    are placed first), so neighbouring ids do not print over each other.
+    """
+    angles = {t: a for t, a in tooth_angles(d).items() if lo <= a <= hi}
+    wanted = [t for t in d.edge_teeth if t in angles] + sorted(t for t in angles if t % 5 == 0)
+    placed: list[int] = []
+    for t in wanted:
+        if t not in placed and all(abs(angles[t] - angles[p]) >= spacing_deg for p in placed):
+            placed.append(t)
+    top = ax.secondary_xaxis("top")
+    top.set_xticks([angles[t] for t in placed], [str(t) for t in placed], fontsize=7)
+    top.tick_params(length=2, pad=1)
+
+
+def plot_contact_map(designs: dict[str, DesignResult], path: str | os.PathLike) -> Path:
+    """Contact-pattern map of the designs, one panel each, one shared colour scale.
+
+    x: angle (deg) of each contact Gauss point from the major axis, in [-90, 270), tooth ids
+    along the top; y: flank coordinate s (mm from the FS root); marker: flank side (right,
+    left, tip land); colour: contact pressure (MPa) on one logarithmic scale for all panels,
+    topped at the designs' largest away-from-edges peak (:func:`pressure_scale`); the singular
+    tip-edge points above it are ringed.
+
+    The designs' panels are stacked with a shared angle axis so that the same tooth lines up in
+    all of them; the angle axis is broken into the zones that hold contact (:func:`angle_windows`).
+
+    Parameters
+    ----------
+    designs : dict of str to DesignResult
+    path : path-like
+        PNG file to write.
+
+    Returns
+    -------
+    Path
+    """
+    return save_png(contact_map_figure(designs), path)
+
+
+# -- pressure along the flank --------------------------------------------------------------
+def plot_flank_pressure(designs: dict[str, DesignResult], path: str | os.PathLike, teeth: int = 3) -> Path:
+    """Contact pressure (MPa) along the flank s (mm) of each design's ``teeth`` most loaded teeth.
+
+    Most loaded: largest ``load_share`` (:func:`most_loaded_teeth`). One colour per design,
+    line style and marker per rank (the two teeth of the gear's two meshing zones carry nearly
+    the same load and draw the same curve: the markers keep both visible); each flank with
+    contact is one line through its Gauss points. Tip-land points are left out: their s runs
+    along the tip land, not along the flank.
+
+    Parameters
+    ----------
+    designs : dict of str to DesignResult
+    path : path-like
+        PNG file to write.
+    teeth : int
+        Number of teeth per design.
+
+    Returns
+    -------
+    Path
+    """
+    fig = new_figure(11.0, 6.0)
+    ax = fig.add_subplot()
+    for k, (name, d) in enumerate(designs.items()):
+        c = _colour(name, k)
+        share = d.load_share
+        for rank, t in enumerate(most_loaded_teeth(d, teeth)):
+            style, marker = RANK_STYLES[rank % len(RANK_STYLES)], RANK_MARKERS[rank % len(RANK_MARKERS)]
+            size = 9 if rank % 2 == 0 else 4  # a hollow large marker around a small filled one
+            for side in ("right", "left"):
+                m = (d.tooth == t) & (d.side == side)
+                if not m.any():
+                    continue
+                o = np.argsort(d.s_mm[m])
+                edge = ", edge contact" if t in d.edge_teeth else ""
+                label = f"{name}: #{rank + 1} tooth {t}, {side} flank ({100 * share[t]:.1f} % of the torque{edge})"
+                ax.plot(d.s_mm[m][o], d.pressure_mpa[m][o], ls=style, marker=marker, ms=size,
+                        mfc="none" if rank % 2 == 0 else c, color=c, lw=1.2, zorder=3 + rank, label=label)
+    ax.set_ylim(bottom=0.0)
+    ax.set_xlabel("s on the FS flank (mm from the root)")
+    ax.set_ylabel("contact pressure at the Gauss points (MPa)")
+    ax.set_title(f"Pressure along the flank of the {teeth} most loaded teeth per design "
+                 "(largest load share; line style and marker = rank)", fontsize=10)
+    ax.grid(True, lw=0.3, alpha=0.5)
+    ax.legend(fontsize=8)
+    return save_png(fig, path)
+
+
+# -- load share ----------------------------------------------------------------------------
+def plot_load_share(designs: dict[str, DesignResult], path: str | os.PathLike) -> Path:
+    """Share of the torque per tooth (%) against the tooth's angle (deg), both designs on one axes.
+
+    A tooth's angle is the mean angle of its contact points (:func:`tooth_angles`); teeth of the
+    load share without a contact point are left out. Lines join neighbouring teeth only. The
+    angle axis is broken into the zones with contact like the contact map's
+    (:func:`angle_windows`).
+
+    Parameters
+    ----------
+    designs : dict of str to DesignResult
+    path : path-like
+        PNG file to write.
+
+    Returns
+    -------
+    Path
+    """
+    windows = angle_windows(designs)
+    fig = new_figure(12.0, 5.5)
+    axes = fig.subplots(1, len(windows), sharey=True, squeeze=False, width_ratios=[hi - lo for lo, hi in windows])[0]
+    for k, (name, d) in enumerate(designs.items()):
+        angles = tooth_angles(d)
+        share = {t: v for t, v in d.load_share.items() if t in angles}
+        teeth = sorted(share, key=lambda t: angles[t])
+        a = np.array([angles[t] for t in teeth])
+        v = 100.0 * np.array([share[t] for t in teeth])
+        # break the line between teeth that are not neighbours: a gap of more than 1.5 tooth
+        # pitches, the pitch taken as the smallest spacing found
+        step = np.diff(a)
+        pitch = float(step.min()) if step.size else 1.0
+        cut = np.nonzero(step > 1.5 * pitch)[0] + 1
+        a_line, v_line = np.insert(a, cut, np.nan), np.insert(v, cut, np.nan)
+        top = _largest(share, 1)
+        label = (f"{name}: {len(teeth)} teeth, largest {100 * share[top[0]]:.2f} % (tooth {top[0]})"
+                 if top else f"{name}: no tooth in contact")
+        c = _colour(name, k)
+        for ax, (lo, hi) in zip(axes, windows):
+            ax.plot(a_line, v_line, "-", color=c, lw=1.0)
+            ax.plot(a, v, "o", color=c, ms=4, label=label)
+    for ax, (lo, hi) in zip(axes, windows):
+        ax.set_xlim(lo, hi)
+        ax.xaxis.set_major_locator(MultipleLocator(10.0))
+        ax.grid(True, lw=0.3, alpha=0.5)
+    axes[0].set_ylim(bottom=0.0)
+    axes[0].set_ylabel("share of the torque (%)")
+    axes[-1].legend(fontsize=8, loc="upper right")
+    fig.supxlabel("tooth angle from the major axis (deg), mean of its contact points; the axis is broken "
+                  "where no tooth is in contact", fontsize=10)
+    fig.suptitle("Load share per tooth")
+    return save_png(fig, path)
+
+
+# -- torque sweep --------------------------------------------------------------------------
+def plot_sweep(sweep: dict[str, list[dict]], path: str | os.PathLike) -> Path:
+    """Torque sweep: peak pressures and teeth in contact against the applied torque, both designs.
+
+    Parameters
+    ----------
+    sweep : dict of str to list of dict
+        Per design, one dict per solved torque with at least ``torque_nm`` (N m),
+        ``peak_contact_pressure_mpa``, ``peak_flank_pressure_mpa`` (MPa) and
+        ``teeth_in_contact``.
+    path : path-like
+        PNG file to write.
+
+    Returns
+    -------
+    Path
+    """
+    fig = new_figure(12.0, 5.0)
+    ax_p, ax_n = fig.subplots(1, 2)
+    for k, (name, runs) in enumerate(sweep.items()):
+        runs = sorted(runs, key=lambda r: r["torque_nm"])
+        T = [r["torque_nm"] for r in runs]
+        c = _colour(name, k)
+        ax_p.plot(T, [r["peak_contact_pressure_mpa"] for r in runs], "-o", color=c, ms=4,
+                  label=f"{name}: peak (tip edges included)")
+        ax_p.plot(T, [r["peak_flank_pressure_mpa"] for r in runs], "--s", color=c, ms=4, mfc="none",
+                  label=f"{name}: peak away from the flank edges")
+        ax_n.plot(T, [r["teeth_in_contact"] for r in runs], "-o", color=c, ms=4, label=name)
+    ax_p.set_xlabel("applied torque (N m)")
+    ax_p.set_ylabel("contact pressure (MPa)")
+    ax_p.set_title("Peak contact pressure")
+    ax_n.set_xlabel("applied torque (N m)")
+    ax_n.set_ylabel("teeth in contact")
+    ax_n.set_title("Teeth in contact")
+    ax_n.yaxis.get_major_locator().set_params(integer=True)
+    for ax in (ax_p, ax_n):
+        ax.set_xlim(left=0.0)
+        ax.set_ylim(bottom=0.0)
+        ax.grid(True, lw=0.3, alpha=0.5)
+        ax.legend(fontsize=8)
+    fig.suptitle("Torque sweep")
+    return save_png(fig, path)

@@ -1,0 +1,131 @@
+"""`swg run`: every stage for both designs, reuse of unchanged stages, the report, bad input.
+
+The session's run of the small demonstration gear (tests/conftest.py) is the subject; the
+physics of its FE results is checked in test_gear_model.py, the pictures in
+test_postprocess_plots.py, the HTML in test_report.py.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+from pathlib import Path
+
+import pytest
+
+from cases.case import load_case
+from conftest import run_cli as _run
+
+ROOT = Path(__file__).resolve().parents[1]
+SMALL = ROOT / "cases" / "small.toml"
+
+
+def test_run_json_carries_both_stages_per_design(small_run):
+    _, run, _ = small_run
+    assert set(run["designs"]) == {"traditional", "conjugate"}
+    for d in run["designs"].values():
+        assert {"meshing_intervals_deg", "teeth_in_mesh_full"} <= set(d["planar"])
+        assert {"peak_contact_pressure_mpa", "teeth_in_contact", "converged"} <= set(d["fea"])
+        assert d["mesh"]["nodes"] > 0
+    t, c = (run["designs"][n]["fea"]["peak_contact_pressure_mpa"] for n in ("traditional", "conjugate"))
+    assert run["stress_reduction_percent"] == pytest.approx(100 * (t - c) / t, abs=1e-3)
+    assert "paper" in run
+
+
+def test_torque_sweep_levels_and_monotonic_response(small_run):
+    """The sweep holds every case level; the rotation and the peak pressure grow with the
+    torque (a stiffening contact: more load, more closure, higher pressure)."""
+    _, run, _ = small_run
+    fea = load_case(SMALL).fea
+    for name, d in run["designs"].items():
+        sweep = d["sweep"]
+        assert [s["torque_nm"] for s in sweep] == pytest.approx([lv * fea.torque_nm for lv in fea.torque_levels])
+        rot = [s["rotation_urad"] for s in sweep]
+        peak = [s["peak_contact_pressure_mpa"] for s in sweep]
+        assert all(b > a for a, b in zip(rot, rot[1:])), (name, rot)
+        assert all(b > a for a, b in zip(peak, peak[1:])), (name, peak)
+        # the headline state is the sweep's 100 % level
+        full = next(s for s in sweep if s["torque_nm"] == pytest.approx(fea.torque_nm))
+        assert full["peak_contact_pressure_mpa"] == pytest.approx(d["fea"]["peak_contact_pressure_mpa"])
+
+
+def test_report_is_self_contained(small_run):
+    d, run, _ = small_run
+    html = (d / "report.html").read_text()
+    assert "<link" not in html and not re.search(r"src=\"https?:", html)
+    # contact map, flank pressure, load share, sweep, the planar plots at least
+    assert html.count("data:image/png;base64,") >= 7
+    assert f"{run['stress_reduction_percent']:.2f}" in html
+    assert json.loads((d / "run.json").read_text())["designs"].keys() == run["designs"].keys()
+    assert not list(d.glob(".*tmp*"))
+
+
+def test_rerun_reuses_every_stage(small_run, tmp_path):
+    d, run, _ = small_run
+    out = tmp_path / "again"
+    shutil.copytree(d, out)
+    code, text, err = _run(["run", str(SMALL), "--out", str(out), "--json"])
+    assert code == 0, err
+    assert err.count("reusing the solve") == 2 and "synthesis: outputs unchanged" in err
+    assert "Newton" not in err
+    assert json.loads(text)["designs"]["conjugate"]["fea"] == run["designs"]["conjugate"]["fea"]
+
+
+def test_interrupted_run_resumes_at_the_unfinished_design_and_a_failure_keeps_the_report(
+        small_run, tmp_path, monkeypatch):
+    """The conjugate solve is missing (its key gone, as after an interruption): only it is
+    solved again. Here that solve fails (exit 3): the earlier report stays as it was."""
+    import cases.run as runner
+    from fea.gear_model import ModelError
+
+    d, _, _ = small_run
+    out = tmp_path / "resume"
+    shutil.copytree(d, out)
+    (out / "conjugate" / "solve.key").unlink()
+    before = (out / "report.html").read_bytes()
+    called = []
+
+    def failing(case, name, *args, **kw):
+        called.append(name)
+        raise ModelError("the torque step to 2.000 N m did not converge")
+
+    monkeypatch.setattr(runner, "solve_design", failing)
+    code, _, err = _run(["run", str(SMALL), "--out", str(out), "--quiet"])
+    assert code == 3 and called == ["conjugate"]
+    assert err.count("\n") == 1 and "did not converge" in err
+    assert (out / "report.html").read_bytes() == before
+    assert not list(out.glob(".*tmp*"))
+
+
+def _case_with(tmp_path: Path, extra: str) -> Path:
+    head, fea = SMALL.read_text().split("[fea]\n")
+    p = tmp_path / "case.toml"
+    p.write_text(head + "[fea]\n" + extra + "\n" + fea)
+    return p
+
+
+@pytest.mark.parametrize("argv, field", [
+    (["--design", "helical"], "--design"),
+    (["--preset", "fine"], "--preset"),
+])
+def test_bad_arguments_are_one_line_exit_2(tmp_path, argv, field):
+    code, _, err = _run(["run", str(SMALL), "--out", str(tmp_path / "o"), *argv])
+    assert code == 2 and err.count("\n") == 1 and field in err and "Traceback" not in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_output_folder_that_is_a_file(tmp_path):
+    f = tmp_path / "o"
+    f.write_text("x")
+    code, _, err = _run(["run", str(SMALL), "--out", str(f)])
+    assert code == 2 and err.count("\n") == 1 and "--out" in err and f.read_text() == "x"
+
+
+def test_a_stage_that_fails_leaves_no_report(tmp_path):
+    """A generator 0.25 mm too large: the mounted FS overlaps the CS (FE stage, exit 3)."""
+    case = _case_with(tmp_path, "wave_generator_deflection_mm = 0.75")
+    out = tmp_path / "o"
+    code, _, err = _run(["run", str(case), "--design", "conjugate", "--out", str(out), "--quiet"])
+    assert code == 3 and err.count("\n") == 1 and "does not fit" in err
+    assert not (out / "report.html").exists() and not list(out.glob(".*tmp*"))
