@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.swg-installed
 OUT    ?= out/paper
 
-.PHONY: run test bench clean
+.PHONY: run test regression bench clean
 
 $(STAMP): pyproject.toml
 	@$(PYTHON) -m venv $(VENV) 2>/dev/null || { \
@@ -26,13 +26,19 @@ $(STAMP): pyproject.toml
 
 ## the main job: the paper comparison, both designs, quick preset (PRESET=paper for the paper's mesh)
 PRESET ?= quick
+# both designs at once at the quick preset (about 3 GB each); one at a time at the paper preset (11-13 GB each)
+JOBS   ?= $(if $(filter quick,$(PRESET)),2,1)
 run: $(STAMP)
-	$(BIN)/swg run cases/paper.toml --preset $(PRESET) --out $(OUT)
+	$(BIN)/swg run cases/paper.toml --preset $(PRESET) --jobs $(JOBS) --out $(OUT)
 	@echo "report: $(OUT)/report.html (per design: $(OUT)/<design>/result.vtu, contact.csv, summary.json)"
 
 ## the test suite (what CI runs)
 test: $(STAMP)
 	$(BIN)/python -m pytest
+
+## regression cases of the paper's comparison at the quick preset (about 10 min; CI runs it after make test)
+regression: $(STAMP)
+	$(BIN)/python -m pytest -m regression
 
 ## benchmarks: timings quoted in docs/
 bench: $(STAMP)

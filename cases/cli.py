@@ -153,7 +153,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         case.synthesis.designs = tuple(args.design)
     say = _progress(args.quiet)
     try:
-        run = run_case(case, args.preset, out, say)
+        run = run_case(case, args.preset, out, say, case_path=Path(args.case), jobs=args.jobs, quiet=args.quiet)
     except ModelError as e:
         print(f"swg: {e}", file=sys.stderr)
         return EXIT_MODEL
@@ -291,6 +291,9 @@ def build_parser() -> argparse.ArgumentParser:
                 "renders and the torque sweep. Exit status 3 when the FE model cannot be solved as set up.",
                 "print designs, stress reduction and the paper comparison as one JSON object on stdout",
                 out="write DIR/report.html and DIR/<design>/ here")
+    sub.choices["run"].add_argument("--jobs", type=int, default=1, metavar="N",
+                                    help="solve N designs at once, one process each (quick preset: 2 on two cores, "
+                                         "about 3 GB each; the paper preset needs 11-13 GB per design)")
     ex = command("export", cmd_export, "write the gear model as a CalculiX/Abaqus input deck",
                  "Mesh each design (or reuse DIR/<design>/mesh.npz) and write DIR/<design>/gear.inp: both rings, "
                  "the wave generator as a driven ring of elements, all flank contact pairs with the case's penalty "

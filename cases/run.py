@@ -12,7 +12,10 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import subprocess
+import sys
 import tempfile
+import threading
 import time
 from contextlib import contextmanager
 from pathlib import Path
@@ -131,10 +134,50 @@ def solved(case, name: str, preset: str, out: Path) -> dict | None:
     return None
 
 
-def run_case(case, preset: str, out: Path, say) -> dict:
+def solve_in_parallel(case_path: Path, names: list[str], preset: str, out: Path, say, quiet: bool) -> None:
+    """Solve designs side by side, each in a ``swg solve`` process of its own (one MKL thread
+    each: on two cores the single-threaded assembly, contact and line search then overlap).
+    Every design that converges is published even when another fails (a rerun reuses it);
+    the first failure is raised as fea.gear_model.ModelError with the child's message."""
+    from fea.gear_model import ModelError
+
+    env = {**os.environ, "MKL_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+    procs, last = {}, {}
+
+    def relay(name: str, stream) -> None:
+        for line in stream:
+            last[name] = line.rstrip("\n")
+            if not quiet:
+                print(f"  [{name}] {last[name]}", file=sys.stderr, flush=True)
+
+    threads = []
+    for name in names:
+        say(f"{name}: solving in a process of its own")
+        procs[name] = subprocess.Popen([sys.executable, "-m", "cases.cli", "solve", str(case_path), "--design", name,
+                                        "--preset", preset, "--out", str(out)], stdout=subprocess.DEVNULL,
+                                       stderr=subprocess.PIPE, text=True, env=env)
+        threads.append(threading.Thread(target=relay, args=(name, procs[name].stderr), daemon=True))
+        threads[-1].start()
+    try:
+        codes = {name: p.wait() for name, p in procs.items()}
+    finally:
+        for p in procs.values():
+            if p.poll() is None:
+                p.kill()
+    for t in threads:
+        t.join(timeout=5)
+    for name, code in codes.items():
+        if code != 0:
+            msg = last.get(name, "").removeprefix("swg: ")
+            raise ModelError(msg if code == 3 else f"{name}: swg solve exited with status {code}: {msg}")
+
+
+def run_case(case, preset: str, out: Path, say, case_path: Path | None = None, jobs: int = 1,
+             quiet: bool = False) -> dict:
     """Synthesis, mesh and solve of every design of ``case`` (each reused when its inputs are
     unchanged), then the comparison: plots, sector renders and DIR/report.html. Returns the
-    ``swg run --json`` object."""
+    ``swg run --json`` object. ``jobs`` > 1 solves that many designs at once (one process each,
+    from ``case_path``; about 3 GB each at the quick preset, 11-13 GB at the paper preset)."""
     from synthesis.pipeline import synthesize
     from meshing.pipeline import check_profile, check_settings
 
@@ -148,12 +191,16 @@ def run_case(case, preset: str, out: Path, say) -> dict:
         planar = json.loads((out / "synthesis.json").read_text())
     else:
         planar = write_synthesis(result, out, key, say)
+    todo = [n for n in result.designs if solved(case, n, preset, out) is None]
+    for name in result.designs:
+        if name not in todo:
+            say(f"{name}: reusing the solve in {out / name} (inputs unchanged)")
+    if jobs > 1 and len(todo) > 1 and case_path is not None:
+        solve_in_parallel(case_path, todo, preset, out, say, quiet)
     designs = {}
     for name, design in result.designs.items():
         fea = solved(case, name, preset, out)
-        if fea is not None:
-            say(f"{name}: reusing the solve in {out / name} (inputs unchanged)")
-        else:
+        if fea is None:
             fea = solve_design(case, name, design, result.analyses[name], preset, out, say)
         designs[name] = {"planar": planar["designs"][name],
                          "mesh": json.loads((out / name / "mesh.json").read_text()),
@@ -205,6 +252,11 @@ def meshing_zone_deg(contact_csv: Path) -> tuple[float, float]:
     return centre, float(min(30.0, max(8.0, np.max(np.abs(ang - centre)) + 2.0)))
 
 
+# the torque's deformation (a few um at the teeth) magnified on the true mounted shape: enough to
+# see the rim wind up and the loaded flanks close, little enough to keep the teeth in mesh
+RENDER_EXAGGERATION = 20.0
+
+
 def _renders(out: Path, names: list[str], data: dict, tmp: Path, say) -> dict:
     """Sector renders of every design on one view and one colour scale; a design whose picture
     cannot be made gets (None, reason)."""
@@ -221,7 +273,8 @@ def _renders(out: Path, names: list[str], data: dict, tmp: Path, say) -> dict:
         say(f"{n}: rendering the sector {centre - half:.0f} to {centre + half:.0f} deg")
         try:
             images[f"render_{n}"] = render.render_sector(v, tmp / f"sector_{n}.png", centre_deg=centre,
-                                                         half_width_deg=half, clim=vm, pressure_clim=pr)
+                                                         half_width_deg=half, clim=vm, pressure_clim=pr,
+                                                         exaggeration=RENDER_EXAGGERATION)
         except RuntimeError as e:
             images[f"render_{n}"] = (None, str(e))
     return images

@@ -97,6 +97,9 @@ class GearSolution:
     rotation_rad: float = 0.0   # mean FS rim rotation from the mounted state
     max_penetration_um: float = 0.0
     torque_nm: float = 0.0      # the applied torque of this state
+    # torques of :meth:`GearModel.reactions`, taken when the state was reached: the contact
+    # multipliers and friction references move on with later torque levels
+    reactions: dict = field(default_factory=dict)
 
     @property
     def newton_iterations(self) -> int:
@@ -263,7 +266,7 @@ class GearModel:
             level = goal
             snap = GearSolution(u, u_mounted, rep.states, list(sol.steps), list(sol.history),
                                 float(self.rotation @ u) - theta0, rep.max_penetration_mm * 1e3,
-                                goal * self.settings.torque_nm)
+                                goal * self.settings.torque_nm, self.reactions(u))
             if on_level is not None:
                 on_level(snap)
             if goal == 1.0:

@@ -284,6 +284,14 @@ def _camera(plotter, points: np.ndarray, centre_deg: float, aspect: float) -> No
     plotter.renderer.ResetCameraClippingRange()
 
 
+def _warp(part, exaggeration: float) -> np.ndarray:
+    """Point shifts (mm) of the drawn shape: true mounting plus the magnified load part."""
+    u = np.asarray(part.point_data["displacement"])
+    if "load_displacement" in part.point_data:
+        return u + (exaggeration - 1.0) * np.asarray(part.point_data["load_displacement"])
+    return exaggeration * u
+
+
 def render_sector(vtu: str | os.PathLike, path: str | os.PathLike, *, centre_deg: float = 0.0,
                   half_width_deg: float = 12.0, exaggeration: float = 1.0,
                   clim: tuple[float, float] | None = None, pressure_clim: tuple[float, float] | None = None,
@@ -300,10 +308,12 @@ def render_sector(vtu: str | os.PathLike, path: str | os.PathLike, *, centre_deg
         Sector: cells whose centroid lies within ``half_width_deg`` of ``centre_deg`` (deg from
         the major axis +y, positive towards +x).
     exaggeration : float
-        Factor on the displacement (mm). The displacement includes the mounting on the wave
-        generator, up to the radial deflection (about a module, 0.27 mm, at the major axis):
-        1 draws the true deformed gear with the teeth in mesh; large factors throw the
-        flexspline through the circular spline, 0 draws the unmounted rings.
+        Factor on the displacement the torque added to the mounted state (point data
+        ``load_displacement``): the mounting on the wave generator (about a module, 0.27 mm, at
+        the major axis) is drawn true, so the teeth stay in mesh, and only the load's
+        deformation is magnified (the FS turns and the teeth overlap the CS by the factor
+        times their elastic approach). Without that field (older files) the factor applies to
+        the whole displacement, where anything but 1 throws the flexspline off its generator.
     clim, pressure_clim : (float, float), optional
         Colour limits (MPa) of von Mises and of contact pressure; by default this sector's own
         (:func:`sector_ranges`). Pass common ones to compare designs.
@@ -334,7 +344,7 @@ def render_sector(vtu: str | os.PathLike, path: str | os.PathLike, *, centre_deg
     vm_clim, p_clim = _ranges(tri, lines)
     clim, pressure_clim = clim or vm_clim, pressure_clim or p_clim
     for part in (tri, lines):
-        part.points = part.points + exaggeration * np.asarray(part.point_data["displacement"])
+        part.points = part.points + _warp(part, exaggeration)
     facets = _facet_polylines(lines, np.asarray(lines.points)) if lines.n_cells else None
 
     font = window_size[1] / 1000.0  # font sizes are in pixels: scale them with the picture
@@ -361,7 +371,7 @@ def render_sector(vtu: str | os.PathLike, path: str | os.PathLike, *, centre_deg
                 plotter.add_mesh(_loaded_midpoints(facets), scalars="contact_pressure", cmap=PRESSURE_CMAP,
                                  clim=pressure_clim, point_size=12.0, lighting=False, show_scalar_bar=False)
         label = title or (f"{vtu.parent.name}: sector {centre_deg:.1f} +- {half_width_deg:g} deg from the "
-                          f"major axis, displacement x {exaggeration:g}")
+                          f"major axis, deformation under load x {exaggeration:g}")
         plotter.add_text(label, position="upper_edge", font_size=max(round(12 * font), 6), color="black")
         for actor in plotter.scalar_bars.values():
             actor.SetTextPositionToPrecedeScalarBar()  # numbers and title below the bar, clear of the picture

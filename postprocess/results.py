@@ -78,7 +78,7 @@ def evaluate(model: GearModel, sol: GearSolution, seconds: float) -> tuple[dict,
     """(summary dict for JSON, contact dict, stress dict)."""
     c = contact(model, sol.states[1])
     st = stresses(model, sol.u)
-    reac = model.reactions(sol.u)
+    reac = sol.reactions or model.reactions(sol.u)
     vm = max(st["bodies"].values(), key=lambda d: d["max_von_mises_mpa"])
     summary = {
         "peak_contact_pressure_mpa": round(c["peak_gauss"], 3),
@@ -116,6 +116,7 @@ def level_summary(model: GearModel, sol: GearSolution) -> dict:
             **{k: c["summary"][k] for k in ("peak_flank_pressure_mpa", "teeth_in_contact", "two_band_teeth",
                                             "edge_contact_teeth")},
             "rotation_urad": round(sol.rotation_rad * 1e6, 4),
+            **{f"{k}_torque_nm": round(v, 5) for k, v in sol.reactions.items()},
             "max_penetration_um": round(sol.max_penetration_um, 5),
             "newton_iterations": sol.newton_iterations}
 
@@ -152,6 +153,9 @@ def write_vtu(model: GearModel, sol: GearSolution, c: dict, st: dict, path: Path
     mesh = meshio.Mesh(
         pts, [("triangle6", tri), ("line3", lines)],
         point_data={"displacement": np.c_[sol.u[0::2], sol.u[1::2], np.zeros(len(pts))],
+                    # what the torque added to the mounted state: the part worth exaggerating
+                    "load_displacement": np.c_[(sol.u - sol.u_mounted)[0::2], (sol.u - sol.u_mounted)[1::2],
+                                               np.zeros(len(pts))],
                     "von_mises": st["field"]},
         cell_data={"contact_pressure": [nan_t, c["facet_pressure"]],
                    "gap_um": [nan_t, 1e3 * gap],

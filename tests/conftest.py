@@ -46,6 +46,7 @@ def small_run(tmp_path_factory):
     import json
 
     d = tmp_path_factory.mktemp("run")
-    code, out, err = run_cli(["run", str(ROOT / "cases" / "small.toml"), "--out", str(d), "--json"])
+    # --jobs 2: the designs solve side by side in `swg solve` processes (cases.run.solve_in_parallel)
+    code, out, err = run_cli(["run", str(ROOT / "cases" / "small.toml"), "--out", str(d), "--json", "--jobs", "2"])
     assert code == 0, err[-3000:]
     return d, json.loads(out), err

@@ -35,7 +35,9 @@ QUICK_BAND = 34.0  # percentage points: the quick preset's mesh error of the red
 
 def _run(tmp_path_factory, preset: str) -> dict:
     out = tmp_path_factory.mktemp(f"paper_{preset}")
-    code, text, err = run_cli(["run", str(PAPER), "--preset", preset, "--out", str(out), "--json", "--quiet"])
+    jobs = "2" if preset == "quick" else "1"  # memory: about 3 GB per design at quick, 13 GB at paper
+    code, text, err = run_cli(["run", str(PAPER), "--preset", preset, "--out", str(out), "--json", "--quiet",
+                               "--jobs", jobs])
     assert code == 0, err[-3000:]
     assert (out / "report.html").is_file()
     return json.loads(text)
@@ -82,7 +84,10 @@ def test_planar_figures_hold(quick):
     """The rigid-tooth figures of the paper's tables (docs/synthesis.md): the same primary
     interval for both designs, the conjugate design's extra interval and more teeth in mesh."""
     t, c = (quick["designs"][n]["planar"] for n in ("traditional", "conjugate"))
-    assert t["intervals_by_pairing_deg"]["primary"][0][0] == pytest.approx(9.561, abs=1e-3)
+    # the margin is calibrated on this start (9.561 in the paper; 9.547 at the case's 0.1 um
+    # rounding of the margin, docs/synthesis.md), the end is a prediction (paper 49.589)
+    (a, b), = t["intervals_by_pairing_deg"]["primary"]
+    assert a == pytest.approx(9.547, abs=1e-3) and abs(b - 49.589) < 0.3
     assert c["teeth_in_mesh_full"] > t["teeth_in_mesh_full"]
     assert c["secondary_intervals_deg"] and not t["secondary_intervals_deg"]
 

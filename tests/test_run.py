@@ -45,9 +45,15 @@ def test_torque_sweep_levels_and_monotonic_response(small_run):
         peak = [s["peak_contact_pressure_mpa"] for s in sweep]
         assert all(b > a for a, b in zip(rot, rot[1:])), (name, rot)
         assert all(b > a for a, b in zip(peak, peak[1:])), (name, peak)
-        # the headline state is the sweep's 100 % level
+        # equilibrium at every level: CS rim + generator = applied torque. The Newton tolerance is
+        # 1e-7 of the largest force, the mounting's; measured 6.6e-4 at half torque, so 0.1 %
+        for s in sweep:
+            assert s["cs_torque_nm"] + s["wave_generator_torque_nm"] == pytest.approx(s["torque_nm"], rel=1e-3)
+        # the headline state is the sweep's 100 % level, with a level above it solved later
+        assert fea.torque_levels[-1] > 1.0
         full = next(s for s in sweep if s["torque_nm"] == pytest.approx(fea.torque_nm))
         assert full["peak_contact_pressure_mpa"] == pytest.approx(d["fea"]["peak_contact_pressure_mpa"])
+        assert full["cs_torque_nm"] == pytest.approx(d["fea"]["reaction_torque_nm"], abs=1e-5)
 
 
 def test_report_is_self_contained(small_run):
