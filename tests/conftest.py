@@ -35,7 +35,10 @@ def run_cli(argv: list[str]) -> tuple[int, str, str]:
 
     out, err = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        code = main(argv)
+        try:
+            code = main(argv)
+        except SystemExit as e:  # argparse's usage errors (and --help) exit from parse_args
+            code = e.code
     return code, out.getvalue(), err.getvalue()
 
 
