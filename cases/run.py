@@ -238,8 +238,9 @@ def report(case, preset: str, out: Path, designs: dict, say) -> dict:
 
 
 def meshing_zone_deg(contact_csv: Path) -> tuple[float, float]:
-    """Centre and half-width (deg from the major axis, +y) of the force-weighted meshing zone on
-    the +y half of the gear (the other half repeats it): where the sector pictures look."""
+    """Centre and half-width (deg from the major axis, +y) of the sector the pictures show: from
+    the major axis into the force-weighted meshing zone on the +y half of the gear (the other
+    half repeats it), at most 15 deg either side so the teeth stay large enough to read."""
     import numpy as np
 
     rows = np.genfromtxt(contact_csv, delimiter=",", names=True, dtype=None, encoding=None)
@@ -247,9 +248,8 @@ def meshing_zone_deg(contact_csv: Path) -> tuple[float, float]:
     half = y > 0
     if not half.any():
         return 0.0, 15.0
-    ang = np.degrees(np.arctan2(x[half], y[half]))
-    centre = float(np.average(ang, weights=p[half]))
-    return centre, float(min(30.0, max(8.0, np.max(np.abs(ang - centre)) + 2.0)))
+    zone = float(np.average(np.degrees(np.arctan2(x[half], y[half])), weights=p[half]))
+    return 0.5 * zone, float(min(15.0, 0.5 * abs(zone) + 4.0))
 
 
 # the torque's deformation (a few um at the teeth) magnified on the true mounted shape: enough to

@@ -370,7 +370,7 @@ def render_sector(vtu: str | os.PathLike, path: str | os.PathLike, *, centre_deg
                                                   "position_x": 0.58})
                 plotter.add_mesh(_loaded_midpoints(facets), scalars="contact_pressure", cmap=PRESSURE_CMAP,
                                  clim=pressure_clim, point_size=12.0, lighting=False, show_scalar_bar=False)
-        label = title or (f"{vtu.parent.name}: sector {centre_deg:.1f} +- {half_width_deg:g} deg from the "
+        label = title or (f"{vtu.parent.name}: sector {centre_deg:.1f} +- {half_width_deg:.1f} deg from the "
                           f"major axis, deformation under load x {exaggeration:g}")
         plotter.add_text(label, position="upper_edge", font_size=max(round(12 * font), 6), color="black")
         for actor in plotter.scalar_bars.values():
