@@ -114,6 +114,7 @@ def solve_design(case, name: str, design, analysis, preset: str, out: Path, say)
         sol = model.load(u0, progress=say, on_level=lambda lv: sweep.append(level_summary(model, lv)))
         s, c, st = evaluate(model, sol, time.perf_counter() - t0)
         s["mounted_overlap_um"] = round(overlap, 4)
+        s["mounting_newton_iterations"] = rep.newton_iterations
         s["preset"] = preset
         s["sweep"] = sweep
         say(f"{name}: peak contact pressure {s['peak_contact_pressure_mpa']:.2f} MPa, "

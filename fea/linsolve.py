@@ -31,6 +31,9 @@ except ImportError:  # pragma: no cover
     BACKEND = "superlu"
 
 _SOLVERS: dict[int, "_Pardiso"] = {}
+# the separate phases need pypardiso's set_phase / _call_pardiso / _check_A / _check_b (0.4.x)
+_PHASED = pypardiso is not None and all(hasattr(pypardiso.PyPardisoSolver, m) for m in
+                                        ("set_phase", "_call_pardiso", "_check_A", "_check_b"))
 # a value no stiffness entry can cancel: union-pattern entries that A lacks are this, not 0
 _TINY = 1e-300
 # relative residual above which a solve with a reused analysis is redone from a fresh one
@@ -52,6 +55,8 @@ class _Pardiso:
 
     def solve(self, M, b: np.ndarray, A=None) -> np.ndarray:
         """x with A x = b, where M is what PARDISO takes (A, or its upper triangle when symmetric)."""
+        if not _PHASED:  # a pypardiso without its phase interface: analyse every time
+            return self.handle.solve(M, b)
         A = M if A is None else A
         P = self.pattern
         fresh = P is None or P.shape != M.shape
