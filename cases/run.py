@@ -192,15 +192,17 @@ def run_case(case, preset: str, out: Path, say, case_path: Path | None = None, j
         planar = json.loads((out / "synthesis.json").read_text())
     else:
         planar = write_synthesis(result, out, key, say)
-    todo = [n for n in result.designs if solved(case, n, preset, out) is None]
+    earlier = {n: solved(case, n, preset, out) for n in result.designs}
+    todo = [n for n, fea in earlier.items() if fea is None]
     for name in result.designs:
         if name not in todo:
             say(f"{name}: reusing the solve in {out / name} (inputs unchanged)")
     if jobs > 1 and len(todo) > 1 and case_path is not None:
         solve_in_parallel(case_path, todo, preset, out, say, quiet)
+        earlier.update({n: solved(case, n, preset, out) for n in todo})
     designs = {}
     for name, design in result.designs.items():
-        fea = solved(case, name, preset, out)
+        fea = earlier[name]
         if fea is None:
             fea = solve_design(case, name, design, result.analyses[name], preset, out, say)
         designs[name] = {"planar": planar["designs"][name],
@@ -238,18 +240,17 @@ def report(case, preset: str, out: Path, designs: dict, say) -> dict:
     return run
 
 
-def meshing_zone_deg(contact_csv: Path) -> tuple[float, float]:
+def meshing_zone_deg(design) -> tuple[float, float]:
     """Centre and half-width (deg from the major axis, +y) of the sector the pictures show: from
     the major axis into the force-weighted meshing zone on the +y half of the gear (the other
-    half repeats it), at most 15 deg either side so the teeth stay large enough to read."""
+    half repeats it), at most 15 deg either side so the teeth stay large enough to read.
+    ``design``: a :class:`postprocess.plots.DesignResult`."""
     import numpy as np
 
-    rows = np.genfromtxt(contact_csv, delimiter=",", names=True, dtype=None, encoding=None)
-    x, y, p = (np.atleast_1d(rows[k]).astype(float) for k in ("x_mm", "y_mm", "pressure_mpa"))
-    half = y > 0
+    half = design.y_mm > 0
     if not half.any():
         return 0.0, 15.0
-    zone = float(np.average(np.degrees(np.arctan2(x[half], y[half])), weights=p[half]))
+    zone = float(np.average(design.angle_deg[half], weights=design.pressure_mpa[half]))
     return 0.5 * zone, float(min(15.0, 0.5 * abs(zone) + 4.0))
 
 
@@ -259,11 +260,12 @@ RENDER_EXAGGERATION = 20.0
 
 
 def _renders(out: Path, names: list[str], data: dict, tmp: Path, say) -> dict:
-    """Sector renders of every design on one view and one colour scale; a design whose picture
-    cannot be made gets (None, reason)."""
+    """Sector renders of every design on one view and one colour scale (the sector of the first
+    design's meshing zone; ``data``: its DesignResult per name); a design whose picture cannot be
+    made gets (None, reason)."""
     from postprocess import render
 
-    centre, half = meshing_zone_deg(out / names[0] / "contact.csv")
+    centre, half = meshing_zone_deg(data[names[0]])
     vtus = [out / n / "result.vtu" for n in names]
     images = {}
     try:

@@ -36,8 +36,9 @@ from .solver import ConvergenceError, SolveReport, solve_contact
 from .wave_generator import WaveGenerator
 
 
-# Engagement steps are solved loosely: 1e-4 of the residual scale and 1 um of penetration
-# move their torque by well under 1 %, and only the next step's size depends on it.
+# Engagement steps are solved loosely (1e-4 of the residual scale, 1 um of penetration): only
+# the next step's size depends on their torque. On the quick traditional model this moved the
+# loaded 22 N m figures by 0.4 % at most (away-from-edges peak 3076 against 3064 MPa).
 ENGAGE_TOL = 1e-4
 ENGAGE_PENETRATION_UM = 1.0
 

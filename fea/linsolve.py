@@ -44,7 +44,6 @@ class _Pardiso:
     """One PARDISO handle of a matrix type, keeping its symbolic analysis across solves."""
 
     def __init__(self, mtype: int):
-        self.mtype = mtype
         self.handle = pypardiso.PyPardisoSolver(mtype=mtype)
         self.pattern = None  # csr, data _TINY: the union of the patterns analysed
         self.analyses = 0

@@ -44,7 +44,8 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
     tangent)`` and ``energy(u)`` (:class:`~fea.elasticity.SVKBulk`, total Lagrangian).
 
     Newton iterations until the relative residual is below ``tol`` and the active set is stable
-    (``settle=False``: below ``tol`` is enough, for a state only passed through); then augmented-Lagrangian multiplier updates until the largest penetration is below
+    (``settle=False``: below ``tol`` is enough, for a state only passed through); then
+    augmented-Lagrangian multiplier updates until the largest penetration is below
     ``penetration_tol_mm``. Raises :class:`ConvergenceError` with the residual history otherwise.
 
     ``constraint = (c, theta)`` adds the linear constraint c . u = theta (a driven mean rotation,
