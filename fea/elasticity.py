@@ -92,6 +92,10 @@ class LinearBulk:
     def internal(self, u: np.ndarray):
         return self.K @ u, self.K
 
+    def internal_terms(self, u: np.ndarray):
+        """(internal force, [tangent terms]): the tangent as a list of matrices to be summed."""
+        return self.K @ u, [self.K]
+
     def energy(self, u: np.ndarray) -> float:
         return 0.5 * float(u @ (self.K @ u))
 
@@ -103,11 +107,15 @@ class SumBulk:
         self.bulks = bulks
 
     def internal(self, u: np.ndarray):
-        f, K = None, None
+        f, terms = self.internal_terms(u)
+        return f, sum(terms[1:], terms[0])
+
+    def internal_terms(self, u: np.ndarray):
+        f, terms = 0.0, []
         for b in self.bulks:
-            fb, Kb = b.internal(u)
-            f, K = (fb, Kb) if f is None else (f + fb, K + Kb)
-        return f, K
+            fb, tb = b.internal_terms(u)
+            f, terms = f + fb, terms + tb
+        return f, terms
 
     def energy(self, u: np.ndarray) -> float:
         return float(sum(b.energy(u) for b in self.bulks))
@@ -131,12 +139,15 @@ class SVKBulk:
                            for b, lam, mu in parts]
 
     def internal(self, u: np.ndarray):
-        f, K = None, None
+        f, terms = self.internal_terms(u)
+        return f, sum(terms[1:], terms[0])
+
+    def internal_terms(self, u: np.ndarray):
+        f, terms = 0.0, []
         for a in self.assemblers:
             fb, Kb = a.assemble(u)
-            f = fb if f is None else f + fb
-            K = Kb if K is None else K + Kb
-        return f, K
+            f, terms = f + fb, terms + [Kb]
+        return f, terms
 
     def energy(self, u: np.ndarray) -> float:
-        return float(sum(svk_energy.assemble(b, u=b.interpolate(u), lam=lam, mu=mu) for b, lam, mu in self.parts))
+        return float(sum(a.energy(u) for a in self.assemblers))

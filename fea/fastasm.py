@@ -11,7 +11,13 @@ of :mod:`fea.elasticity` to roundoff (tests/test_elasticity.py).
 from __future__ import annotations
 
 import numpy as np
-from scipy.sparse import coo_matrix, csr_matrix
+from scipy.sparse import csr_matrix
+
+
+# elements per block of the element loop: the block's temporaries stay in cache (measured on
+# the paper-preset FS, 274k elements: 1.2 s per tangent with blocks of 1024 against 15 s with
+# all elements at once, where every temporary is hundreds of MB)
+BLOCK = 1024
 
 
 class SVKAssembler:
@@ -27,66 +33,84 @@ class SVKAssembler:
         self.dofs = vector.element_dofs  # (12, nel)
         self.D = np.array([[lam + 2 * mu, lam, 0.0], [lam, lam + 2 * mu, 0.0], [0.0, 0.0, mu]])
         nel = self.dofs.shape[1]
-        rows = np.broadcast_to(self.dofs[:, None, :], (12, 12, nel)).ravel()
-        cols = np.broadcast_to(self.dofs[None, :, :], (12, 12, nel)).ravel()
-        # the CSR pattern never changes: map every element entry to its slot once, then each
-        # assembly is one bincount (COO to CSR conversion was a third of the assembly time)
         n = vector.N
-        P = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n)).tocsr()
-        P.sum_duplicates()
-        P.sort_indices()
-        keys = np.repeat(np.arange(n, dtype=np.int64), np.diff(P.indptr)) * n + P.indices
-        self.slot = np.searchsorted(keys, rows.astype(np.int64) * n + cols)
-        self.indptr, self.indices = P.indptr, P.indices
+        # the CSR pattern never changes: map every element entry to its slot once (one sort of
+        # the entry keys), then each assembly is one bincount
+        keys = (np.broadcast_to(self.dofs[:, None, :], (12, 12, nel)).astype(np.int64) * n
+                + np.broadcast_to(self.dofs[None, :, :], (12, 12, nel))).ravel()
+        unique, self.slot = np.unique(keys, return_inverse=True)
+        self.indices = (unique % n).astype(np.int32)
+        self.indptr = np.zeros(n + 1, dtype=np.int32)
+        np.cumsum(np.bincount(unique // n, minlength=n), out=self.indptr[1:])
 
-    def assemble(self, u: np.ndarray):
-        """(internal force vector, tangent matrix) at the displacement u."""
-        dN = self.dN
-        ue = u[self.dofs]  # (12, nel)
-        ux, uy = ue[0::2], ue[1::2]  # (6, nel)
-        # deformation gradient F_cl = delta_cl + sum_i u_ic dN_i/dx_l, shape (2, 2, nel, nq)
-        H = np.stack([np.einsum("ie,ileq->leq", ux, dN), np.einsum("ie,ileq->leq", uy, dN)])
-        F = H.copy()
+    def _block(self, u: np.ndarray, e: slice, tangent: bool = True):
+        """Element force (12, ne), tangent (12, 12, ne) and energy of the elements e."""
+        dN, w = self.dN[:, :, e], self.dx[e]  # (6, 2, ne, nq), (ne, nq)
+        ue = u[self.dofs[:, e]]
+        # deformation gradient F_cl = delta_cl + sum_i u_ic dN_i/dx_l, shape (2, 2, ne, nq)
+        F = np.stack([np.einsum("ie,ileq->leq", ue[0::2], dN), np.einsum("ie,ileq->leq", ue[1::2], dN)])
         F[0, 0] += 1.0
         F[1, 1] += 1.0
-        C = np.einsum("kieq,kjeq->ijeq", F, F)
-        E = 0.5 * C
+        E = 0.5 * np.einsum("kieq,kjeq->ijeq", F, F)
         E[0, 0] -= 0.5
         E[1, 1] -= 0.5
         trE = E[0, 0] + E[1, 1]
+        energy = float(np.sum(w * (0.5 * self.lam * trE ** 2 + self.mu * np.einsum("ijeq,ijeq->eq", E, E))))
         S = 2 * self.mu * E
         S[0, 0] += self.lam * trE
         S[1, 1] += self.lam * trE
-        # nonlinear strain matrix B (3, 12, nel, nq): local dof k = (i, c)
-        nel, nq = self.dx.shape
-        B = np.empty((3, 6, 2, nel, nq))
+        # nonlinear strain matrix B (3, 12, ne, nq), Voigt with engineering shear: local dof (i, c)
+        B = np.empty((3, 6, 2) + w.shape)
         for c in (0, 1):
             B[0, :, c] = F[c, 0][None] * dN[:, 0]
             B[1, :, c] = F[c, 1][None] * dN[:, 1]
             B[2, :, c] = F[c, 0][None] * dN[:, 1] + F[c, 1][None] * dN[:, 0]
-        B = B.reshape(3, 12, nel, nq)
-        Sv = np.stack([S[0, 0], S[1, 1], S[0, 1]])  # Voigt (3, nel, nq)
-        # batched matrix products per quadrature point: a quarter faster than one einsum over
-        # all indices (1.0 s against 1.3-1.4 s on the quick FS), no (nel, nq, 12, 12) temporary
-        f = np.zeros((nel, 12))
-        Km = np.zeros((nel, 12, 12))
-        G = np.zeros((nel, 6, 6))
-        for q in range(nq):
-            w = self.dx[:, q][:, None, None]
-            Bq = np.ascontiguousarray(B[..., q].transpose(2, 0, 1))  # (nel, 3, 12)
-            BtW = Bq.transpose(0, 2, 1) * w  # (nel, 12, 3)
-            f += (BtW @ Sv[:, :, q].T[:, :, None])[..., 0]
-            Km += BtW @ (self.D @ Bq)
-            a = np.ascontiguousarray(dN[..., q].transpose(2, 0, 1))  # (nel, 6, 2)
-            G += (a * w) @ S[..., q].transpose(2, 0, 1) @ a.transpose(0, 2, 1)
-        Km = Km.transpose(1, 2, 0).reshape(6, 2, 6, 2, nel)
-        G = G.transpose(1, 2, 0)
-        f = f.T
-        Km[:, 0, :, 0] += G
-        Km[:, 1, :, 1] += G
+        B = B.reshape((3, 12) + w.shape)
+        Sw = np.stack([S[0, 0], S[1, 1], S[0, 1]]) * w  # (3, ne, nq)
+        f = np.einsum("akeq,aeq->ke", B, Sw)
+        if not tangent:
+            return f, None, energy
+        K = np.zeros((12, 12, w.shape[0]))
+        G = np.zeros((6, 6, w.shape[0]))
+        for q in range(w.shape[1]):
+            Bq = np.ascontiguousarray(B[..., q])  # (3, 12, ne)
+            DB = np.tensordot(self.D, Bq, axes=(1, 0)) * w[:, q]
+            for a in range(3):
+                K += Bq[a][:, None] * DB[a][None]
+            # geometric stiffness dN_i . S dN_j
+            SdN = np.einsum("lme,jme->lje", S[..., q] * w[:, q], dN[..., q])  # (2, 6, ne)
+            for m in (0, 1):
+                G += dN[:, m, :, q][:, None] * SdN[m][None]
+        K = K.reshape(6, 2, 6, 2, -1)
+        K[:, 0, :, 0] += G
+        K[:, 1, :, 1] += G
+        return f, K.reshape(12, 12, -1), energy
+
+    def assemble(self, u: np.ndarray):
+        """(internal force vector, tangent matrix) at the displacement u."""
+        nel = self.dofs.shape[1]
+        f, K = np.empty((12, nel)), np.empty((12, 12, nel))
+        for s in range(0, nel, BLOCK):
+            e = slice(s, min(nel, s + BLOCK))
+            f[:, e], K[:, :, e], _ = self._block(u, e)
         n = self.vb.N
         fint = np.bincount(self.dofs.ravel(), weights=f.ravel(), minlength=n)
-        data = np.bincount(self.slot, weights=Km.reshape(12, 12, nel).ravel(), minlength=len(self.indices))
-        K = csr_matrix((data, self.indices, self.indptr), shape=(n, n))
-        K.has_sorted_indices = True  # and no duplicates: nothing may rewrite the shared pattern
-        return fint, K
+        data = np.bincount(self.slot, weights=K.ravel(), minlength=len(self.indices))
+        Kc = csr_matrix((data, self.indices, self.indptr), shape=(n, n))
+        Kc.has_sorted_indices = True  # and no duplicates: nothing may rewrite the shared pattern
+        Kc.has_canonical_format = True
+        return fint, Kc
+
+    def energy(self, u: np.ndarray) -> float:
+        """Stored energy (St Venant-Kirchhoff) at the displacement u (N mm per unit thickness)."""
+        nel = self.dofs.shape[1]
+        return sum(self._block(u, slice(s, min(nel, s + BLOCK)), tangent=False)[2] for s in range(0, nel, BLOCK))
+
+
+def small_strain_stiffness(vector, lam: float, mu: float) -> csr_matrix:
+    """Small-strain stiffness of one body: the SVK tangent at u = 0 (F = I, S = 0), 20-30x
+    faster than ``asm(stiffness, ...)`` (the paper-preset CS: 105 s with scikit-fem)."""
+    from skfem import Basis, ElementTriP2
+
+    scalar = Basis(vector.mesh, ElementTriP2(), elements=vector.tind)
+    return SVKAssembler(vector, scalar, lam, mu).assemble(np.zeros(vector.N))[1]

@@ -23,16 +23,18 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from skfem import Basis, ElementTriP2, ElementVector, asm
+from skfem import Basis, ElementTriP2, ElementVector
 
 from synthesis.gear import Gear
 
 from .constraints import mean_rotation
 from .contact import ContactPair, FacetSet, RigidContact
-from .elasticity import LinearBulk, SumBulk, SVKBulk, stiffness
+from .elasticity import LinearBulk, SumBulk, SVKBulk
+from .fastasm import small_strain_stiffness
 from .material import STEEL, Material
 from .mounting import guess
 from .solver import ConvergenceError, SolveReport, solve_contact
+from .system import SystemMatrix
 from .wave_generator import WaveGenerator
 
 
@@ -145,6 +147,7 @@ class GearModel:
         self.rotation = mean_rotation(self.basis, m.boundaries["fs_inner_rim"])
         self.pairs = [self.generator_contact, self.flank_contact]
         self.scale = 1.0 / settings.face_width_mm if settings.plane == "stress" else 1.0
+        self._system: SystemMatrix | None = None
 
     @property
     def bulk(self):
@@ -182,15 +185,18 @@ class GearModel:
     def _bulk(self, parts):
         """Small strain for every body, or total Lagrangian for the FS only: the CS, fixed at its
         outer rim, moves by microns, so its nonlinear terms are (1e-3)^2 of its strains and its
-        constant stiffness saves half the assembly of every Newton step."""
+        constant stiffness saves half the assembly of every Newton step. The FS part is built
+        once (mounting and loading share it)."""
         def linear(ps):
-            return LinearBulk(sum(asm(stiffness, b, lam=lam, mu=mu) for b, lam, mu in ps))
+            return LinearBulk(sum(small_strain_stiffness(b, lam, mu) for b, lam, mu in ps))
 
         if self.settings.formulation == "small_strain":
             return linear(parts)
+        if getattr(self, "_fs_bulk", None) is None:
+            self._fs_bulk = SVKBulk(parts[:1])
         if len(parts) == 1:
-            return SVKBulk(parts)
-        return SumBulk([SVKBulk(parts[:1]), linear(parts[1:])])
+            return self._fs_bulk
+        return SumBulk([self._fs_bulk, linear(parts[1:])])
 
     def _solve(self, bulk, f_ext, fixed, u, pairs, progress, constraint=None, loose=False
                ) -> tuple[np.ndarray, SolveReport]:
@@ -200,9 +206,13 @@ class GearModel:
         s = self.settings
         tol, pen = (max(s.tol, ENGAGE_TOL), max(s.penetration_tol_um, ENGAGE_PENETRATION_UM)) if loose else \
             (s.tol, s.penetration_tol_um)
+        # the loaded steps share one system matrix: its pattern and slots carry over between them
+        system = None
+        if fixed is self.cs_fixed:
+            system = self._system = self._system or SystemMatrix(self.dofs, fixed)
         return solve_contact(bulk, f_ext, fixed, u, pairs, tol=tol, max_iter=s.max_iter,
                              penetration_tol_mm=pen * 1e-3, progress=progress, constraint=constraint,
-                             settle=not loose)
+                             settle=not loose, system=system)
 
     def mount(self, progress=None) -> tuple[np.ndarray, SolveReport]:
         """Push the FS onto the generator (FS-CS contact off). Returns (u, report)."""

@@ -45,24 +45,42 @@ class _Pardiso:
 
     def __init__(self, mtype: int):
         self.handle = pypardiso.PyPardisoSolver(mtype=mtype)
-        self.pattern = None  # csr, data _TINY: the union of the patterns analysed
+        self.pattern = None  # (indptr, indices): the union of the patterns analysed
         self.analyses = 0
 
     def _phase(self, phase: int, M, b):
         self.handle.set_phase(phase)
         return self.handle._call_pardiso(M, b)
 
+    def _on_pattern(self, M) -> bool:
+        """Whether M's sorted CSR pattern is the analysed one (the same arrays, as
+        :class:`fea.system.SystemMatrix` hands over, or equal ones)."""
+        if self.pattern is None or not M.has_sorted_indices:
+            return False
+        indptr, indices = self.pattern
+        if M.indices is indices and M.indptr is indptr:
+            return True
+        return M.shape[0] + 1 == len(indptr) and M.nnz == len(indices) and np.array_equal(M.indptr, indptr) \
+            and np.array_equal(M.indices, indices)
+
     def solve(self, M, b: np.ndarray, A=None) -> np.ndarray:
         """x with A x = b, where M is what PARDISO takes (A, or its upper triangle when symmetric)."""
         if not _PHASED:  # a pypardiso without its phase interface: analyse every time
             return self.handle.solve(M, b)
         A = M if A is None else A
-        P = self.pattern
-        fresh = P is None or P.shape != M.shape
-        E = M.tocsr(copy=True) if fresh else (M + P).tocsr()  # M's values on the union pattern
-        E.sum_duplicates()
-        E.sort_indices()
-        fresh = fresh or E.nnz != P.nnz
+        fresh = False
+        if self._on_pattern(M):
+            E = M
+        else:
+            P = self.pattern
+            grown = P is None or len(P[0]) != M.shape[0] + 1
+            if grown:
+                E = M.tocsr(copy=True)
+            else:  # M's values on the union pattern
+                E = (M + csr_matrix((np.full(len(P[1]), _TINY), P[1], P[0]), shape=M.shape)).tocsr()
+            E.sum_duplicates()
+            E.sort_indices()
+            fresh = grown or E.nnz != len(P[1])
         self.handle._check_A(E)
         b = self.handle._check_b(E, b)
         if fresh:
@@ -76,8 +94,7 @@ class _Pardiso:
         return x
 
     def _analyse(self, E) -> None:
-        self.pattern = E.copy()
-        self.pattern.data[:] = _TINY
+        self.pattern = (E.indptr, E.indices)  # E is never written to afterwards
         self._phase(11, E, np.zeros((E.shape[0], 1)))
         self.analyses += 1
 
@@ -87,8 +104,9 @@ def _residual(M, x: np.ndarray, b: np.ndarray) -> float:
     return float(np.linalg.norm(r) / max(np.linalg.norm(b), 1e-300))
 
 
-def solve(A, b: np.ndarray, backend: str | None = None, symmetric: bool = False) -> np.ndarray:
-    """Solve A x = b (b of shape (n,) or (n, k)) for a sparse A; ``symmetric`` promises A = A^T."""
+def solve(A, b: np.ndarray, backend: str | None = None, symmetric: bool = False, upper=None) -> np.ndarray:
+    """Solve A x = b (b of shape (n,) or (n, k)) for a sparse A; ``symmetric`` promises A = A^T,
+    ``upper`` may hand over its upper triangle (:meth:`fea.system.SystemMatrix.upper`)."""
     backend = backend or BACKEND
     b = np.asarray(b, dtype=float)
     if backend == "pardiso" and pypardiso is not None:
@@ -96,6 +114,6 @@ def solve(A, b: np.ndarray, backend: str | None = None, symmetric: bool = False)
         solver = _SOLVERS.get(mtype)
         if solver is None:
             solver = _SOLVERS[mtype] = _Pardiso(mtype)
-        M = triu(A, format="csr") if symmetric else csr_matrix(A)
+        M = (upper if upper is not None else triu(A, format="csr")) if symmetric else csr_matrix(A)
         return solver.solve(M, b, A)
     return spsolve(A.tocsc(), b)

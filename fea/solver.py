@@ -10,6 +10,7 @@ from .contact import ContactPair
 from .elasticity import LinearBulk
 from .constraints import solve_bordered
 from .linsolve import solve
+from .system import SystemMatrix
 
 
 class ConvergenceError(RuntimeError):
@@ -37,7 +38,8 @@ class SolveReport:
 def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pairs: list[ContactPair],
                   tol: float = 1e-9, max_iter: int = 40, penetration_tol_mm: float = 1e-5,
                   max_al: int = 20, progress=None, constraint: tuple | None = None,
-                  loose_tol: float = 1e-5, settle: bool = True) -> tuple[np.ndarray, SolveReport]:
+                  loose_tol: float = 1e-5, settle: bool = True, system: SystemMatrix | None = None
+                  ) -> tuple[np.ndarray, SolveReport]:
     """Solve f_int(u) = f_ext + f_contact(u) for u with ``u[fixed]`` held at its given values.
 
     ``bulk`` is a sparse stiffness K (small strain) or an object with ``internal(u) -> (f_int,
@@ -52,12 +54,17 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
     :mod:`fea.constraints`); its reaction (the torque) is ``report.reaction``. The first step
     meets the constraint exactly (full step); later steps stay on it, so the potential restricted
     to the constraint remains a valid merit function for the line search.
+
+    ``system`` is the :class:`~fea.system.SystemMatrix` of these fixed dofs to reuse (its
+    pattern and slots carry over from earlier load steps); a new one by default.
     """
     say = progress or (lambda msg: None)
     if not hasattr(bulk, "internal"):
         bulk = LinearBulk(bulk)
     n = len(u)
     free = np.setdiff1d(np.arange(n), fixed)
+    if system is None or not np.array_equal(np.nonzero(system.fixed)[0], np.setdiff1d(np.arange(n), free)):
+        system = SystemMatrix(n, fixed)
     report = SolveReport()
 
     def potential(v: np.ndarray) -> float:
@@ -70,7 +77,7 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
     for al in range(max_al + 1):
         target = loose
         while True:
-            u, states = _newton(bulk, f_ext, free, u, pairs, n, target, max_iter, constraint, report, say,
+            u, states = _newton(bulk, f_ext, free, u, pairs, system, target, max_iter, constraint, report, say,
                                 potential, settle)
             pen = max((float(np.max(-st["gap"][st["active"]], initial=0.0)) for st in states), default=0.0)
             if pen >= penetration_tol_mm or target <= tol:
@@ -91,14 +98,15 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
     return u, report
 
 
-def _newton(bulk, f_ext, free, u, pairs, n, tol, max_iter, constraint, report, say, potential, settle=True):
+def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, report, say, potential, settle=True):
     """Newton iterations with a stable active set and backtracking; returns (u, states)."""
     prev_active = report.last_active  # a converged earlier call counts as a stable active set
     scale = report.scale
     cached = None  # merit at u, when the line search has already evaluated it
+    n, held = system.n, system.fixed
     for it in range(max_iter):
         fc, Kc, states = _contact(pairs, u, n)
-        f_int, K = bulk.internal(u)
+        f_int, K = bulk.internal_terms(u)
         act = [st["active"] for st in states]
         r = f_ext + fc - f_int
         if constraint is not None:
@@ -114,17 +122,18 @@ def _newton(bulk, f_ext, free, u, pairs, n, tol, max_iter, constraint, report, s
         if res < tol and same:
             report.last_active = act
             return u, states
-        A = (K + Kc)[free][:, free] if Kc is not None else K[free][:, free]
-        du = np.zeros(n)
+        # all dofs in one system, identity at the fixed ones (their right-hand side is zero)
+        A = system.assemble(K + Kc)
         g = 0.0
         sym = all(getattr(p, "mu", 0.0) == 0.0 for p in pairs)  # friction makes the tangent unsymmetric
-        lin = lambda M, b: solve(M, b, symmetric=sym)  # noqa: E731
+        lin = lambda M, b: solve(M, b, symmetric=sym, upper=system.upper(M) if sym else None)  # noqa: E731
+        rhs = np.where(held, 0.0, r)
         if constraint is None:
-            du[free] = lin(A, r[free])
+            du = lin(A, rhs)
         else:
             c, theta = constraint
             g = theta - float(c @ u)
-            du[free], dT = solve_bordered(lin, A, r[free], c[free], g)
+            du, dT = solve_bordered(lin, A, rhs, np.where(held, 0.0, c), g)
             report.reaction += dT
         # backtracking on the total potential (the residual is its negative gradient), less
         # the constraint's work: the active set cannot cycle when every step lowers it. A step
@@ -164,12 +173,12 @@ def _newton(bulk, f_ext, free, u, pairs, n, tol, max_iter, constraint, report, s
 
 
 def _contact(pairs, u, n):
+    """Contact force, the pairs' tangents (a list) and their states."""
     fc = np.zeros(n)
-    Kc = None
-    states = []
+    Kc, states = [], []
     for p in pairs:
         f, K, state = p.assemble(u, n)
         fc += f
-        Kc = K if Kc is None else Kc + K
+        Kc.append(K)
         states.append(state)
     return fc, Kc, states

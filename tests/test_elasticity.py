@@ -78,3 +78,19 @@ def test_vectorised_assembly_matches_the_forms():
     K0 = asm(svk_tangent, b, u=b.interpolate(u), lam=LAM, mu=MU)
     assert np.abs(f - f0).max() < 1e-12 * np.abs(f0).max()
     assert abs(K - K0).max() < 1e-12 * abs(K0).max()
+    e = SVKAssembler(b, Basis(b.mesh, ElementTriP2()), LAM, MU).energy(u)
+    e0 = svk_energy.assemble(b, u=b.interpolate(u), lam=LAM, mu=MU)
+    assert abs(e - e0) < 1e-12 * abs(e0)
+
+
+def test_vectorised_small_strain_stiffness_matches_the_form():
+    # fea.fastasm.small_strain_stiffness (the CS bulk of the gear model) is the SVK tangent at
+    # rest: equal to scikit-fem's small-strain form to roundoff, on a body of some elements only
+    from fea.fastasm import small_strain_stiffness
+
+    m = MeshTri2.init_circle(3)
+    part = np.nonzero(m.p[0, m.t[:3]].mean(axis=0) > 0.0)[0]
+    b = Basis(m, ElementVector(ElementTriP2()), elements=part)
+    K = small_strain_stiffness(b, LAM, MU)
+    Ks = asm(stiffness, b, lam=LAM, mu=MU)
+    assert abs(K - Ks).max() < 1e-12 * abs(Ks).max()

@@ -1,0 +1,127 @@
+"""The Newton system matrix of all dofs on one CSR pattern that only grows, filled in place.
+
+At the paper preset (2.3 M dofs, 52 M matrix entries) a Newton step used to sum the bulk and
+contact matrices and slice out the free dofs: four full-size copies per step, 24 s of the step
+(measured: 3 s for the sum, 21 s for ``A[free][:, free]``) and most of its memory
+(DESIGN-NOTES section 8). Here the terms are added into one data array by precomputed slots:
+the bulk's slots are found once per pattern (its matrices keep their pattern), the contact's
+few thousand entries every step. Fixed dofs stay in the system as identity rows and columns
+(their right-hand side is zero), so nothing is sliced; and PARDISO sees the same pattern every
+step, so it keeps its symbolic analysis (:mod:`fea.linsolve`). Contact couplings not seen before
+grow the pattern (a union), which is rare once a load step's contact zone is known.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.sparse import coo_matrix, csr_matrix
+
+
+class SystemMatrix:
+    """Sum of sparse n x n matrices on a growing pattern, with identity at the ``fixed`` dofs.
+
+    Parameters
+    ----------
+    n : int
+        Number of dofs.
+    fixed : numpy.ndarray
+        Dofs held at their current values (their rows and columns become the identity).
+    """
+
+    def __init__(self, n: int, fixed: np.ndarray):
+        self.n = n
+        self.fixed = np.zeros(n, bool)
+        self.fixed[np.asarray(fixed, dtype=np.int64)] = True
+        self.indptr = self.indices = None
+        self.growths = 0  # pattern unions (each one costs PARDISO a new analysis)
+        self._cache: dict[int, tuple] = {}  # id(term.indices) -> (term.indices, slots)
+        self._upper = None
+
+    def assemble(self, terms: list) -> csr_matrix:
+        """The sum of ``terms`` (sparse, n x n; None skipped) on the pattern."""
+        terms = [_canonical(t) for t in terms if t is not None and t.nnz]
+        if self.indices is None:
+            self._grow(terms)
+        slots = [self._slots(t) for t in terms]
+        if any((s < 0).any() for s in slots):
+            self._grow([t for t, s in zip(terms, slots) if (s < 0).any()])
+            slots = [self._slots(t) for t in terms]
+        data = np.zeros(len(self.indices))
+        for t, s in zip(terms, slots):
+            data[s] += t.data  # a canonical term has one entry per slot
+        data[self._held] = 0.0
+        data[self._diagonal] = 1.0
+        A = csr_matrix((data, self.indices, self.indptr), shape=(self.n, self.n))
+        A.has_sorted_indices = True
+        A.has_canonical_format = True
+        return A
+
+    def upper(self, A: csr_matrix) -> csr_matrix:
+        """The upper triangle of an assembled A (PARDISO's symmetric input), on cached indices."""
+        if self._upper is None:
+            rows = np.repeat(np.arange(self.n, dtype=np.int64), np.diff(self.indptr))
+            keep = self.indices >= rows
+            indptr = np.zeros(self.n + 1, dtype=self.indptr.dtype)
+            np.cumsum(np.bincount(rows[keep], minlength=self.n), out=indptr[1:])
+            self._upper = (np.nonzero(keep)[0], self.indices[keep], indptr)
+        pos, indices, indptr = self._upper
+        U = csr_matrix((A.data[pos], indices, indptr), shape=A.shape)
+        U.has_sorted_indices = True
+        return U
+
+    def _slots(self, t: csr_matrix) -> np.ndarray:
+        """Positions of t's entries in the pattern (-1 where absent); cached for matrices that
+        keep their pattern (the bulk's)."""
+        hit = self._cache.get(id(t.indices))
+        if hit is not None and hit[0] is t.indices:
+            return hit[1]
+        rows = np.repeat(np.arange(self.n, dtype=np.int64), np.diff(t.indptr))
+        s = _find(self.indptr, self.indices, self.n, rows, t.indices)
+        if t.nnz > 0.1 * len(self.indices):  # a bulk matrix: keep its slots with the pattern
+            self._cache[id(t.indices)] = (t.indices, s)
+        return s
+
+    def _grow(self, terms: list) -> None:
+        """Make the pattern the union of itself, the terms' patterns and the fixed diagonal."""
+        held = np.nonzero(self.fixed)[0]
+        parts = [coo_matrix((np.ones(len(held)), (held, held)), shape=(self.n, self.n))]
+        if self.indices is not None:
+            parts.append(csr_matrix((np.ones(len(self.indices)), self.indices, self.indptr), shape=(self.n, self.n)))
+        parts += [csr_matrix((np.ones(t.nnz), t.indices, t.indptr), shape=t.shape) for t in terms]
+        P = parts[0].tocsr()
+        for q in parts[1:]:
+            P = P + q
+        P.sum_duplicates()
+        P.sort_indices()
+        self.indptr, self.indices = P.indptr, P.indices
+        rows = np.repeat(np.arange(self.n, dtype=np.int64), np.diff(self.indptr))
+        self._held = np.nonzero(self.fixed[rows] | self.fixed[self.indices])[0]
+        self._diagonal = _find(self.indptr, self.indices, self.n, held, held)
+        self._cache.clear()
+        self._upper = None
+        self.growths += 1
+
+
+def _canonical(t) -> csr_matrix:
+    t = t.tocsr()
+    if not t.has_canonical_format:
+        t.sum_duplicates()
+    return t
+
+
+def _find(indptr: np.ndarray, indices: np.ndarray, n: int, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+    """CSR positions of the entries (rows, cols) in a sorted pattern, -1 where absent; ``rows``
+    ascending. Only the rows asked for are searched (the contact's few thousand, or all of them
+    for the bulk)."""
+    rows = np.asarray(rows, dtype=np.int64)
+    if len(rows) == 0:
+        return np.zeros(0, dtype=np.int64)
+    touched = rows[np.r_[True, rows[1:] != rows[:-1]]]
+    start = indptr[touched].astype(np.int64)
+    length = indptr[touched + 1].astype(np.int64) - start
+    first = np.cumsum(length) - length  # where each touched row begins in the gathered segment
+    pos = np.repeat(start - first, length) + np.arange(int(length.sum()), dtype=np.int64)
+    keys = np.repeat(touched, length) * n + indices[pos]
+    want = rows * n + np.asarray(cols, dtype=np.int64)
+    i = np.minimum(np.searchsorted(keys, want), len(keys) - 1)
+    return np.where(keys[i] == want, pos[i], -1)

@@ -1,0 +1,60 @@
+"""The persistent Newton system (fea/system.py) against the sliced sum it replaces.
+
+Exact arithmetic on the same entries: the filled matrix must equal the sum of its terms on the
+free dofs and the identity on the fixed ones to roundoff (1e-12 relative), and a solve with it
+must give the solution of the sliced system with zero increments at the fixed dofs.
+"""
+
+import numpy as np
+from scipy.sparse import random as sprandom, identity
+
+from fea.linsolve import solve
+from fea.system import SystemMatrix
+
+
+def _terms(n, seed):
+    rng = np.random.default_rng(seed)
+    bulk = sprandom(n, n, density=0.05, random_state=rng, format="csr")
+    bulk = bulk + bulk.T + n * identity(n, format="csr")
+    contact = sprandom(n, n, density=0.01, random_state=rng, format="coo")
+    return bulk.tocsr(), (contact + contact.T).tocsr()
+
+
+def test_fill_equals_sliced_sum_and_grows_only_for_new_couplings():
+    n = 300
+    fixed = np.arange(0, n, 7)
+    free = np.setdiff1d(np.arange(n), fixed)
+    bulk, contact = _terms(n, 0)
+    system = SystemMatrix(n, fixed)
+    A = system.assemble([bulk, contact])
+    ref = (bulk + contact).toarray()
+    dense = A.toarray()
+    assert np.allclose(dense[np.ix_(free, free)], ref[np.ix_(free, free)], rtol=1e-12, atol=1e-12)
+    assert np.array_equal(dense[fixed][:, fixed], np.eye(len(fixed)))
+    assert not dense[fixed][:, free].any() and not dense[free][:, fixed].any()
+    assert system.growths == 1
+    # same couplings with other values: no growth, the bulk slots are reused
+    system.assemble([bulk * 2.0, contact * 3.0])
+    assert system.growths == 1
+    # a contact coupling never seen before grows the pattern once
+    _, other = _terms(n, 1)
+    B = system.assemble([bulk, other])
+    assert system.growths == 2
+    assert np.allclose(B.toarray()[np.ix_(free, free)], (bulk + other).toarray()[np.ix_(free, free)])
+
+
+def test_solve_matches_sliced_system_and_upper_triangle():
+    n = 400
+    fixed = np.arange(3, n, 11)
+    free = np.setdiff1d(np.arange(n), fixed)
+    bulk, contact = _terms(n, 2)
+    b = np.random.default_rng(3).normal(size=n)
+    system = SystemMatrix(n, fixed)
+    A = system.assemble([bulk, contact])
+    rhs = np.where(system.fixed, 0.0, b)
+    x = solve(A, rhs, symmetric=True, upper=system.upper(A))
+    ref = solve((bulk + contact)[free][:, free], b[free], backend="superlu")
+    assert np.allclose(x[free], ref, rtol=1e-9, atol=1e-12)
+    assert not x[fixed].any()
+    U = system.upper(A).toarray()
+    assert np.array_equal(U, np.triu(A.toarray()))
