@@ -130,13 +130,10 @@ class SVKBulk:
     """
 
     def __init__(self, parts: list):
-        from skfem import Basis, ElementTriP2
-
         from .fastasm import SVKAssembler
 
         self.parts = parts
-        self.assemblers = [SVKAssembler(b, Basis(b.mesh, ElementTriP2(), elements=b.tind), lam, mu)
-                           for b, lam, mu in parts]
+        self.assemblers = [SVKAssembler(b, None, lam, mu) for b, lam, mu in parts]
 
     def internal(self, u: np.ndarray):
         f, terms = self.internal_terms(u)

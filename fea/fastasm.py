@@ -21,14 +21,18 @@ BLOCK = 1024
 
 
 class SVKAssembler:
-    """Internal force and tangent of one body; ``vector`` and ``scalar`` are P2 bases on the
-    same elements (scikit-fem numbers vector local dof k as scalar function k // 2, component
-    k % 2)."""
+    """Internal force and tangent of one body on its vector P2 basis (scikit-fem numbers vector
+    local dof k as scalar function k // 2, component k % 2: the gradient of function 2i is that
+    of scalar function i in its first row). ``scalar``, a scalar P2 basis on the same elements,
+    is an older way to give the same gradients."""
 
-    def __init__(self, vector, scalar, lam: float, mu: float):
+    def __init__(self, vector, scalar=None, lam: float = 0.0, mu: float = 0.0):
         self.vb = vector
         self.lam, self.mu = lam, mu
-        self.dN = np.stack([b[0].grad for b in scalar.basis])  # (6, 2, nel, nq)
+        if scalar is None:
+            self.dN = np.stack([vector.basis[2 * i][0].grad[0] for i in range(6)])  # (6, 2, nel, nq)
+        else:
+            self.dN = np.stack([b[0].grad for b in scalar.basis])
         self.dx = vector.dx  # (nel, nq)
         self.dofs = vector.element_dofs  # (12, nel)
         self.D = np.array([[lam + 2 * mu, lam, 0.0], [lam, lam + 2 * mu, 0.0], [0.0, 0.0, mu]])
@@ -110,7 +114,4 @@ class SVKAssembler:
 def small_strain_stiffness(vector, lam: float, mu: float) -> csr_matrix:
     """Small-strain stiffness of one body: the SVK tangent at u = 0 (F = I, S = 0), 20-30x
     faster than ``asm(stiffness, ...)`` (the paper-preset CS: 105 s with scikit-fem)."""
-    from skfem import Basis, ElementTriP2
-
-    scalar = Basis(vector.mesh, ElementTriP2(), elements=vector.tind)
-    return SVKAssembler(vector, scalar, lam, mu).assemble(np.zeros(vector.N))[1]
+    return SVKAssembler(vector, None, lam, mu).assemble(np.zeros(vector.N))[1]

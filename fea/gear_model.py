@@ -124,7 +124,9 @@ class GearModel:
         self.gear, self.settings = gear, settings
         m = self.mesh = gear_mesh.mesh
         e = ElementVector(ElementTriP2())
-        self.basis = Basis(m, e)
+        # the whole-model basis only numbers the dofs (bodies integrate on their own bases): one
+        # quadrature point instead of six saves 2 GB and 10 s at the paper preset
+        self.basis = Basis(m, e, intorder=1)
         self.parts = []
         for body, mat in (("fs_body", settings.flexspline), ("cs_body", settings.circular_spline)):
             lam, mu = mat.lame(settings.plane)

@@ -36,8 +36,10 @@ _PHASED = pypardiso is not None and all(hasattr(pypardiso.PyPardisoSolver, m) fo
                                         ("set_phase", "_call_pardiso", "_check_A", "_check_b"))
 # a value no stiffness entry can cancel: union-pattern entries that A lacks are this, not 0
 _TINY = 1e-300
-# relative residual above which a solve with a reused analysis is redone from a fresh one
-_REFINE_TOL = 1e-8
+# relative residual above which a solve with a reused analysis is redone from a fresh one: fresh
+# analyses reach 1e-7 on the paper-preset model (2.3 M dofs), 1e-10 on the quick one; a Newton
+# step accurate to 1e-6 still converges (its error is 1e-6 of a residual that is itself shrinking)
+_REFINE_TOL = 1e-6
 
 
 class _Pardiso:
@@ -45,6 +47,14 @@ class _Pardiso:
 
     def __init__(self, mtype: int):
         self.handle = pypardiso.PyPardisoSolver(mtype=mtype)
+        if mtype == 11:
+            # MKL's defaults for an unsymmetric matrix, less its weighted matching and scaling
+            # (iparm 11, 13), meant for saddle-point systems: this tangent is a stiffness with a
+            # strong diagonal and small unsymmetric friction terms. On the paper-preset model
+            # (2.3 M dofs) the factorisation took 3.0 s against 5.9 s and the solve 0.9-1.7 s
+            # against 11.7 s, to the same residual (1.5e-7 against 1.0e-7).
+            for i, v in ((1, 1), (2, 2), (10, 13), (11, 0), (13, 0)):
+                self.handle.set_iparm(i, v)
         self.pattern = None  # (indptr, indices): the union of the patterns analysed
         self.analyses = 0
 

@@ -50,7 +50,10 @@ class SystemMatrix:
         for t, s in zip(terms, slots):
             data[s] += t.data  # a canonical term has one entry per slot
         data[self._held] = 0.0
-        data[self._diagonal] = 1.0
+        # the held dofs' diagonal at the size of the others (any value gives du = 0 there; one
+        # far from the stiffness would worsen the conditioning PARDISO's pivoting sees)
+        free_diagonal = data[self._free_diagonal] if len(self._free_diagonal) else np.ones(1)
+        data[self._diagonal] = float(np.mean(np.abs(free_diagonal)))
         A = csr_matrix((data, self.indices, self.indptr), shape=(self.n, self.n))
         A.has_sorted_indices = True
         A.has_canonical_format = True
@@ -71,35 +74,59 @@ class SystemMatrix:
 
     def _slots(self, t: csr_matrix) -> np.ndarray:
         """Positions of t's entries in the pattern (-1 where absent); cached for matrices that
-        keep their pattern (the bulk's)."""
-        hit = self._cache.get(id(t.indices))
-        if hit is not None and hit[0] is t.indices:
+        keep their pattern (the bulk's: the same index buffer every step)."""
+        key = (t.indices.__array_interface__["data"][0], t.nnz, t.indptr.__array_interface__["data"][0])
+        hit = self._cache.get(key)
+        if hit is not None:
             return hit[1]
         rows = np.repeat(np.arange(self.n, dtype=np.int64), np.diff(t.indptr))
         s = _find(self.indptr, self.indices, self.n, rows, t.indices)
-        if t.nnz > 0.1 * len(self.indices):  # a bulk matrix: keep its slots with the pattern
-            self._cache[id(t.indices)] = (t.indices, s)
+        if t.nnz > 0.1 * len(self.indices) and s.min() >= 0:  # a bulk matrix: keep its slots (and buffers)
+            self._cache[key] = ((t.indices, t.indptr), s)
         return s
 
     def _grow(self, terms: list) -> None:
         """Make the pattern the union of itself, the terms' patterns and the fixed diagonal."""
         held = np.nonzero(self.fixed)[0]
-        parts = [coo_matrix((np.ones(len(held)), (held, held)), shape=(self.n, self.n))]
-        if self.indices is not None:
-            parts.append(csr_matrix((np.ones(len(self.indices)), self.indices, self.indptr), shape=(self.n, self.n)))
-        parts += [csr_matrix((np.ones(t.nnz), t.indices, t.indptr), shape=t.shape) for t in terms]
-        P = parts[0].tocsr()
-        for q in parts[1:]:
-            P = P + q
-        P.sum_duplicates()
-        P.sort_indices()
-        self.indptr, self.indices = P.indptr, P.indices
-        rows = np.repeat(np.arange(self.n, dtype=np.int64), np.diff(self.indptr))
-        self._held = np.nonzero(self.fixed[rows] | self.fixed[self.indices])[0]
-        self._diagonal = _find(self.indptr, self.indices, self.n, held, held)
-        self._cache.clear()
+        if self.indices is None:
+            P = coo_matrix((np.ones(len(held)), (held, held)), shape=(self.n, self.n)).tocsr()
+            for t in terms:
+                P = P + csr_matrix((np.ones(t.nnz), t.indices, t.indptr), shape=t.shape)
+            P.sum_duplicates()
+            P.sort_indices()
+            self.indptr, self.indices = P.indptr, P.indices
+            rows = np.repeat(np.arange(self.n, dtype=np.int64), np.diff(self.indptr))
+            self._held = np.nonzero(self.fixed[rows] | self.fixed[self.indices])[0]
+            self._diagonal = _find(self.indptr, self.indices, self.n, held, held)
+            free = np.nonzero(~self.fixed)[0]
+            self._free_diagonal = _find(self.indptr, self.indices, self.n, free, free)
+            self._free_diagonal = self._free_diagonal[self._free_diagonal >= 0]
+            self._cache.clear()
+        else:
+            self._insert(terms)
         self._upper = None
         self.growths += 1
+
+    def _insert(self, terms: list) -> None:
+        """Insert the terms' entries missing from the pattern (a few contact couplings) in place
+        of a new union: the cached bulk slots and the held positions shift by the number of
+        entries inserted before them (a full union and new slots took 28 s at 52 M entries)."""
+        new = []
+        for t in terms:
+            rows = np.repeat(np.arange(self.n, dtype=np.int64), np.diff(t.indptr))
+            miss = _find(self.indptr, self.indices, self.n, rows, t.indices) < 0
+            new.append(rows[miss] * self.n + t.indices[miss])
+        keys = np.unique(np.concatenate(new))
+        r, c = keys // self.n, keys % self.n
+        at = _find(self.indptr, self.indices, self.n, r, c, insertion=True)  # ascending with keys
+        moved = lambda pos: pos + np.searchsorted(at, pos, side="right")  # noqa: E731
+        self._cache = {k: (ref, moved(s)) for k, (ref, s) in self._cache.items()}
+        placed = at + np.arange(len(at))  # where the new entries land
+        self._held = np.sort(np.r_[moved(self._held), placed[self.fixed[r] | self.fixed[c]]])
+        self._diagonal = moved(self._diagonal)
+        self._free_diagonal = moved(self._free_diagonal)
+        self.indices = np.insert(self.indices, at, c.astype(self.indices.dtype))
+        self.indptr = self.indptr + np.r_[0, np.cumsum(np.bincount(r, minlength=self.n))].astype(self.indptr.dtype)
 
 
 def _canonical(t) -> csr_matrix:
@@ -109,10 +136,11 @@ def _canonical(t) -> csr_matrix:
     return t
 
 
-def _find(indptr: np.ndarray, indices: np.ndarray, n: int, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
-    """CSR positions of the entries (rows, cols) in a sorted pattern, -1 where absent; ``rows``
-    ascending. Only the rows asked for are searched (the contact's few thousand, or all of them
-    for the bulk)."""
+def _find(indptr: np.ndarray, indices: np.ndarray, n: int, rows: np.ndarray, cols: np.ndarray,
+          insertion: bool = False) -> np.ndarray:
+    """CSR positions of the entries (rows, cols) in a sorted pattern, -1 where absent (or, with
+    ``insertion``, where each would be inserted); ``rows`` ascending. Only the rows asked for are
+    searched (the contact's few thousand, or all of them for the bulk)."""
     rows = np.asarray(rows, dtype=np.int64)
     if len(rows) == 0:
         return np.zeros(0, dtype=np.int64)
@@ -123,5 +151,8 @@ def _find(indptr: np.ndarray, indices: np.ndarray, n: int, rows: np.ndarray, col
     pos = np.repeat(start - first, length) + np.arange(int(length.sum()), dtype=np.int64)
     keys = np.repeat(touched, length) * n + indices[pos]
     want = rows * n + np.asarray(cols, dtype=np.int64)
-    i = np.minimum(np.searchsorted(keys, want), len(keys) - 1)
+    i = np.searchsorted(keys, want)
+    if insertion:  # the row's start plus the entries of the row before the wanted column
+        return indptr[rows].astype(np.int64) + i - np.searchsorted(keys, rows * n)
+    i = np.minimum(i, len(keys) - 1)
     return np.where(keys[i] == want, pos[i], -1)

@@ -74,6 +74,8 @@ def test_vectorised_assembly_matches_the_forms():
     rng = np.random.default_rng(2)
     u = 1e-2 * rng.standard_normal(b.N)
     f, K = SVKAssembler(b, Basis(b.mesh, ElementTriP2()), LAM, MU).assemble(u)
+    f1, K1 = SVKAssembler(b, None, LAM, MU).assemble(u)  # gradients from the vector basis
+    assert np.array_equal(f, f1) and abs(K - K1).max() == 0.0
     f0 = asm(svk_internal, b, u=b.interpolate(u), lam=LAM, mu=MU)
     K0 = asm(svk_tangent, b, u=b.interpolate(u), lam=LAM, mu=MU)
     assert np.abs(f - f0).max() < 1e-12 * np.abs(f0).max()

@@ -30,7 +30,8 @@ def test_fill_equals_sliced_sum_and_grows_only_for_new_couplings():
     ref = (bulk + contact).toarray()
     dense = A.toarray()
     assert np.allclose(dense[np.ix_(free, free)], ref[np.ix_(free, free)], rtol=1e-12, atol=1e-12)
-    assert np.array_equal(dense[fixed][:, fixed], np.eye(len(fixed)))
+    d = dense[fixed][:, fixed]
+    assert np.array_equal(d, d[0, 0] * np.eye(len(fixed))) and d[0, 0] > 0
     assert not dense[fixed][:, free].any() and not dense[free][:, fixed].any()
     assert system.growths == 1
     # same couplings with other values: no growth, the bulk slots are reused
