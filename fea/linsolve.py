@@ -47,16 +47,24 @@ class _Pardiso:
 
     def __init__(self, mtype: int):
         self.handle = pypardiso.PyPardisoSolver(mtype=mtype)
-        if mtype == 11:
-            # MKL's defaults for an unsymmetric matrix, less its weighted matching and scaling
-            # (iparm 11, 13), meant for saddle-point systems: this tangent is a stiffness with a
-            # strong diagonal and small unsymmetric friction terms. On the paper-preset model
-            # (2.3 M dofs) the factorisation took 3.0 s against 5.9 s and the solve 0.9-1.7 s
-            # against 11.7 s, to the same residual (1.5e-7 against 1.0e-7).
-            for i, v in ((1, 1), (2, 2), (10, 13), (11, 0), (13, 0)):
-                self.handle.set_iparm(i, v)
+        self.mtype = mtype
         self.pattern = None  # (indptr, indices): the union of the patterns analysed
         self.analyses = 0
+        self.residuals: list[float] = []  # relative residual of every solve (a diagnosis)
+        self.matching = mtype != 11
+        if mtype == 11:
+            self._set_matching(False)
+
+    def _set_matching(self, on: bool) -> None:
+        """MKL's defaults for an unsymmetric matrix with or without its weighted matching and
+        scaling (iparm 11, 13), which are meant for saddle-point systems; this tangent is a
+        stiffness with a strong diagonal and small unsymmetric friction terms. On the paper-preset
+        model (2.3 M dofs) without them the factorisation took 3.0 s against 5.9 s and the solve
+        0.9-1.7 s against 11.7 s, to the same residual (1.5e-7 against 1.0e-7). A solve that
+        misses the residual tolerance anyway is redone with them (:meth:`solve`)."""
+        for i, v in ((1, 1), (2, 2), (10, 13), (11, int(on)), (13, int(on))):
+            self.handle.set_iparm(i, v)
+        self.matching = on
 
     def _phase(self, phase: int, M, b):
         self.handle.set_phase(phase)
@@ -95,13 +103,23 @@ class _Pardiso:
         b = self.handle._check_b(E, b)
         if fresh:
             self._analyse(E)
-        self._phase(22, E, b)
-        x = self._phase(33, E, b)
-        if not fresh and _residual(A, x, b) > _REFINE_TOL:
-            self._analyse(E)  # an ordering for other values pivots badly: start afresh
-            self._phase(22, E, b)
-            x = self._phase(33, E, b)
+        x = self._factor_solve(E, b)
+        res = _residual(A, x, b)
+        if res > _REFINE_TOL and not fresh:  # an ordering for other values pivots badly: start afresh
+            self._analyse(E)
+            x = self._factor_solve(E, b)
+            res = _residual(A, x, b)
+        if res > _REFINE_TOL and not self.matching:  # pivots perturbed without matching: use it
+            self._set_matching(True)
+            self._analyse(E)
+            x = self._factor_solve(E, b)
+            res = _residual(A, x, b)
+        self.residuals.append(res)
         return x
+
+    def _factor_solve(self, E, b):
+        self._phase(22, E, b)
+        return self._phase(33, E, b)
 
     def _analyse(self, E) -> None:
         self.pattern = (E.indptr, E.indices)  # E is never written to afterwards
