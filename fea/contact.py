@@ -84,6 +84,9 @@ class _SlaveContact:
         self.N, self.dN = _shape(self.xi)
         self.lam = np.zeros((len(slave.facets), GAUSS))  # multipliers (MPa) per Gauss point
         self.u_ref = None  # reference displacement of the friction slip
+        # open points this close (mm) put their couplings in the tangent's pattern (_near): about
+        # the gap a load step closes (the full torque turns the teeth by about 6 um)
+        self.pattern_reach_mm = 0.01
 
     def set_reference(self, u: np.ndarray) -> None:
         """Measure friction slip from the displacement ``u`` (the start of a load step)."""
@@ -143,10 +146,27 @@ class _SlaveContact:
             # K = w [eps Bn Bn^T - mu phi eps Bt Bn^T + mu p phi' Bt Bt^T]  (not symmetric)
             kk = kk + wa[:, None, None] * (-self.mu * self.eps * phi[:, None, None] * Bt[:, :, None] * Ba[:, None, :]
                                            + (self.mu * pa * dphi)[:, None, None] * Bt[:, :, None] * Bt[:, None, :])
-        K = coo_matrix((kk.ravel(), (np.repeat(da, k, axis=1).ravel(), np.tile(da, (1, k)).ravel())),
-                       shape=(ndofs, ndofs)).tocsr()
+        rows, cols, vals = np.repeat(da, k, axis=1).ravel(), np.tile(da, (1, k)).ravel(), kk.ravel()
+        near = self._near(g, active, dofs)
+        if len(near):  # explicit zeros: couplings the next steps are likely to need
+            rows = np.r_[rows, np.repeat(near, k, axis=1).ravel()]
+            cols = np.r_[cols, np.tile(near, (1, k)).ravel()]
+            vals = np.r_[vals, np.zeros(near.size * k)]
+        K = coo_matrix((vals, (rows, cols)), shape=(ndofs, ndofs)).tocsr()
         state = {"gap": g, "pressure": p, "weight": wq, "points": x, "normal": n, "active": active, "slip": slip}
         return f, K, state
+
+    def _near(self, g: np.ndarray, active: np.ndarray, dofs: np.ndarray) -> np.ndarray:
+        """Dofs (P, k) of one open point per (slave facet, master facet) pair with a gap below
+        ``pattern_reach_mm``: their couplings enter the tangent's pattern as zeros, so a contact
+        zone that spreads or slides in later steps finds its entries in place (each new coupling
+        costs PARDISO a new symbolic analysis: 15 s at the paper preset)."""
+        if dofs.shape[2] == 3 or self.pattern_reach_mm <= 0:  # a rigid master: couplings stay in elements
+            return np.zeros((0, 2 * dofs.shape[2]), dtype=int)
+        fi, qi = np.nonzero(np.isfinite(g) & ~active & (g < self.pattern_reach_mm))
+        pair = fi.astype(np.int64) * (int(dofs.max()) + 1) + dofs[fi, qi, 3, 0]
+        _, first = np.unique(pair, return_index=True)
+        return dofs[fi[first], qi[first]].reshape(len(first), 2 * dofs.shape[2])
 
     def energy(self, u: np.ndarray) -> float:
         """Contact potential integral of <lambda - eps g>^2 / (2 eps): its gradient is -f_c.

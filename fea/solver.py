@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -104,7 +105,9 @@ def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, repo
     scale = report.scale
     cached = None  # merit at u, when the line search has already evaluated it
     n, held = system.n, system.fixed
+    last = ""  # where the previous step's time went: long steps show why they are long
     for it in range(max_iter):
+        t0 = time.perf_counter()
         fc, Kc, states = _contact(pairs, u, n)
         f_int, K = bulk.internal_terms(u)
         act = [st["active"] for st in states]
@@ -118,12 +121,13 @@ def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, repo
         res = np.linalg.norm(r[free]) / scale
         report.history.append(float(res))
         same = not settle or (prev_active is not None and all(np.array_equal(a, b) for a, b in zip(act, prev_active)))
-        say(f"  Newton {it:2d}: residual {res:.3e}")
+        say(f"  Newton {it:2d}: residual {res:.3e}{last}")
         if res < tol and same:
             report.last_active = act
             return u, states
-        # all dofs in one system, identity at the fixed ones (their right-hand side is zero)
+        # all dofs in one system, diagonal at the fixed ones (their right-hand side is zero)
         A = system.assemble(K + Kc)
+        t1 = time.perf_counter()
         g = 0.0
         sym = all(getattr(p, "mu", 0.0) == 0.0 for p in pairs)  # friction makes the tangent unsymmetric
         lin = lambda M, b: solve(M, b, symmetric=sym, upper=system.upper(M) if sym else None)  # noqa: E731
@@ -141,6 +145,7 @@ def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, repo
         def merit(v: np.ndarray) -> float:
             return potential(v) - (report.reaction * float(constraint[0] @ v) if constraint else 0.0)
 
+        t2 = time.perf_counter()
         alpha = 1.0
         if abs(g) < 1e-15:
             pi0 = cached if cached is not None else merit(u)
@@ -161,6 +166,8 @@ def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, repo
             # the merit of the next iterate is known; with a constraint it moves with the reaction
             cached = trial if constraint is None else None
         u = u + alpha * du
+        last = (f"  (step {it}: assembly {t1 - t0:.1f} s, linear solve {t2 - t1:.1f} s, "
+                f"line search {time.perf_counter() - t2:.1f} s)")
         report.newton_iterations += 1
         if prev_active is not None:
             report.chatter.append(sum(int(np.count_nonzero(a != b)) for a, b in zip(act, prev_active)))

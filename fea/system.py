@@ -5,10 +5,10 @@ contact matrices and slice out the free dofs: four full-size copies per step, 24
 (measured: 3 s for the sum, 21 s for ``A[free][:, free]``) and most of its memory
 (DESIGN-NOTES section 8). Here the terms are added into one data array by precomputed slots:
 the bulk's slots are found once per pattern (its matrices keep their pattern), the contact's
-few thousand entries every step. Fixed dofs stay in the system as identity rows and columns
+few thousand entries every step. Fixed dofs stay in the system as diagonal rows and columns
 (their right-hand side is zero), so nothing is sliced; and PARDISO sees the same pattern every
 step, so it keeps its symbolic analysis (:mod:`fea.linsolve`). Contact couplings not seen before
-grow the pattern (a union), which is rare once a load step's contact zone is known.
+are inserted into the pattern, which is rare once a load step's contact zone is known.
 """
 
 from __future__ import annotations
@@ -18,14 +18,15 @@ from scipy.sparse import coo_matrix, csr_matrix
 
 
 class SystemMatrix:
-    """Sum of sparse n x n matrices on a growing pattern, with identity at the ``fixed`` dofs.
+    """Sum of sparse n x n matrices on a growing pattern, diagonal at the ``fixed`` dofs.
 
     Parameters
     ----------
     n : int
         Number of dofs.
     fixed : numpy.ndarray
-        Dofs held at their current values (their rows and columns become the identity).
+        Dofs held at their current values (their rows and columns become diagonal, at the mean
+        size of the other diagonal entries).
     """
 
     def __init__(self, n: int, fixed: np.ndarray):

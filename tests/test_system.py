@@ -1,8 +1,9 @@
 """The persistent Newton system (fea/system.py) against the sliced sum it replaces.
 
-Exact arithmetic on the same entries: the filled matrix must equal the sum of its terms on the
-free dofs and the identity on the fixed ones to roundoff (1e-12 relative), and a solve with it
-must give the solution of the sliced system with zero increments at the fixed dofs.
+The same entries summed in another order: the filled matrix must equal the sum of its terms on
+the free dofs to roundoff (1e-12 relative) and be a positive multiple of the identity on the
+fixed ones, and a solve with it must give the solution of the sliced system (to the solver's
+roundoff, 1e-9) with zero increments at the fixed dofs.
 """
 
 import numpy as np
