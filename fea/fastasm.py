@@ -39,13 +39,18 @@ class SVKAssembler:
         nel = self.dofs.shape[1]
         n = vector.N
         # the CSR pattern never changes: map every element entry to its slot once (one sort of
-        # the entry keys), then each assembly is one bincount
-        keys = (np.broadcast_to(self.dofs[:, None, :], (12, 12, nel)).astype(np.int64) * n
-                + np.broadcast_to(self.dofs[None, :, :], (12, 12, nel))).ravel()
+        # the entry keys), then each assembly is one bincount. Entries run element by element
+        # (e, k, l): consecutive writes then land in the same few rows (in (k, l, e) order the
+        # bincount of the paper-preset FS took 3.5 s, a pass over the whole matrix per (k, l))
+        dT = self.dofs.T.astype(np.int64)
+        keys = (dT[:, :, None] * n + dT[:, None, :]).ravel()
         unique, self.slot = np.unique(keys, return_inverse=True)
         self.indices = (unique % n).astype(np.int32)
         self.indptr = np.zeros(n + 1, dtype=np.int32)
         np.cumsum(np.bincount(unique // n, minlength=n), out=self.indptr[1:])
+        self._rows = dT.ravel()  # (e, k): the force's scatter
+        self._f = np.empty((nel, 12))
+        self._K = np.empty((nel, 12, 12))  # reused: fresh pages of 300 MB per step cost time too
 
     def _block(self, u: np.ndarray, e: slice, tangent: bool = True):
         """Element force (12, ne), tangent (12, 12, ne) and energy of the elements e."""
@@ -93,12 +98,13 @@ class SVKAssembler:
     def assemble(self, u: np.ndarray):
         """(internal force vector, tangent matrix) at the displacement u."""
         nel = self.dofs.shape[1]
-        f, K = np.empty((12, nel)), np.empty((12, 12, nel))
+        f, K = self._f, self._K
         for s in range(0, nel, BLOCK):
             e = slice(s, min(nel, s + BLOCK))
-            f[:, e], K[:, :, e], _ = self._block(u, e)
+            fb, Kb, _ = self._block(u, e)
+            f[e], K[e] = fb.T, Kb.transpose(2, 0, 1)
         n = self.vb.N
-        fint = np.bincount(self.dofs.ravel(), weights=f.ravel(), minlength=n)
+        fint = np.bincount(self._rows, weights=f.ravel(), minlength=n)
         data = np.bincount(self.slot, weights=K.ravel(), minlength=len(self.indices))
         Kc = csr_matrix((data, self.indices, self.indptr), shape=(n, n))
         Kc.has_sorted_indices = True  # and no duplicates: nothing may rewrite the shared pattern
