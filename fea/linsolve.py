@@ -18,6 +18,8 @@ appears, and otherwise a Newton step costs one numerical factorisation and one s
 
 from __future__ import annotations
 
+import ctypes
+
 import numpy as np
 from scipy.sparse import csr_matrix, triu
 from scipy.sparse.linalg import spsolve
@@ -34,6 +36,9 @@ _SOLVERS: dict[int, "_Pardiso"] = {}
 # the separate phases need pypardiso's set_phase / _call_pardiso / _check_A / _check_b (0.4.x)
 _PHASED = pypardiso is not None and all(hasattr(pypardiso.PyPardisoSolver, m) for m in
                                         ("set_phase", "_call_pardiso", "_check_A", "_check_b"))
+# calling MKL directly needs the handle's ctypes function and state (pypardiso 0.4.x)
+_DIRECT = _PHASED and all(hasattr(pypardiso.PyPardisoSolver(), a) for a in ("_mkl_pardiso", "pt", "_pt_type",
+                                                                              "perm", "iparm", "msglvl", "mtype"))
 # a value no stiffness entry can cancel: union-pattern entries that A lacks are this, not 0
 _TINY = 1e-300
 # relative residual above which a solve with a reused analysis is redone from a fresh one: fresh
@@ -51,6 +56,7 @@ class _Pardiso:
         self.pattern = None  # (indptr, indices): the union of the patterns analysed
         self.analyses = 0
         self.residuals: list[float] = []  # relative residual of every solve (a diagnosis)
+        self._one_based = None  # (indices, indptr, ia, ja) of the last pattern called
         self.matching = mtype != 11
         if mtype == 11:
             self._set_matching(False)
@@ -68,7 +74,29 @@ class _Pardiso:
 
     def _phase(self, phase: int, M, b):
         self.handle.set_phase(phase)
-        return self.handle._call_pardiso(M, b)
+        if not _DIRECT:
+            return self.handle._call_pardiso(M, b)
+        # pypardiso's call converts both index arrays to one-based copies on every phase: 20 %
+        # of a loaded paper-preset Newton step (52 M entries, measured with py-spy). Here they are
+        # converted once per pattern and MKL is called with them directly.
+        if self._one_based is None or self._one_based[0] is not M.indices or self._one_based[1] is not M.indptr:
+            self._one_based = (M.indices, M.indptr, (M.indptr + 1).astype(np.int32),
+                               (M.indices + 1).astype(np.int32))
+        ia, ja = self._one_based[2:]
+        h = self.handle
+        x = np.zeros_like(b)
+        error = ctypes.c_int32(0)
+        i32, f64 = ctypes.POINTER(ctypes.c_int32), ctypes.POINTER(ctypes.c_double)
+        h._mkl_pardiso(h.pt.ctypes.data_as(ctypes.POINTER(h._pt_type[0])), ctypes.byref(ctypes.c_int32(1)),
+                       ctypes.byref(ctypes.c_int32(1)), ctypes.byref(ctypes.c_int32(h.mtype)),
+                       ctypes.byref(ctypes.c_int32(h.phase)), ctypes.byref(ctypes.c_int32(M.shape[0])),
+                       M.data.ctypes.data_as(f64), ia.ctypes.data_as(i32), ja.ctypes.data_as(i32),
+                       h.perm.ctypes.data_as(i32), ctypes.byref(ctypes.c_int32(1 if b.ndim == 1 else b.shape[1])),
+                       h.iparm.ctypes.data_as(i32), ctypes.byref(ctypes.c_int32(h.msglvl)),
+                       b.ctypes.data_as(f64), x.ctypes.data_as(f64), ctypes.byref(error))
+        if error.value != 0:
+            raise pypardiso.pardiso_wrapper.PyPardisoError(error.value)
+        return np.ascontiguousarray(x)
 
     def _on_pattern(self, M) -> bool:
         """Whether M's sorted CSR pattern is the analysed one (the same arrays, as

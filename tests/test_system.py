@@ -57,6 +57,7 @@ def test_solve_matches_sliced_system_and_upper_triangle():
     x = solve(A, rhs, symmetric=True, upper=system.upper(A))
     ref = solve((bulk + contact)[free][:, free], b[free], backend="superlu")
     assert np.allclose(x[free], ref, rtol=1e-9, atol=1e-12)
-    assert not x[fixed].any()
+    # zero up to the 1e-300 entries by which the solver embeds a matrix in patterns seen before
+    assert np.abs(x[fixed]).max() < 1e-250
     U = system.upper(A).toarray()
     assert np.array_equal(U, np.triu(A.toarray()))
