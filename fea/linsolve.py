@@ -115,8 +115,13 @@ class _Pardiso:
             return self.handle.solve(M, b)
         A = M if A is None else A
         fresh = False
+        version = getattr(M, "swg_pattern", None)
         if self._on_pattern(M):
             E = M
+        elif version is not None and M.has_sorted_indices:
+            # a fea.system matrix on a grown pattern: it contains the analysed one, so it is
+            # analysed as it is (a union would also drop the explicit zeros it carries)
+            E, fresh = M, True
         else:
             P = self.pattern
             grown = P is None or len(P[0]) != M.shape[0] + 1
@@ -170,6 +175,9 @@ def solve(A, b: np.ndarray, backend: str | None = None, symmetric: bool = False,
         solver = _SOLVERS.get(mtype)
         if solver is None:
             solver = _SOLVERS[mtype] = _Pardiso(mtype)
-        M = (upper if upper is not None else triu(A, format="csr")) if symmetric else csr_matrix(A)
+        if symmetric:
+            M = upper if upper is not None else triu(A, format="csr")
+        else:  # a CSR matrix as it is: a new wrapper would lose its fea.system pattern version
+            M = A if getattr(A, "format", None) == "csr" else csr_matrix(A)
         return solver.solve(M, b, A)
     return spsolve(A.tocsc(), b)

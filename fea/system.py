@@ -13,8 +13,12 @@ are inserted into the pattern, which is rare once a load step's contact zone is 
 
 from __future__ import annotations
 
+from itertools import count
+
 import numpy as np
 from scipy.sparse import coo_matrix, csr_matrix
+
+_SERIAL = count()  # tells systems apart in the versions they stamp on their matrices
 
 
 class SystemMatrix:
@@ -37,6 +41,14 @@ class SystemMatrix:
         self.growths = 0  # pattern unions (each one costs PARDISO a new analysis)
         self._cache: dict[int, tuple] = {}  # id(term.indices) -> (term.indices, slots)
         self._upper = None
+        self._serial = next(_SERIAL)
+
+    @property
+    def version(self) -> tuple[int, int]:
+        """(this system, pattern growths): the patterns of one system only grow, so a matrix of
+        a later version contains every entry of an earlier one (explicit zeros included, which a
+        sparse sum would drop)."""
+        return (self._serial, self.growths)
 
     def assemble(self, terms: list) -> csr_matrix:
         """The sum of ``terms`` (sparse, n x n; None skipped) on the pattern."""
@@ -58,6 +70,7 @@ class SystemMatrix:
         A = csr_matrix((data, self.indices, self.indptr), shape=(self.n, self.n))
         A.has_sorted_indices = True
         A.has_canonical_format = True
+        A.swg_pattern = self.version  # for fea.linsolve: a later version's pattern contains this one
         return A
 
     def upper(self, A: csr_matrix) -> csr_matrix:
@@ -71,6 +84,7 @@ class SystemMatrix:
         pos, indices, indptr = self._upper
         U = csr_matrix((A.data[pos], indices, indptr), shape=A.shape)
         U.has_sorted_indices = True
+        U.swg_pattern = self.version
         return U
 
     def _slots(self, t: csr_matrix) -> np.ndarray:

@@ -61,3 +61,33 @@ def test_solve_matches_sliced_system_and_upper_triangle():
     assert np.abs(x[fixed]).max() < 1e-250
     U = system.upper(A).toarray()
     assert np.array_equal(U, np.triu(A.toarray()))
+
+
+def test_a_grown_system_is_analysed_on_its_own_pattern_with_its_zeros():
+    # fea.linsolve takes a grown system's matrix as it is (no union with the old pattern, which
+    # would drop the explicit zeros the contact puts in for couplings to come), and reuses the
+    # analysis while the pattern stays
+    from fea import linsolve
+
+    if linsolve.BACKEND != "pardiso" or not linsolve._PHASED:
+        return  # SuperLU analyses every time: nothing to check
+    n = 200
+    fixed = np.arange(0, n, 9)
+    bulk, contact = _terms(n, 4)
+    zeros = contact.copy()
+    zeros.data[:] = 0.0  # couplings present as explicit zeros
+    system = SystemMatrix(n, fixed)
+    linsolve._SOLVERS.pop(11, None)
+    b = np.where(system.fixed, 0.0, 1.0)
+    x0 = solve(system.assemble([bulk, zeros]), b)
+    handle = linsolve._SOLVERS[11]
+    assert handle.analyses == 1 and handle.pattern[1].size == system.indices.size
+    _, other = _terms(n, 5)
+    A = system.assemble([bulk, other])  # grows
+    x1 = solve(A, b)
+    assert handle.analyses == 2 and np.shares_memory(handle.pattern[1], system.indices)
+    solve(system.assemble([bulk * 2.0, other]), b)  # same pattern: the analysis is kept
+    assert handle.analyses == 2
+    free = ~system.fixed
+    ref = solve((bulk + other)[free][:, free], b[free], backend="superlu")
+    assert np.allclose(x1[free], ref, rtol=1e-9) and np.isfinite(x0).all()
