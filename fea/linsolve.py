@@ -41,9 +41,10 @@ _DIRECT = _PHASED and all(hasattr(pypardiso.PyPardisoSolver(), a) for a in ("_mk
                                                                               "perm", "iparm", "msglvl", "mtype"))
 # a value no stiffness entry can cancel: union-pattern entries that A lacks are this, not 0
 _TINY = 1e-300
-# relative residual above which a solve with a reused analysis is redone from a fresh one: fresh
-# analyses reach 1e-7 on the paper-preset model (2.3 M dofs), 1e-10 on the quick one; a Newton
-# step accurate to 1e-6 still converges (its error is 1e-6 of a residual that is itself shrinking)
+# relative residual above which a solve is redone from a fresh analysis (or with matching): with
+# held dofs as unit rows the paper-preset matrix (2.3 M dofs) reached only 1e-7, at the stiffness
+# scale (fea.system) 1e-12; a Newton step accurate to 1e-6 still converges (its error is 1e-6 of
+# a residual that is itself shrinking)
 _REFINE_TOL = 1e-6
 
 
@@ -66,7 +67,8 @@ class _Pardiso:
         scaling (iparm 11, 13), which are meant for saddle-point systems; this tangent is a
         stiffness with a strong diagonal and small unsymmetric friction terms. On the paper-preset
         model (2.3 M dofs) without them the factorisation took 3.0 s against 5.9 s and the solve
-        0.9-1.7 s against 11.7 s, to the same residual (1.5e-7 against 1.0e-7). A solve that
+        0.9-1.7 s against 11.7 s, to the same residual (1.5e-7 against 1.0e-7, with the held dofs
+        as unit rows; 1e-12 loaded, at the stiffness scale, in a later run). A solve that
         misses the residual tolerance anyway is redone with them (:meth:`solve`)."""
         for i, v in ((1, 1), (2, 2), (10, 13), (11, int(on)), (13, int(on))):
             self.handle.set_iparm(i, v)

@@ -64,7 +64,7 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
         bulk = LinearBulk(bulk)
     n = len(u)
     free = np.setdiff1d(np.arange(n), fixed)
-    if system is None or not np.array_equal(np.nonzero(system.fixed)[0], np.setdiff1d(np.arange(n), free)):
+    if system is None or not np.array_equal(np.nonzero(system.fixed)[0], np.unique(fixed)):
         system = SystemMatrix(n, fixed)
     report = SolveReport()
 

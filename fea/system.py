@@ -38,8 +38,8 @@ class SystemMatrix:
         self.fixed = np.zeros(n, bool)
         self.fixed[np.asarray(fixed, dtype=np.int64)] = True
         self.indptr = self.indices = None
-        self.growths = 0  # pattern unions (each one costs PARDISO a new analysis)
-        self._cache: dict[int, tuple] = {}  # id(term.indices) -> (term.indices, slots)
+        self.growths = 0  # pattern growths (each one costs PARDISO a new analysis)
+        self._cache: dict[tuple, tuple] = {}  # index-buffer addresses -> (the buffers, slots)
         self._upper = None
         self._serial = next(_SERIAL)
 
@@ -56,8 +56,11 @@ class SystemMatrix:
         if self.indices is None:
             self._grow(terms)
         slots = [self._slots(t) for t in terms]
-        if any((s < 0).any() for s in slots):
-            self._grow([t for t, s in zip(terms, slots) if (s < 0).any()])
+        missing = [_keys(t, s < 0, self.n) for t, s in zip(terms, slots) if (s < 0).any()]
+        if missing:
+            self._insert(np.unique(np.concatenate(missing)))
+            self._upper = None
+            self.growths += 1
             slots = [self._slots(t) for t in terms]
         data = np.zeros(len(self.indices))
         for t, s in zip(terms, slots):
@@ -101,37 +104,29 @@ class SystemMatrix:
         return s
 
     def _grow(self, terms: list) -> None:
-        """Make the pattern the union of itself, the terms' patterns and the fixed diagonal."""
+        """The first pattern: the union of the terms' patterns and the fixed diagonal."""
         held = np.nonzero(self.fixed)[0]
-        if self.indices is None:
-            P = coo_matrix((np.ones(len(held)), (held, held)), shape=(self.n, self.n)).tocsr()
-            for t in terms:
-                P = P + csr_matrix((np.ones(t.nnz), t.indices, t.indptr), shape=t.shape)
-            P.sum_duplicates()
-            P.sort_indices()
-            self.indptr, self.indices = P.indptr, P.indices
-            rows = np.repeat(np.arange(self.n, dtype=np.int64), np.diff(self.indptr))
-            self._held = np.nonzero(self.fixed[rows] | self.fixed[self.indices])[0]
-            self._diagonal = _find(self.indptr, self.indices, self.n, held, held)
-            free = np.nonzero(~self.fixed)[0]
-            self._free_diagonal = _find(self.indptr, self.indices, self.n, free, free)
-            self._free_diagonal = self._free_diagonal[self._free_diagonal >= 0]
-            self._cache.clear()
-        else:
-            self._insert(terms)
+        P = coo_matrix((np.ones(len(held)), (held, held)), shape=(self.n, self.n)).tocsr()
+        for t in terms:
+            P = P + csr_matrix((np.ones(t.nnz), t.indices, t.indptr), shape=t.shape)
+        P.sum_duplicates()
+        P.sort_indices()
+        self.indptr, self.indices = P.indptr, P.indices
+        rows = np.repeat(np.arange(self.n, dtype=np.int64), np.diff(self.indptr))
+        self._held = np.nonzero(self.fixed[rows] | self.fixed[self.indices])[0]
+        self._diagonal = _find(self.indptr, self.indices, self.n, held, held)
+        free = np.nonzero(~self.fixed)[0]
+        self._free_diagonal = _find(self.indptr, self.indices, self.n, free, free)
+        self._free_diagonal = self._free_diagonal[self._free_diagonal >= 0]
+        self._cache.clear()
         self._upper = None
         self.growths += 1
 
-    def _insert(self, terms: list) -> None:
-        """Insert the terms' entries missing from the pattern (a few contact couplings) in place
-        of a new union: the cached bulk slots and the held positions shift by the number of
-        entries inserted before them (a full union and new slots took 28 s at 52 M entries)."""
-        new = []
-        for t in terms:
-            rows = np.repeat(np.arange(self.n, dtype=np.int64), np.diff(t.indptr))
-            miss = _find(self.indptr, self.indices, self.n, rows, t.indices) < 0
-            new.append(rows[miss] * self.n + t.indices[miss])
-        keys = np.unique(np.concatenate(new))
+    def _insert(self, keys: np.ndarray) -> None:
+        """Insert the entries ``keys`` (row * n + column, ascending; a few contact couplings)
+        missing from the pattern in place of a new union: the cached bulk slots and the held
+        positions shift by the number of entries inserted before them (a full union and new
+        slots took 28 s at 52 M entries)."""
         r, c = keys // self.n, keys % self.n
         at = _find(self.indptr, self.indices, self.n, r, c, insertion=True)  # ascending with keys
         moved = lambda pos: pos + np.searchsorted(at, pos, side="right")  # noqa: E731
@@ -142,6 +137,12 @@ class SystemMatrix:
         self._free_diagonal = moved(self._free_diagonal)
         self.indices = np.insert(self.indices, at, c.astype(self.indices.dtype))
         self.indptr = self.indptr + np.r_[0, np.cumsum(np.bincount(r, minlength=self.n))].astype(self.indptr.dtype)
+
+
+def _keys(t: csr_matrix, mask: np.ndarray, n: int) -> np.ndarray:
+    """row * n + column of t's entries where ``mask``."""
+    rows = np.repeat(np.arange(n, dtype=np.int64), np.diff(t.indptr))
+    return rows[mask] * n + t.indices[mask]
 
 
 def _canonical(t) -> csr_matrix:
