@@ -84,9 +84,7 @@ class _SlaveContact:
         self.N, self.dN = _shape(self.xi)
         self.lam = np.zeros((len(slave.facets), GAUSS))  # multipliers (MPa) per Gauss point
         self.u_ref = None  # reference displacement of the friction slip
-        # open points this close (mm) put their couplings in the tangent's pattern (_near): about
-        # the gap a load step closes (the full torque turns the teeth by about 6 um)
-        self.pattern_reach_mm = 0.01
+        self.reserved = np.zeros((0, 12), dtype=np.int64)  # couplings kept in the pattern (reserve)
 
     def set_reference(self, u: np.ndarray) -> None:
         """Measure friction slip from the displacement ``u`` (the start of a load step)."""
@@ -147,26 +145,14 @@ class _SlaveContact:
             kk = kk + wa[:, None, None] * (-self.mu * self.eps * phi[:, None, None] * Bt[:, :, None] * Ba[:, None, :]
                                            + (self.mu * pa * dphi)[:, None, None] * Bt[:, :, None] * Bt[:, None, :])
         rows, cols, vals = np.repeat(da, k, axis=1).ravel(), np.tile(da, (1, k)).ravel(), kk.ravel()
-        near = self._near(g, active, dofs)
-        if len(near):  # explicit zeros: couplings the next steps are likely to need
+        near = self.reserved
+        if len(near) and near.shape[1] == k:  # explicit zeros: couplings later steps may need
             rows = np.r_[rows, np.repeat(near, k, axis=1).ravel()]
             cols = np.r_[cols, np.tile(near, (1, k)).ravel()]
             vals = np.r_[vals, np.zeros(near.size * k)]
         K = coo_matrix((vals, (rows, cols)), shape=(ndofs, ndofs)).tocsr()
         state = {"gap": g, "pressure": p, "weight": wq, "points": x, "normal": n, "active": active, "slip": slip}
         return f, K, state
-
-    def _near(self, g: np.ndarray, active: np.ndarray, dofs: np.ndarray) -> np.ndarray:
-        """Dofs (P, k) of one open point per (slave facet, master facet) pair with a gap below
-        ``pattern_reach_mm``: their couplings enter the tangent's pattern as zeros, so a contact
-        zone that spreads or slides in later steps finds its entries in place (each new coupling
-        costs PARDISO a new symbolic analysis: 15 s at the paper preset)."""
-        if dofs.shape[2] == 3 or self.pattern_reach_mm <= 0:  # a rigid master: couplings stay in elements
-            return np.zeros((0, 2 * dofs.shape[2]), dtype=int)
-        fi, qi = np.nonzero(np.isfinite(g) & ~active & (g < self.pattern_reach_mm))
-        pair = fi.astype(np.int64) * (int(dofs.max()) + 1) + dofs[fi, qi, 3, 0]
-        _, first = np.unique(pair, return_index=True)
-        return dofs[fi[first], qi[first]].reshape(len(first), 2 * dofs.shape[2])
 
     def energy(self, u: np.ndarray) -> float:
         """Contact potential integral of <lambda - eps g>^2 / (2 eps): its gradient is -f_c.
@@ -213,6 +199,49 @@ class ContactPair(_SlaveContact):
     def __init__(self, slave: FacetSet, master: FacetSet, eps: float, search_mm: float = 0.05, mu: float = 0.0):
         super().__init__(slave, eps, mu)
         self.master_set, self.search_mm = master, search_mm
+        # slave points this close (mm) to the master at a step's start reserve their couplings
+        # with every master facet this close: about what a load step closes and slides (the full
+        # torque turns the teeth by about 6 um)
+        self.pattern_reach_mm = 0.01
+        self._pairs = np.zeros(0, dtype=np.int64)  # slave facet * M + master facet, reserved
+
+    def set_reference(self, u: np.ndarray) -> None:
+        """Measure friction slip from ``u`` and :meth:`reserve` the couplings the step may need."""
+        super().set_reference(u)
+        self.reserve(u)
+
+    def reserve(self, u: np.ndarray) -> np.ndarray:
+        """Add to :attr:`reserved` the (slave facet, master facet) pairs within
+        ``pattern_reach_mm`` of each other at ``u``; returns the reserved dofs (P, 12).
+
+        Their couplings enter every tangent's pattern as explicit zeros, so a contact zone that
+        spreads or slides during the step finds its entries in place: each new coupling costs
+        PARDISO a new symbolic analysis (12-15 s at the paper preset), and a set that changed
+        with every assembly (the closest facets of the open points) grew the pattern in most
+        Newton steps.
+        """
+        if self.pattern_reach_mm <= 0:
+            return self.reserved
+        ms, r = self.master_set, self.pattern_reach_mm
+        x, _ = self.slave_points(u)
+        g, _, _, dm = self.master(u, x)
+        fi, qi = np.nonzero(np.isfinite(g) & (g < r))
+        if len(fi) == 0:
+            return self.reserved
+        mid = ms.dofs[:, 2, 0]
+        order = np.argsort(mid)
+        closest = order[np.searchsorted(mid, dm[fi, qi, 2, 0], sorter=order)]
+        # master facets with a node within the reach of the point (the closest one included:
+        # its nodes may lie farther on a coarse mesh)
+        nodes = cKDTree(ms.positions(u).reshape(-1, 2)).query_ball_point(x[fi, qi], r)
+        hits = np.repeat(np.arange(len(fi)), [len(h) for h in nodes])
+        facets = np.concatenate([np.concatenate(nodes).astype(np.int64) // 3, closest])
+        slaves = np.concatenate([fi[hits], fi]).astype(np.int64)
+        pair = np.unique(np.r_[slaves * len(mid) + facets, self._pairs])
+        s, m = pair // len(mid), pair % len(mid)
+        self.reserved = np.concatenate([self.slave.dofs[s].reshape(-1, 6), ms.dofs[m].reshape(-1, 6)], axis=1)
+        self._pairs = pair
+        return self.reserved
 
     def master(self, u: np.ndarray, x: np.ndarray):
         """Closest point on the curved master facets of every slave Gauss point (KD-tree, Newton)."""

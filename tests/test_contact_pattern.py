@@ -1,0 +1,51 @@
+"""The contact's reserved couplings (fea/contact.py, ``ContactPair.reserve``).
+
+Each coupling the tangent has not had before grows the Newton system's pattern, and each growth
+costs PARDISO a new symbolic analysis (12-15 s at the paper preset). So a load step reserves, at
+its start, the couplings of every slave point within ``pattern_reach_mm`` of the master with every
+master facet within that reach. The truth checked: a contact that closes and slides by less than
+the reach during the step has all its nonzero couplings inside that pattern, while the couplings
+of the contact at the step's start alone would miss some (so the check can fail). Exact: a
+pattern is a set of (row, column) pairs.
+"""
+
+import numpy as np
+from skfem import Basis, ElementTriP2, ElementVector
+
+from fea.contact import ContactPair, FacetSet
+from fea.shapes import mesh, stacked_blocks
+
+
+def _pattern(K, nonzero_only=False):
+    K = K.tocoo()
+    keep = K.data != 0 if nonzero_only else np.ones(K.nnz, bool)
+    return set(zip(K.row[keep].tolist(), K.col[keep].tolist()))
+
+
+def _upper_shifted(basis, m, dx_mm, dy_mm):
+    """Displacement moving the upper block rigidly by (dx, dy)."""
+    u = np.zeros(basis.N)
+    dofs = basis.get_dofs(elements=m.subdomains["upper"])
+    u[dofs.nodal["u^1"]] = u[dofs.facet["u^1"]] = dx_mm
+    u[dofs.nodal["u^2"]] = u[dofs.facet["u^2"]] = dy_mm
+    return u
+
+
+def test_a_contact_that_closes_and_slides_within_the_reach_stays_in_the_reserved_pattern():
+    m = mesh(stacked_blocks(2.0, 1.0, 1.0, 0.13, 0.21), ("lower", "upper")).mesh
+    basis = Basis(m, ElementVector(ElementTriP2()))
+    pair = ContactPair(FacetSet.of(basis, m.boundaries["upper_bottom"]),
+                       FacetSet.of(basis, m.boundaries["lower_top"]), eps=1e5)
+    pair.pattern_reach_mm = 0.05
+    start = _upper_shifted(basis, m, 0.0, -1e-4)  # touching: the step's start
+    pair.set_reference(start)
+    reserved = _pattern(pair.assemble(start, basis.N)[1])
+    # closed further and slid by 40 um (under the 50 um reach, a fifth of a master facet)
+    end = _upper_shifted(basis, m, 0.04, -2e-4)
+    _, K, state = pair.assemble(end, basis.N)
+    assert state["active"].all()
+    needed = _pattern(K, nonzero_only=True)
+    assert needed <= reserved
+    # the couplings of the starting contact alone do not cover the slid one
+    plain = ContactPair(pair.slave, pair.master_set, eps=1e5)
+    assert not needed <= _pattern(plain.assemble(start, basis.N)[1])
