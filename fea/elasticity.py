@@ -108,7 +108,7 @@ class SumBulk:
 
     def internal(self, u: np.ndarray):
         f, terms = self.internal_terms(u)
-        return f, sum(terms[1:], terms[0])
+        return f, _sum(terms)
 
     def internal_terms(self, u: np.ndarray):
         f, terms = 0.0, []
@@ -137,14 +137,22 @@ class SVKBulk:
 
     def internal(self, u: np.ndarray):
         f, terms = self.internal_terms(u)
-        return f, sum(terms[1:], terms[0])
+        return f, _sum(terms)
 
     def internal_terms(self, u: np.ndarray):
+        """(internal force, [tangent terms]): one :class:`~fea.fastasm.ElementMatrices` per body,
+        valid until the next call."""
         f, terms = 0.0, []
         for a in self.assemblers:
-            fb, Kb = a.assemble(u)
+            fb, Kb = a.element_terms(u)
             f, terms = f + fb, terms + [Kb]
         return f, terms
 
     def energy(self, u: np.ndarray) -> float:
         return float(sum(a.energy(u) for a in self.assemblers))
+
+
+def _sum(terms: list):
+    """The sparse sum of tangent terms (matrices or element matrices)."""
+    terms = [t.tocsr() for t in terms]
+    return sum(terms[1:], terms[0])

@@ -10,6 +10,8 @@ of :mod:`fea.elasticity` to roundoff (tests/test_elasticity.py).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from scipy.sparse import csr_matrix
 
@@ -95,26 +97,57 @@ class SVKAssembler:
         K[:, 1, :, 1] += G
         return f, K.reshape(12, 12, -1), energy
 
-    def assemble(self, u: np.ndarray):
-        """(internal force vector, tangent matrix) at the displacement u."""
+    def element_terms(self, u: np.ndarray) -> tuple[np.ndarray, "ElementMatrices"]:
+        """(internal force vector, tangent as element matrices) at the displacement u. The
+        element matrices live in a buffer the next call overwrites."""
         nel = self.dofs.shape[1]
         f, K = self._f, self._K
         for s in range(0, nel, BLOCK):
             e = slice(s, min(nel, s + BLOCK))
             fb, Kb, _ = self._block(u, e)
             f[e], K[e] = fb.T, Kb.transpose(2, 0, 1)
-        n = self.vb.N
-        fint = np.bincount(self._rows, weights=f.ravel(), minlength=n)
-        data = np.bincount(self.slot, weights=K.ravel(), minlength=len(self.indices))
-        Kc = csr_matrix((data, self.indices, self.indptr), shape=(n, n))
-        Kc.has_sorted_indices = True  # and no duplicates: nothing may rewrite the shared pattern
-        Kc.has_canonical_format = True
-        return fint, Kc
+        fint = np.bincount(self._rows, weights=f.ravel(), minlength=self.vb.N)
+        return fint, ElementMatrices(K.reshape(-1), self.slot, self.indices, self.indptr, self.vb.N)
+
+    def assemble(self, u: np.ndarray):
+        """(internal force vector, tangent matrix) at the displacement u."""
+        fint, K = self.element_terms(u)
+        return fint, K.tocsr()
 
     def energy(self, u: np.ndarray) -> float:
         """Stored energy (St Venant-Kirchhoff) at the displacement u (N mm per unit thickness)."""
         nel = self.dofs.shape[1]
         return sum(self._block(u, slice(s, min(nel, s + BLOCK)), tangent=False)[2] for s in range(0, nel, BLOCK))
+
+
+@dataclass
+class ElementMatrices:
+    """A sparse n x n matrix as the sum of element matrices: ``values[i]`` adds to the entry at
+    position ``slot[i]`` of the CSR pattern (``indices``, ``indptr``). :class:`fea.system.SystemMatrix`
+    scatters the values straight into its own pattern (one pass instead of two: the element sum,
+    then its copy into the system's)."""
+
+    values: np.ndarray   # (E * 144,) element entries, element by element
+    slot: np.ndarray     # (E * 144,) their positions in the pattern
+    indices: np.ndarray  # the pattern (sorted, canonical)
+    indptr: np.ndarray
+    n: int
+
+    @property
+    def nnz(self) -> int:
+        return len(self.indices)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return (self.n, self.n)
+
+    def tocsr(self) -> csr_matrix:
+        data = np.zeros(self.nnz)
+        np.add.at(data, self.slot, self.values)  # consistently faster than bincount here (measured)
+        K = csr_matrix((data, self.indices, self.indptr), shape=self.shape)
+        K.has_sorted_indices = True  # and no duplicates: nothing may rewrite the shared pattern
+        K.has_canonical_format = True
+        return K
 
 
 def small_strain_stiffness(vector, lam: float, mu: float) -> csr_matrix:

@@ -18,6 +18,8 @@ from itertools import count
 import numpy as np
 from scipy.sparse import coo_matrix, csr_matrix
 
+from .fastasm import ElementMatrices
+
 _SERIAL = count()  # tells systems apart in the versions they stamp on their matrices
 
 
@@ -41,6 +43,7 @@ class SystemMatrix:
         self.growths = 0  # pattern growths (each one costs PARDISO a new analysis)
         self._cache: dict[tuple, tuple] = {}  # index-buffer addresses -> (the buffers, slots)
         self._upper = None
+        self._data = None  # the matrix's data, reused by every assembly
         self._serial = next(_SERIAL)
 
     @property
@@ -51,7 +54,10 @@ class SystemMatrix:
         return (self._serial, self.growths)
 
     def assemble(self, terms: list) -> csr_matrix:
-        """The sum of ``terms`` (sparse, n x n; None skipped) on the pattern."""
+        """The sum of ``terms`` (sparse, n x n, or element matrices; None skipped) on the pattern.
+
+        The matrix shares its data with the system: the next call overwrites it (copy it to
+        keep it)."""
         terms = [_canonical(t) for t in terms if t is not None and t.nnz]
         if self.indices is None:
             self._grow(terms)
@@ -62,9 +68,21 @@ class SystemMatrix:
             self._upper = None
             self.growths += 1
             slots = [self._slots(t) for t in terms]
-        data = np.zeros(len(self.indices))
+        # one data buffer for every step: a fresh 150-400 MB array costs its page faults on
+        # every step (measured: the same scatter 0.1 s into a reused buffer, up to 2.5 s into
+        # a new one when another process competes for memory)
+        if self._data is None or len(self._data) != len(self.indices):
+            self._data = np.zeros(len(self.indices))
+        else:
+            self._data.fill(0.0)
+        data = self._data
         for t, s in zip(terms, slots):
-            data[s] += t.data  # a canonical term has one entry per slot
+            # np.add.at, not data[s] += ...: the fancy-index add took 0.2-2.5 s on the paper
+            # preset's 18 M FS entries, add.at 0.06-0.11 s (measured side by side)
+            if isinstance(t, ElementMatrices):  # element entries straight into the pattern
+                np.add.at(data, self._composed(t, s), t.values)
+            else:  # a canonical term has one entry per slot
+                np.add.at(data, s, t.data)
         data[self._held] = 0.0
         # the held dofs' diagonal at the size of the others (any value gives du = 0 there; one
         # far from the stiffness would worsen the conditioning PARDISO's pivoting sees)
@@ -77,15 +95,16 @@ class SystemMatrix:
         return A
 
     def upper(self, A: csr_matrix) -> csr_matrix:
-        """The upper triangle of an assembled A (PARDISO's symmetric input), on cached indices."""
+        """The upper triangle of an assembled A (PARDISO's symmetric input), on cached indices
+        (and data: the next call overwrites it)."""
         if self._upper is None:
             rows = np.repeat(np.arange(self.n, dtype=np.int64), np.diff(self.indptr))
             keep = self.indices >= rows
             indptr = np.zeros(self.n + 1, dtype=self.indptr.dtype)
             np.cumsum(np.bincount(rows[keep], minlength=self.n), out=indptr[1:])
-            self._upper = (np.nonzero(keep)[0], self.indices[keep], indptr)
-        pos, indices, indptr = self._upper
-        U = csr_matrix((A.data[pos], indices, indptr), shape=A.shape)
+            self._upper = (np.nonzero(keep)[0], self.indices[keep], indptr, np.empty(int(keep.sum())))
+        pos, indices, indptr, data = self._upper
+        U = csr_matrix((np.take(A.data, pos, out=data), indices, indptr), shape=A.shape)
         U.has_sorted_indices = True
         U.swg_pattern = self.version
         return U
@@ -102,6 +121,15 @@ class SystemMatrix:
         if t.nnz > 0.1 * len(self.indices) and s.min() >= 0:  # a bulk matrix: keep its slots (and buffers)
             self._cache[key] = ((t.indices, t.indptr), s)
         return s
+
+    def _composed(self, t: ElementMatrices, s: np.ndarray) -> np.ndarray:
+        """Positions in the pattern of t's element entries (its slots through s, t's pattern in
+        this one), cached like the bulk slots: :meth:`_insert` shifts both alike."""
+        key = ("element", t.slot.__array_interface__["data"][0], len(t.slot))
+        hit = self._cache.get(key)
+        if hit is None:
+            hit = self._cache[key] = ((t.slot,), s[t.slot])
+        return hit[1]
 
     def _grow(self, terms: list) -> None:
         """The first pattern: the union of the terms' patterns and the fixed diagonal."""
@@ -145,7 +173,9 @@ def _keys(t: csr_matrix, mask: np.ndarray, n: int) -> np.ndarray:
     return rows[mask] * n + t.indices[mask]
 
 
-def _canonical(t) -> csr_matrix:
+def _canonical(t):
+    if isinstance(t, ElementMatrices):  # canonical by construction
+        return t
     t = t.tocsr()
     if not t.has_canonical_format:
         t.sum_duplicates()

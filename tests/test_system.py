@@ -91,3 +91,27 @@ def test_a_grown_system_is_analysed_on_its_own_pattern_with_its_zeros():
     free = ~system.fixed
     ref = solve((bulk + other)[free][:, free], b[free], backend="superlu")
     assert np.allclose(x1[free], ref, rtol=1e-9) and np.isfinite(x0).all()
+
+
+def test_element_matrices_scatter_like_their_sum_before_and_after_an_insertion():
+    # the SVK tangent goes into the system as element matrices (one scatter through composed
+    # slots): the same matrix as its assembled sum, also once a contact coupling has been
+    # inserted before some of its entries (the cached composed slots shift with the pattern)
+    from skfem import Basis, ElementTriP2, ElementVector, MeshTri2
+
+    from fea.fastasm import SVKAssembler
+
+    b = Basis(MeshTri2.init_circle(2), ElementVector(ElementTriP2()))
+    n = b.N
+    rng = np.random.default_rng(6)
+    svk = SVKAssembler(b, None, 1.2e5, 8.0e4)
+    fixed = np.arange(0, n, 13)
+    free = np.setdiff1d(np.arange(n), fixed)
+    system = SystemMatrix(n, fixed)
+    for seed in (7, 8):  # the second contact term has couplings the first had not
+        _, em = svk.element_terms(1e-2 * rng.standard_normal(n))
+        _, contact = _terms(n, seed)
+        A = system.assemble([em, contact]).toarray()
+        ref = (em.tocsr() + contact).toarray()
+        assert np.allclose(A[np.ix_(free, free)], ref[np.ix_(free, free)], rtol=1e-12, atol=1e-9)
+    assert system.growths == 2
