@@ -81,7 +81,8 @@ class _Pardiso:
         # pypardiso's call converts both index arrays to one-based copies on every phase: 20 %
         # of a loaded paper-preset Newton step (52 M entries, measured with py-spy). Here they are
         # converted once per pattern and MKL is called with them directly.
-        if self._one_based is None or self._one_based[0] is not M.indices or self._one_based[1] is not M.indptr:
+        if self._one_based is None or not _same(self._one_based[0], M.indices) or \
+                not _same(self._one_based[1], M.indptr):
             self._one_based = (M.indices, M.indptr, (M.indptr + 1).astype(np.int32),
                                (M.indices + 1).astype(np.int32))
         ia, ja = self._one_based[2:]
@@ -106,7 +107,7 @@ class _Pardiso:
         if self.pattern is None or not M.has_sorted_indices:
             return False
         indptr, indices = self.pattern
-        if M.indices is indices and M.indptr is indptr:
+        if _same(M.indices, indices) and _same(M.indptr, indptr):
             return True
         return M.shape[0] + 1 == len(indptr) and M.nnz == len(indices) and np.array_equal(M.indptr, indptr) \
             and np.array_equal(M.indices, indices)
@@ -160,6 +161,17 @@ class _Pardiso:
         self.pattern = (E.indptr, E.indices)  # E is never written to afterwards
         self._phase(11, E, np.zeros((E.shape[0], 1)))
         self.analyses += 1
+
+
+def _same(a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether a and b are the same array in memory. Not ``a is b``: scipy's CSR constructor
+    stores a view of the index arrays it is given, so every matrix fea.system assembles has
+    new index objects on the same buffers (the one-based copies were remade on every solve:
+    24 % of a loaded paper-preset step, py-spy). The caller keeps a reference to a, so its
+    buffer cannot be freed and reused while compared."""
+    ia, ib = a.__array_interface__, b.__array_interface__
+    return ia["data"] == ib["data"] and ia["shape"] == ib["shape"] and ia["strides"] == ib["strides"] \
+        and a.dtype == b.dtype
 
 
 def _residual(M, x: np.ndarray, b: np.ndarray) -> float:

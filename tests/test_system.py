@@ -86,8 +86,11 @@ def test_a_grown_system_is_analysed_on_its_own_pattern_with_its_zeros():
     A = system.assemble([bulk, other])  # grows
     x1 = solve(A, b)
     assert handle.analyses == 2 and np.shares_memory(handle.pattern[1], system.indices)
+    one_based = handle._one_based[2]
     solve(system.assemble([bulk * 2.0, other]), b)  # same pattern: the analysis is kept
     assert handle.analyses == 2
+    # and so are the one-based index copies (a new matrix has new index views of the same buffers)
+    assert handle._one_based[2] is one_based
     free = ~system.fixed
     ref = solve((bulk + other)[free][:, free], b[free], backend="superlu")
     assert np.allclose(x1[free], ref, rtol=1e-9) and np.isfinite(x0).all()
