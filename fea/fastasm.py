@@ -46,7 +46,8 @@ class SVKAssembler:
         # bincount of the paper-preset FS took 3.5 s, a pass over the whole matrix per (k, l))
         dT = self.dofs.T.astype(np.int64)
         keys = (dT[:, :, None] * n + dT[:, None, :]).ravel()
-        unique, self.slot = np.unique(keys, return_inverse=True)
+        unique, slot = np.unique(keys, return_inverse=True)
+        self.slot = slot.astype(np.int32) if len(unique) < 2 ** 31 else slot  # half the memory
         self.indices = (unique % n).astype(np.int32)
         self.indptr = np.zeros(n + 1, dtype=np.int32)
         np.cumsum(np.bincount(unique // n, minlength=n), out=self.indptr[1:])

@@ -119,6 +119,7 @@ class SystemMatrix:
         rows = np.repeat(np.arange(self.n, dtype=np.int64), np.diff(t.indptr))
         s = _find(self.indptr, self.indices, self.n, rows, t.indices)
         if t.nnz > 0.1 * len(self.indices) and s.min() >= 0:  # a bulk matrix: keep its slots (and buffers)
+            s = _compact(s)
             self._cache[key] = ((t.indices, t.indptr), s)
         return s
 
@@ -128,7 +129,7 @@ class SystemMatrix:
         key = ("element", t.slot.__array_interface__["data"][0], len(t.slot))
         hit = self._cache.get(key)
         if hit is None:
-            hit = self._cache[key] = ((t.slot,), s[t.slot])
+            hit = self._cache[key] = ((t.slot,), _compact(s[t.slot]))
         return hit[1]
 
     def _grow(self, terms: list) -> None:
@@ -157,7 +158,9 @@ class SystemMatrix:
         slots took 28 s at 52 M entries)."""
         r, c = keys // self.n, keys % self.n
         at = _find(self.indptr, self.indices, self.n, r, c, insertion=True)  # ascending with keys
-        moved = lambda pos: pos + np.searchsorted(at, pos, side="right")  # noqa: E731
+        wide = len(self.indices) + len(at) >= 2 ** 31  # 32-bit cached slots no longer fit
+        moved = lambda pos: (pos + np.searchsorted(at, pos, side="right")).astype(  # noqa: E731
+            np.int64 if wide else pos.dtype)
         self._cache = {k: (ref, moved(s)) for k, (ref, s) in self._cache.items()}
         placed = at + np.arange(len(at))  # where the new entries land
         self._held = np.sort(np.r_[moved(self._held), placed[self.fixed[r] | self.fixed[c]]])
@@ -165,6 +168,12 @@ class SystemMatrix:
         self._free_diagonal = moved(self._free_diagonal)
         self.indices = np.insert(self.indices, at, c.astype(self.indices.dtype))
         self.indptr = self.indptr + np.r_[0, np.cumsum(np.bincount(r, minlength=self.n))].astype(self.indptr.dtype)
+
+
+def _compact(slots: np.ndarray) -> np.ndarray:
+    """Cached slots as 32-bit integers while the pattern allows: half the memory of the FS's
+    27 M element slots at the paper preset (:meth:`_insert` widens them when it must)."""
+    return slots.astype(np.int32) if len(slots) and slots.max() < 2 ** 31 - 1 else slots
 
 
 def _keys(t: csr_matrix, mask: np.ndarray, n: int) -> np.ndarray:
