@@ -84,7 +84,7 @@ class _SlaveContact:
         self.N, self.dN = _shape(self.xi)
         self.lam = np.zeros((len(slave.facets), GAUSS))  # multipliers (MPa) per Gauss point
         self.u_ref = None  # reference displacement of the friction slip
-        self.reserved = np.zeros((0, 12), dtype=np.int64)  # couplings kept in the pattern (reserve)
+        self.reserved = None  # pattern of the couplings kept in the Newton system (reserve)
 
     def set_reference(self, u: np.ndarray) -> None:
         """Measure friction slip from the displacement ``u`` (the start of a load step)."""
@@ -144,13 +144,8 @@ class _SlaveContact:
             # K = w [eps Bn Bn^T - mu phi eps Bt Bn^T + mu p phi' Bt Bt^T]  (not symmetric)
             kk = kk + wa[:, None, None] * (-self.mu * self.eps * phi[:, None, None] * Bt[:, :, None] * Ba[:, None, :]
                                            + (self.mu * pa * dphi)[:, None, None] * Bt[:, :, None] * Bt[:, None, :])
-        rows, cols, vals = np.repeat(da, k, axis=1).ravel(), np.tile(da, (1, k)).ravel(), kk.ravel()
-        near = self.reserved
-        if len(near) and near.shape[1] == k:  # explicit zeros: couplings later steps may need
-            rows = np.r_[rows, np.repeat(near, k, axis=1).ravel()]
-            cols = np.r_[cols, np.tile(near, (1, k)).ravel()]
-            vals = np.r_[vals, np.zeros(near.size * k)]
-        K = coo_matrix((vals, (rows, cols)), shape=(ndofs, ndofs)).tocsr()
+        rows, cols = np.repeat(da, k, axis=1).ravel(), np.tile(da, (1, k)).ravel()
+        K = coo_matrix((kk.ravel(), (rows, cols)), shape=(ndofs, ndofs)).tocsr()
         state = {"gap": g, "pressure": p, "weight": wq, "points": x, "normal": n, "active": active, "slip": slip}
         return f, K, state
 
@@ -208,17 +203,17 @@ class ContactPair(_SlaveContact):
     def set_reference(self, u: np.ndarray) -> None:
         """Measure friction slip from ``u`` and :meth:`reserve` the couplings the step may need."""
         super().set_reference(u)
-        self.reserve(u)
+        self.reserve(u, len(u))
 
-    def reserve(self, u: np.ndarray) -> np.ndarray:
-        """Add to :attr:`reserved` the (slave facet, master facet) pairs within
-        ``pattern_reach_mm`` of each other at ``u``; returns the reserved dofs (P, 12).
+    def reserve(self, u: np.ndarray, ndofs: int):
+        """Add to :attr:`reserved` (a sparse pattern, ndofs x ndofs) the couplings of every
+        (slave facet, master facet) pair within ``pattern_reach_mm`` of each other at ``u``.
 
-        Their couplings enter every tangent's pattern as explicit zeros, so a contact zone that
-        spreads or slides during the step finds its entries in place: each new coupling costs
-        PARDISO a new symbolic analysis (12-15 s at the paper preset), and a set that changed
-        with every assembly (the closest facets of the open points) grew the pattern in most
-        Newton steps.
+        The Newton system puts them into its pattern once (:meth:`fea.system.SystemMatrix.reserve`),
+        so a contact zone that spreads or slides during the step finds its entries in place: each
+        new coupling costs PARDISO a new symbolic analysis (10-15 s at the paper preset), and the
+        closest facets of the open points, a set that changed with every assembly, grew the
+        pattern in most Newton steps.
         """
         if self.pattern_reach_mm <= 0:
             return self.reserved
@@ -238,10 +233,15 @@ class ContactPair(_SlaveContact):
         facets = np.concatenate([np.concatenate(nodes).astype(np.int64) // 3, closest])
         slaves = np.concatenate([fi[hits], fi]).astype(np.int64)
         pair = np.unique(np.r_[slaves * len(mid) + facets, self._pairs])
+        if self.reserved is not None and np.array_equal(pair, self._pairs):
+            return self.reserved
         s, m = pair // len(mid), pair % len(mid)
-        self.reserved = np.concatenate([self.slave.dofs[s].reshape(-1, 6), ms.dofs[m].reshape(-1, 6)], axis=1)
-        self._pairs = pair
-        return self.reserved
+        dofs = np.concatenate([self.slave.dofs[s].reshape(-1, 6), ms.dofs[m].reshape(-1, 6)], axis=1)
+        rows, cols = np.repeat(dofs, 12, axis=1).ravel(), np.tile(dofs, (1, 12)).ravel()
+        P = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(ndofs, ndofs)).tocsr()
+        P.data[:] = 1.0  # a pattern: the values say nothing
+        self.reserved, self._pairs = P, pair
+        return P
 
     def master(self, u: np.ndarray, x: np.ndarray):
         """Closest point on the curved master facets of every slave Gauss point (KD-tree, Newton)."""

@@ -125,7 +125,10 @@ def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, repo
         if res < tol and same:
             report.last_active = act
             return u, states
-        # all dofs in one system, diagonal at the fixed ones (their right-hand side is zero)
+        # all dofs in one system, diagonal at the fixed ones (their right-hand side is zero);
+        # with the couplings the contact expects in this load step already in its pattern
+        for p in pairs:
+            system.reserve(getattr(p, "reserved", None))
         A = system.assemble(K + Kc)
         t1 = time.perf_counter()
         g = 0.0

@@ -44,6 +44,8 @@ class SystemMatrix:
         self._cache: dict[tuple, tuple] = {}  # index-buffer addresses -> (the buffers, slots)
         self._upper = None
         self._data = None  # the matrix's data, reused by every assembly
+        self._reserved: list = []  # the patterns reserve took last
+        self._pending: list = []  # reserved before the first assembly
         self._serial = next(_SERIAL)
 
     @property
@@ -53,6 +55,24 @@ class SystemMatrix:
         sparse sum would drop)."""
         return (self._serial, self.growths)
 
+    def reserve(self, pattern) -> None:
+        """Put the entries of ``pattern`` (sparse, n x n; its values are ignored) into the
+        pattern: couplings that later terms may have (the contact's, :meth:`fea.contact.ContactPair.reserve`).
+        Each pattern object is taken once; missing entries are inserted as one growth."""
+        if pattern is None or any(pattern is p for p in self._reserved):
+            return
+        self._reserved = self._reserved[-3:] + [pattern]  # the last few, to skip them next time
+        if self.indices is None:  # the first assembly takes it into its union
+            self._pending.append(pattern)
+            return
+        t = _canonical(pattern)
+        rows = np.repeat(np.arange(self.n, dtype=np.int64), np.diff(t.indptr))
+        absent = _find(self.indptr, self.indices, self.n, rows, t.indices) < 0
+        if absent.any():
+            self._insert(rows[absent] * self.n + t.indices[absent])
+            self._upper = None
+            self.growths += 1
+
     def assemble(self, terms: list) -> csr_matrix:
         """The sum of ``terms`` (sparse, n x n, or element matrices; None skipped) on the pattern.
 
@@ -60,7 +80,8 @@ class SystemMatrix:
         keep it)."""
         terms = [_canonical(t) for t in terms if t is not None and t.nnz]
         if self.indices is None:
-            self._grow(terms)
+            self._grow(terms + [_canonical(p) for p in self._pending])
+            self._pending = []
         slots = [self._slots(t) for t in terms]
         missing = [_keys(t, s < 0, self.n) for t, s in zip(terms, slots) if (s < 0).any()]
         if missing:

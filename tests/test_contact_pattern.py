@@ -1,12 +1,14 @@
-"""The contact's reserved couplings (fea/contact.py, ``ContactPair.reserve``).
+"""The contact's reserved couplings (fea/contact.py ``ContactPair.reserve``, fea/system.py
+``SystemMatrix.reserve``).
 
 Each coupling the tangent has not had before grows the Newton system's pattern, and each growth
-costs PARDISO a new symbolic analysis (12-15 s at the paper preset). So a load step reserves, at
+costs PARDISO a new symbolic analysis (10-15 s at the paper preset). So a load step reserves, at
 its start, the couplings of every slave point within ``pattern_reach_mm`` of the master with every
-master facet within that reach. The truth checked: a contact that closes and slides by less than
-the reach during the step has all its nonzero couplings inside that pattern, while the couplings
-of the contact at the step's start alone would miss some (so the check can fail). Exact: a
-pattern is a set of (row, column) pairs.
+master facet within that reach, and the system puts them into its pattern once. The truths
+checked: a contact that closes and slides by less than the reach during the step has all its
+nonzero couplings inside that pattern, while the couplings of the contact at the step's start
+alone would miss some (so the check can fail); and a system that took the reservation does not
+grow for them. Exact: a pattern is a set of (row, column) pairs.
 """
 
 import numpy as np
@@ -14,6 +16,7 @@ from skfem import Basis, ElementTriP2, ElementVector
 
 from fea.contact import ContactPair, FacetSet
 from fea.shapes import mesh, stacked_blocks
+from fea.system import SystemMatrix
 
 
 def _pattern(K, nonzero_only=False):
@@ -34,18 +37,36 @@ def _upper_shifted(basis, m, dx_mm, dy_mm):
 def test_a_contact_that_closes_and_slides_within_the_reach_stays_in_the_reserved_pattern():
     m = mesh(stacked_blocks(2.0, 1.0, 1.0, 0.13, 0.21), ("lower", "upper")).mesh
     basis = Basis(m, ElementVector(ElementTriP2()))
+    n = basis.N
     pair = ContactPair(FacetSet.of(basis, m.boundaries["upper_bottom"]),
                        FacetSet.of(basis, m.boundaries["lower_top"]), eps=1e5)
     pair.pattern_reach_mm = 0.05
     start = _upper_shifted(basis, m, 0.0, -1e-4)  # touching: the step's start
     pair.set_reference(start)
-    reserved = _pattern(pair.assemble(start, basis.N)[1])
+    K0 = pair.assemble(start, n)[1]
+    reserved = _pattern(pair.reserved)
     # closed further and slid by 40 um (under the 50 um reach, a fifth of a master facet)
     end = _upper_shifted(basis, m, 0.04, -2e-4)
-    _, K, state = pair.assemble(end, basis.N)
+    _, K, state = pair.assemble(end, n)
     assert state["active"].all()
     needed = _pattern(K, nonzero_only=True)
     assert needed <= reserved
     # the couplings of the starting contact alone do not cover the slid one
-    plain = ContactPair(pair.slave, pair.master_set, eps=1e5)
-    assert not needed <= _pattern(plain.assemble(start, basis.N)[1])
+    assert not needed <= _pattern(K0)
+    # the same reservation again is the same pattern object (the system skips it)
+    assert pair.reserve(start, n) is pair.reserved
+
+    # the system: the reservation before the first assembly joins its first pattern, and the
+    # slid contact then finds its entries in place
+    system = SystemMatrix(n, np.zeros(0, dtype=int))
+    system.reserve(pair.reserved)
+    system.assemble([K0])
+    system.assemble([K])
+    assert system.growths == 1
+    # taken after the first assembly, a reservation is inserted once, as one growth
+    late = SystemMatrix(n, np.zeros(0, dtype=int))
+    late.assemble([K0])
+    late.reserve(pair.reserved)
+    late.reserve(pair.reserved)
+    late.assemble([K])
+    assert late.growths == 2
