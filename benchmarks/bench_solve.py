@@ -3,7 +3,7 @@
 Each solve runs in a process of its own (its peak resident memory is that process's, from
 os.wait4), reusing BENCH_OUT/<preset>/<design>/mesh.npz when present so the figures are the
 solve's. Run: `.venv/bin/python benchmarks/bench_solve.py [--preset quick paper] [--design ...]`
-(the paper preset takes about 20 min and 11-13 GB per design); figures quoted in docs/fea.md.
+(the paper preset takes about 18 min and 8.5 GB per design); figures quoted in docs/fea.md.
 The time of one factorisation of the same model is `benchmarks/bench_linsolve.py`.
 """
 

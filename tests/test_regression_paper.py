@@ -1,7 +1,7 @@
 """Regression cases for the paper's comparison (cases/paper.toml), both designs.
 
 `-m regression` (CI, about 6 min): `swg run` at the quick preset. `-m paper` (opt-in, about
-1.5 h and 13 GB): the paper preset, checked against the figures recorded in
+40 min and 8.5 GB): the paper preset, checked against the figures recorded in
 docs/results_paper_preset.json (benchmarks/record_results.py; the designs recorded there).
 
 What the bands rest on (docs/fea.md, the sector convergence study, Gauss-point peaks):
@@ -14,7 +14,7 @@ What the bands rest on (docs/fea.md, the sector convergence study, Gauss-point p
 * At the paper preset (4 um) the peaks are converged within 0.3 %, and a remesh moves them by
   0.2 %; the recorded figures are checked to 1 %.
 
-Where swg and the paper disagree (the paper preset's reduction is 5 % overall, 53 % away from
+Where swg and the paper disagree (the paper preset's reduction is 5 % overall, 57 % away from
 the singular tip-edge contacts, against the paper's 24.36 %; the FE teeth in contact do not
 grow) the tests assert swg's own figures and docs/results.md says why; they do not pretend.
 """
@@ -36,7 +36,7 @@ QUICK_BAND = 34.0  # percentage points: the quick preset's mesh error of the red
 
 def _run(tmp_path_factory, preset: str) -> dict:
     out = tmp_path_factory.mktemp(f"paper_{preset}")
-    jobs = "2" if preset == "quick" else "1"  # memory: about 3 GB per design at quick, 13 GB at paper
+    jobs = "2" if preset == "quick" else "1"  # memory: about 3 GB per design at quick, 8.5 GB at paper
     code, text, err = run_cli(["run", str(PAPER), "--preset", preset, "--out", str(out), "--json", "--quiet",
                                "--jobs", jobs])
     assert code == 0, err[-3000:]
