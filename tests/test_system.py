@@ -7,6 +7,7 @@ roundoff, 1e-9) with zero increments at the fixed dofs.
 """
 
 import numpy as np
+import pytest
 from scipy.sparse import random as sprandom, identity
 
 from fea.linsolve import solve
@@ -70,7 +71,7 @@ def test_a_grown_system_is_analysed_on_its_own_pattern_with_its_zeros():
     from fea import linsolve
 
     if linsolve.BACKEND != "pardiso" or not linsolve._PHASED:
-        return  # SuperLU analyses every time: nothing to check
+        pytest.skip("PARDISO's phase interface is missing: SuperLU analyses every time")
     n = 200
     fixed = np.arange(0, n, 9)
     bulk, contact = _terms(n, 4)
