@@ -1,6 +1,6 @@
 """Regression cases for the paper's comparison (cases/paper.toml), both designs.
 
-`-m regression` (CI, about 6 min): `swg run` at the quick preset. `-m paper` (opt-in, about
+`-m regression` (CI, 4-8 min): `swg run` at the quick preset. `-m paper` (opt-in, about
 40 min and 8.5 GB): the paper preset, checked against the figures recorded in
 docs/results_paper_preset.json (benchmarks/record_results.py; the designs recorded there).
 
