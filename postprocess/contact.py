@@ -118,9 +118,13 @@ def summary(band_list: list[Band]) -> dict:
     two = sorted({t for (t, side), bs in per_flank.items() if len(bs) >= 2 and side != "tip"})
     total = sum(b.force_n for b in band_list) or 1.0
     share = {t: sum(b.force_n for b in band_list if b.tooth == t) / total for t in teeth}
+    inner = [b for b in band_list if not b.edge and b.side != "tip"]
+    top = max(inner, key=lambda b: b.peak_mpa, default=None)
     return {"teeth_in_contact": len(teeth), "two_band_teeth": len(two), "two_band_tooth_ids": two,
             "tip_contact_teeth": sorted({b.tooth for b in band_list if b.side == "tip"}),
             "edge_contact_teeth": sorted({b.tooth for b in band_list if b.edge}),
-            "peak_flank_pressure_mpa": round(max((b.peak_mpa for b in band_list if not b.edge and b.side != "tip"),
-                                                 default=0.0), 3),
+            "peak_flank_pressure_mpa": round(top.peak_mpa if top else 0.0, 3),
+            # where: the sweep keeps only these figures per level, so the location goes with them
+            "peak_flank_at": {"tooth": top.tooth, "side": top.side, "s_mm": round(0.5 * (top.s_start_mm + top.s_end_mm), 5)}
+            if top else None,
             "load_share": {int(t): round(v, 5) for t, v in share.items()}}

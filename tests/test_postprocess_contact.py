@@ -51,6 +51,9 @@ def test_two_bands_on_one_flank_and_edge_flag():
     assert out["teeth_in_contact"] == 1 and out["two_band_teeth"] == 1
     assert out["edge_contact_teeth"] == [0]
     assert out["peak_flank_pressure_mpa"] == pytest.approx(100.0)
+    # located on the first band (the edge band is left out), at its middle
+    assert out["peak_flank_at"]["tooth"] == 0 and out["peak_flank_at"]["s_mm"] == pytest.approx(
+        0.5 * (s[2, 0] + s[4, -1]), abs=1e-5)
 
 
 def test_richardson_recovers_a_second_order_sequence():
