@@ -252,12 +252,15 @@ class ContactPair(_SlaveContact):
         n_pts = len(flat)
         best_g, best_abs = np.full(n_pts, np.inf), np.full(n_pts, np.inf)
         best_f, best_eta, best_n = np.zeros(n_pts, int), np.zeros(n_pts), np.zeros((n_pts, 2))
+        facet = idx // 3
         for k in range(idx.shape[1]):
-            ok = np.isfinite(dist[:, k])
+            # a facet met again through another of its nodes projects to the same point, never a
+            # strictly better one: skipped (about half the projections, the cost of the search)
+            ok = np.isfinite(dist[:, k]) & ~(facet[:, :k] == facet[:, k:k + 1]).any(axis=1)
             if not ok.any():
                 continue
             pts = np.nonzero(ok)[0]
-            fac = idx[pts, k] // 3
+            fac = facet[pts, k]
             eta, y, n = _project(flat[pts], xm[fac], ms.outward[fac])
             g = np.einsum("ij,ij->i", flat[pts] - y, n)
             d = np.linalg.norm(flat[pts] - y, axis=1)
