@@ -133,7 +133,7 @@ class SystemMatrix:
     def _slots(self, t: csr_matrix) -> np.ndarray:
         """Positions of t's entries in the pattern (-1 where absent); cached for matrices that
         keep their pattern (the bulk's: the same index buffer every step)."""
-        key = (t.indices.__array_interface__["data"][0], t.nnz, t.indptr.__array_interface__["data"][0])
+        key = _pattern_key(t)
         hit = self._cache.get(key)
         if hit is not None:
             return hit[1]
@@ -146,8 +146,9 @@ class SystemMatrix:
 
     def _composed(self, t: ElementMatrices, s: np.ndarray) -> np.ndarray:
         """Positions in the pattern of t's element entries (its slots through s, t's pattern in
-        this one), cached like the bulk slots: :meth:`_insert` shifts both alike."""
-        key = ("element", t.slot.__array_interface__["data"][0], len(t.slot))
+        this one), cached like the bulk slots (:meth:`_insert` regathers them from the shifted
+        ones)."""
+        key = ("element", t.slot.__array_interface__["data"][0], len(t.slot), _pattern_key(t))
         hit = self._cache.get(key)
         if hit is None:
             hit = self._cache[key] = ((t.slot,), _compact(s[t.slot]))
@@ -182,13 +183,24 @@ class SystemMatrix:
         wide = len(self.indices) + len(at) >= 2 ** 31  # 32-bit cached slots no longer fit
         moved = lambda pos: (pos + np.searchsorted(at, pos, side="right")).astype(  # noqa: E731
             np.int64 if wide else pos.dtype)
-        self._cache = {k: (ref, moved(s)) for k, (ref, s) in self._cache.items()}
+        # sorted slots shift by a searchsorted of them (0.26 s for 19 M); the element slots are
+        # not sorted (2.5 s for 27 M), so they are regathered from their term's shifted slots
+        cache = {k: (ref, moved(s)) for k, (ref, s) in self._cache.items() if k[0] != "element"}
+        for k, (ref, s) in self._cache.items():
+            if k[0] == "element":
+                cache[k] = (ref, cache[k[3]][1][ref[0]] if k[3] in cache else moved(s))
+        self._cache = cache
         placed = at + np.arange(len(at))  # where the new entries land
         self._held = np.sort(np.r_[moved(self._held), placed[self.fixed[r] | self.fixed[c]]])
         self._diagonal = moved(self._diagonal)
         self._free_diagonal = moved(self._free_diagonal)
         self.indices = np.insert(self.indices, at, c.astype(self.indices.dtype))
         self.indptr = self.indptr + np.r_[0, np.cumsum(np.bincount(r, minlength=self.n))].astype(self.indptr.dtype)
+
+
+def _pattern_key(t) -> tuple:
+    """The cache key of a term's pattern: the addresses of its index buffers and its size."""
+    return (t.indices.__array_interface__["data"][0], t.nnz, t.indptr.__array_interface__["data"][0])
 
 
 def _compact(slots: np.ndarray) -> np.ndarray:
