@@ -195,9 +195,10 @@ class ContactPair(_SlaveContact):
         super().__init__(slave, eps, mu)
         self.master_set, self.search_mm = master, search_mm
         # slave points this close (mm) to the master at a step's start reserve their couplings
-        # with every master facet this close: about what a load step closes and slides (the full
-        # torque turns the teeth by about 6 um)
-        self.pattern_reach_mm = 0.01
+        # with every master facet this close: more than a load step closes and slides (the full
+        # torque turns the teeth by about 6 um). 20 um reserves 3.3 M entries on the paper-preset
+        # model against 0.9 M at 10 um, for the same LU time (benchmarks/bench_reach.py)
+        self.pattern_reach_mm = 0.02
         self._pairs = np.zeros(0, dtype=np.int64)  # slave facet * M + master facet, reserved
 
     def set_reference(self, u: np.ndarray) -> None:
