@@ -239,8 +239,7 @@ class ContactPair(_SlaveContact):
         s, m = pair // len(mid), pair % len(mid)
         dofs = np.concatenate([self.slave.dofs[s].reshape(-1, 6), ms.dofs[m].reshape(-1, 6)], axis=1)
         rows, cols = np.repeat(dofs, 12, axis=1).ravel(), np.tile(dofs, (1, 12)).ravel()
-        P = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(ndofs, ndofs)).tocsr()
-        P.data[:] = 1.0  # a pattern: the values say nothing
+        P = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(ndofs, ndofs)).tocsr()  # only its pattern counts
         self.reserved, self._pairs = P, pair
         return P
 

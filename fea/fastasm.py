@@ -144,7 +144,7 @@ class ElementMatrices:
 
     def tocsr(self) -> csr_matrix:
         data = np.zeros(self.nnz)
-        np.add.at(data, self.slot, self.values)  # consistently faster than bincount here (measured)
+        np.add.at(data, self.slot, self.values)  # paper-preset FS: 0.22-0.40 s, bincount 0.28-2.1 s
         K = csr_matrix((data, self.indices, self.indptr), shape=self.shape)
         K.has_sorted_indices = True  # and no duplicates: nothing may rewrite the shared pattern
         K.has_canonical_format = True

@@ -70,8 +70,6 @@ class SystemMatrix:
         absent = _find(self.indptr, self.indices, self.n, rows, t.indices) < 0
         if absent.any():
             self._insert(rows[absent] * self.n + t.indices[absent])
-            self._upper = None
-            self.growths += 1
 
     def assemble(self, terms: list) -> csr_matrix:
         """The sum of ``terms`` (sparse, n x n, or element matrices; None skipped) on the pattern.
@@ -86,8 +84,6 @@ class SystemMatrix:
         missing = [_keys(t, s < 0, self.n) for t, s in zip(terms, slots) if (s < 0).any()]
         if missing:
             self._insert(np.unique(np.concatenate(missing)))
-            self._upper = None
-            self.growths += 1
             slots = [self._slots(t) for t in terms]
         # one data buffer for every step: a fresh 150-400 MB array costs its page faults on
         # every step (measured: the same scatter 0.1 s into a reused buffer, up to 2.5 s into
@@ -177,14 +173,15 @@ class SystemMatrix:
         """Insert the entries ``keys`` (row * n + column, ascending; a few contact couplings)
         missing from the pattern in place of a new union: the cached bulk slots and the held
         positions shift by the number of entries inserted before them (a full union and new
-        slots took 28 s at 52 M entries)."""
+        slots took 28 s at 52 M entries). One growth: PARDISO analyses the new pattern."""
         r, c = keys // self.n, keys % self.n
         at = _find(self.indptr, self.indices, self.n, r, c, insertion=True)  # ascending with keys
         wide = len(self.indices) + len(at) >= 2 ** 31  # 32-bit cached slots no longer fit
         moved = lambda pos: (pos + np.searchsorted(at, pos, side="right")).astype(  # noqa: E731
             np.int64 if wide else pos.dtype)
-        # sorted slots shift by a searchsorted of them (0.26 s for 19 M); the element slots are
-        # not sorted (2.5 s for 27 M), so they are regathered from their term's shifted slots
+        # sorted slots shift by a searchsorted of them (0.26 s for 19 M, synthetic at the paper
+        # preset's size); the element slots are not sorted (2.5 s for 27 M), so they are
+        # regathered from their term's shifted slots (0.09 s)
         cache = {k: (ref, moved(s)) for k, (ref, s) in self._cache.items() if k[0] != "element"}
         for k, (ref, s) in self._cache.items():
             if k[0] == "element":
@@ -196,6 +193,8 @@ class SystemMatrix:
         self._free_diagonal = moved(self._free_diagonal)
         self.indices = np.insert(self.indices, at, c.astype(self.indices.dtype))
         self.indptr = self.indptr + np.r_[0, np.cumsum(np.bincount(r, minlength=self.n))].astype(self.indptr.dtype)
+        self._upper = None
+        self.growths += 1
 
 
 def _pattern_key(t) -> tuple:
