@@ -263,6 +263,14 @@ class GearModel:
         v[1::2] += np.where(fs[1::2], s * x + c * y, 0.0)
         return v
 
+    def extrapolate(self, u: np.ndarray, u0: np.ndarray, rotated: float, angle: float) -> np.ndarray:
+        """The predictor of a torque step: the last increment ``u - u0`` (which turned the FS by
+        ``rotated`` rad) scaled to turn it by ``angle`` more, so the teeth, rim and CS deform
+        with the rotation as they did in the last step; a rigid :meth:`turn` without one."""
+        if rotated <= 0:
+            return self.turn(u, angle)
+        return u + (angle / rotated) * (u - u0)
+
     def load(self, u_mounted: np.ndarray, progress=None, on_level=None) -> GearSolution:
         """Engage the teeth under a driven rotation, then apply the torque levels in turn
         (``settings.torque_levels``). Returns the state at the requested torque (level 1.0);
@@ -271,8 +279,9 @@ class GearModel:
             raise ValueError("settings.torque_levels must contain 1.0, the requested torque")
         sol = GearSolution(u_mounted.copy(), u_mounted, [])
         theta0 = float(self.rotation @ u_mounted)
-        u, done, torque, rep = self._engage(u_mounted, theta0, sol, progress)
-        history = [(0.0, 0.0), (done, torque)]  # (rotation, model torque) of the solved states
+        # (rotation, model torque, displacement) of the solved states: the predictor's secant
+        history = [(0.0, 0.0, u_mounted)]
+        u, done, torque, rep = self._engage(u_mounted, theta0, sol, history, progress)
         level, result = torque / self._target, None
         for goal in self.settings.torque_levels:
             u, rep = self._apply_torque(u, theta0, level, goal, history, sol, progress)
@@ -291,9 +300,10 @@ class GearModel:
         """The requested torque in model units (N mm per unit thickness)."""
         return self.settings.torque_nm * 1e3 * self.scale
 
-    def _engage(self, u: np.ndarray, theta0: float, sol: GearSolution, progress):
+    def _engage(self, u: np.ndarray, theta0: float, sol: GearSolution, history: list, progress):
         """Driven rotation, growing until the teeth carry ``engage_fraction`` of the torque.
-        Returns (u, rotation from the mounted state (rad), model torque, solve report)."""
+        Appends every solved state to ``history``. Returns (u, rotation from the mounted state
+        (rad), model torque, solve report)."""
         say = progress or (lambda msg: None)
         s, c, target = self.settings, self.rotation, self._target
         pitch = 2 * np.pi / self.gear.z_f
@@ -320,6 +330,7 @@ class GearModel:
                                      time.perf_counter() - t0, torque / self.scale / 1e3))
             say(f"engagement: {d_theta * 1e6:.1f} urad -> torque {torque / self.scale / 1e3:.3f} N m")
             u, done = u_try, d_theta
+            history.append((done, torque, u))
             if torque >= s.engage_fraction * target:
                 return u, done, torque, rep
             # torque grows faster than linearly as teeth engage: aim at the fraction, at most x4
@@ -329,24 +340,33 @@ class GearModel:
                       sol: GearSolution, progress):
         """Torque control from ``level`` to ``goal`` (fractions of the requested torque), cut back
         when Newton fails; goal may lie below level (the engagement may have overshot a small
-        torque: this unloads to it). ``history`` collects (rotation, model torque). Returns (u,
-        report)."""
+        torque: this unloads to it). ``history`` collects (rotation, model torque, u). Returns
+        (u, report)."""
         say = progress or (lambda msg: None)
         s, c, target = self.settings, self.rotation, self._target
         pitch = 2 * np.pi / self.gear.z_f
         step, cut, rep = goal - level, 0, None
         while rep is None or abs(goal - level) > 1e-12:
             nxt = goal if abs(step) >= abs(goal - level) else level + step
-            (r0, t0_), (r1, t1_) = history[-2:]
+            (r0, t0_, u0), (r1, t1_, _) = history[-2:]
             k = (t1_ - t0_) / (r1 - r0) if r1 != r0 else 0.0
             pred = 0.7 * (nxt * target - t1_) / k if k > 0 else 0.0  # contact stiffens: aim short
+            guess = self.extrapolate(u, u0, r1 - r0, pred)
+            lam = self.flank_contact.lam
+            if t1_ > 0:
+                # the flank pressures grow about in proportion to the torque (the sweep's peaks:
+                # x1.9-2.0 per doubling): the multipliers start from the last pressures scaled so,
+                # and the penalty carries only the change of their distribution, not the whole
+                # increment (a multiplier too large shows as an open gap, see fea.solver)
+                self.flank_contact.update_multipliers(u)
+                self.flank_contact.lam = self.flank_contact.lam * (nxt * target / t1_)
             t0 = time.perf_counter()
             say(f"torque step: {nxt * s.torque_nm:.3f} N m ({100 * nxt:.0f} %)")
             self.flank_contact.set_reference(u)
             try:
-                u_try, rep_try = self._solve(self.bulk, nxt * target * c, self.cs_fixed, self.turn(u, pred),
-                                             self.pairs, progress)
+                u_try, rep_try = self._solve(self.bulk, nxt * target * c, self.cs_fixed, guess, self.pairs, progress)
             except ConvergenceError as e:
+                self.flank_contact.lam = lam
                 cut += 1
                 if cut > s.max_cutbacks:
                     raise ModelError(f"the torque step to {nxt * s.torque_nm:.3f} N m did not converge after "
@@ -360,7 +380,7 @@ class GearModel:
                 raise ModelError(f"the flexspline turned {np.degrees(rot):.3f} deg (over a quarter pitch) under "
                                  f"{nxt * s.torque_nm:.3f} N m: the torque exceeds what the teeth can carry")
             u, level, rep = u_try, nxt, rep_try
-            history.append((rot, nxt * target))
+            history.append((rot, nxt * target, u))
             sol.history += rep.history
             sol.steps.append(StepLog("torque_nm", nxt * s.torque_nm, rep.newton_iterations, rep.al_updates,
                                      time.perf_counter() - t0, nxt * s.torque_nm))

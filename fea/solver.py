@@ -48,7 +48,7 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
 
     Newton iterations until the relative residual is below ``tol`` and the active set is stable
     (``settle=False``: below ``tol`` is enough, for a state only passed through); then
-    augmented-Lagrangian multiplier updates until the largest penetration is below
+    augmented-Lagrangian multiplier updates until no pressed point penetrates or stands off by
     ``penetration_tol_mm``. Raises :class:`ConvergenceError` with the residual history otherwise.
 
     ``constraint = (c, theta)`` adds the linear constraint c . u = theta (a driven mean rotation,
@@ -81,21 +81,25 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
             u, states = _newton(bulk, f_ext, free, u, pairs, system, target, max_iter, constraint, report, say,
                                 potential, settle)
             pen = max((float(np.max(-st["gap"][st["active"]], initial=0.0)) for st in states), default=0.0)
-            if pen >= penetration_tol_mm or target <= tol:
+            # a pressed point must touch: neither penetrate nor, with a multiplier larger than its
+            # pressure (a predicted one), stand off
+            err = max((float(np.max(np.abs(st["gap"][st["active"]]), initial=0.0)) for st in states), default=0.0)
+            if err >= penetration_tol_mm or target <= tol:
                 break
             target = tol
         report.states = states
         report.max_penetration_mm = pen
         report.al_updates = al
-        say(f"  augmented Lagrangian {al}: max penetration {pen * 1e3:.3e} um")
-        if pen < penetration_tol_mm:
+        say(f"  augmented Lagrangian {al}: max penetration {pen * 1e3:.3e} um"
+            + (f", max gap of a pressed point {err * 1e3:.3e} um" if err > pen else ""))
+        if err < penetration_tol_mm:
             break
         for p in pairs:
             p.update_multipliers(u)
         report.last_active = None  # new multipliers: the active set must settle again
     else:
-        raise ConvergenceError(f"the penetration stayed at {pen * 1e3:.3g} um after {max_al} multiplier updates "
-                               f"(tolerance {penetration_tol_mm * 1e3:.3g} um)", report.history)
+        raise ConvergenceError(f"the gap of the pressed points stayed at {err * 1e3:.3g} um after {max_al} "
+                               f"multiplier updates (tolerance {penetration_tol_mm * 1e3:.3g} um)", report.history)
     return u, report
 
 

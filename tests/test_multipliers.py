@@ -1,0 +1,56 @@
+"""Augmented-Lagrangian multipliers that start too large (fea/solver.py, fea/gear_model.py).
+
+A torque step starts its flank multipliers from the last pressures scaled by the torque ratio
+(``GearModel._apply_torque``), so a multiplier may exceed the pressure its point ends with. Such a
+point is pressed (p = lambda - eps g > 0) while it stands off the master (g > 0): a force at a
+distance. The multiplier loop must therefore stop on the gap of every pressed point, not on the
+penetration alone. Checked on the contact patch (two blocks, non-matching meshes, uniform
+pressure p, whose exact contact pressure is p): from multipliers three times too large, the loop
+ends with every pressed point within the tolerance of its master and the pressure p again, as
+from zero multipliers. With the penetration as the only criterion it would stop at once with the
+blocks 0.8 p / eps = 0.08 um apart.
+
+The multipliers start 1.8 times too large: the torque step's scaling doubles them at most while a
+pressure at least stays (the sweep's peaks grow x1.9-2.0 per doubling). Beyond twice the pressure
+the first update, lambda <- lambda - eps g = p, opens every point at the standing-off state
+(lambda - eps g < 0), and a body held by the contact alone (this block) is then free: that case
+the gear model never starts from.
+"""
+
+import numpy as np
+from skfem import Basis, ElementTriP2, ElementVector, FacetBasis, asm
+
+from fea.contact import ContactPair, FacetSet, facet_pressure
+from fea.elasticity import pressure
+from fea.material import Material
+from fea.shapes import mesh, stacked_blocks
+from fea.solver import solve_contact
+from fea.verify import _dofs, _two_body_stiffness
+
+P, EPS, TOL_MM = 10.0, 1e5, 1e-5
+
+
+def test_multipliers_too_large_are_brought_down_to_the_contact_pressure():
+    m = mesh(stacked_blocks(2.0, 1.0, 1.0, 0.13, 0.21), ("lower", "upper")).mesh
+    e = ElementVector(ElementTriP2())
+    basis = Basis(m, e)
+    steel, aluminium = Material(210_000.0, 0.3), Material(70_000.0, 0.33)
+    K = _two_body_stiffness(m, e, {"lower": aluminium, "upper": steel})
+    f = asm(pressure, FacetBasis(m, e, facets=m.boundaries["upper_top"]), p=P)
+    fixed = np.concatenate([_dofs(basis, m.boundaries["lower_left"], "u^1"),
+                            _dofs(basis, m.boundaries["upper_left"], "u^1"),
+                            _dofs(basis, m.boundaries["lower_bottom"], "u^2")])
+    pair = ContactPair(FacetSet.of(basis, m.boundaries["upper_bottom"]),
+                       FacetSet.of(basis, m.boundaries["lower_top"]), EPS)
+    u0, rep0 = solve_contact(K, f, fixed, np.zeros(K.shape[0]), [pair], penetration_tol_mm=TOL_MM)
+
+    pair.lam = 1.8 * rep0.states[0]["pressure"]  # a prediction 1.8 times too large
+    u, rep = solve_contact(K, f, fixed, u0, [pair], penetration_tol_mm=TOL_MM)
+    st = rep.states[0]
+    assert rep.al_updates >= 1  # the loop had to act: the first solve stands off
+    assert np.abs(st["gap"][st["active"]]).max() < TOL_MM
+    # the patch's closed form, within the 0.5 % of the verification problem
+    np.testing.assert_allclose(facet_pressure(st), P, rtol=5e-3)
+    # the same state as from zero multipliers: both within the gap tolerance of touching, so
+    # their displacements differ by about that tolerance (1e-5 mm), nowhere by 3e-5 mm
+    assert np.abs(u - u0).max() < 3 * TOL_MM
