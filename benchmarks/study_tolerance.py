@@ -1,0 +1,76 @@
+"""How the peak contact pressure depends on the contact penalty and the gap tolerance.
+
+The flank contacts of this gear are narrow: a Hertz estimate with the 22 N m shared by about 40
+teeth (2.6 N/mm of face) and a relative radius near 0.5 mm gives a half-width of about 4 um and
+an elastic approach of a few hundredths of a um. A gap tolerance of 0.05 um (the augmented-
+Lagrangian loop's, ``penetration_tol_um``) is then no longer small against the deformation it
+is meant to leave untouched. This study measures it on the sector model of the mesh convergence
+study (fea/reduced.py: five FS teeth and the CS teeth beside them, FS rim turned by ``theta``,
+plane strain, frictionless): per flank size, the peak Gauss-point and facet-averaged pressures
+for every (penalty, tolerance) pair, pure penalty included (tolerance ``inf``).
+
+Run: `.venv/bin/python benchmarks/study_tolerance.py [--design traditional] [--sizes 7.5 3.75]`;
+figures quoted in docs/fea.md ("The gap tolerance decides the Gauss-point peaks").
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from cases.case import load_case  # noqa: E402
+from fea.reduced import build, solve_swg  # noqa: E402
+from fea.solver import ConvergenceError  # noqa: E402
+from meshing.pipeline import mesh_alone  # noqa: E402
+from synthesis.pipeline import synthesize  # noqa: E402
+
+# (penalty MPa/mm, gap tolerance um): the gear case's 1e7 / 0.05 first, then tighter, then stiffer
+PAIRS = [(1e7, 0.05), (1e7, 0.02), (1e7, 0.005), (1e7, 0.001), (1e8, 0.005), (1e8, 0.001), (1e9, float("inf"))]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--case", default=str(ROOT / "cases" / "paper.toml"))
+    ap.add_argument("--design", default="traditional")
+    ap.add_argument("--sizes", type=float, nargs="+", default=[7.5, 3.75], help="flank element sizes (um)")
+    ap.add_argument("--theta-urad", type=float, default=50.0)
+    ap.add_argument("--out", default=str(ROOT / "out" / "study_tolerance.json"))
+    args = ap.parse_args()
+    case = load_case(args.case)
+    inp = case.synthesis
+    inp.designs = (args.design,)
+    res = synthesize(inp)
+    rows = []
+    for h in args.sizes:
+        base = case.mesh_preset("quick")
+        settings = replace(base, flank_size_um=h, far_flank_size_um=max(base.far_flank_size_um, h),
+                           refine_depth_um=max(base.refine_depth_um, 2 * h))
+        red = build(mesh_alone(res.designs[args.design], res.analyses[args.design], settings, "quick").data,
+                    inp.gear, centre=-11)
+        for eps, tol in PAIRS:
+            t0 = time.perf_counter()
+            row = {"flank_size_um": h, "penalty_mpa_per_mm": eps, "tolerance_um": tol}
+            try:
+                r = solve_swg(red, args.theta_urad * 1e-6, eps, penetration_tol_mm=tol * 1e-3)
+                row.update(peak_gauss_mpa=round(r["peak_gauss"], 2), peak_facet_mpa=round(r["peak_facet"], 2),
+                           torque_n_mm_per_mm=round(r["torque"], 3), penetration_um=round(r["penetration"] * 1e3, 5),
+                           newton=r["newton"])
+            except ConvergenceError as e:
+                row["error"] = str(e)
+            row["seconds"] = round(time.perf_counter() - t0, 1)
+            print(json.dumps(row), flush=True)
+            rows.append(row)
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.out).write_text(json.dumps({"design": args.design, "theta_urad": args.theta_urad, "rows": rows},
+                                         indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()
