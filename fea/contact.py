@@ -169,6 +169,15 @@ class _SlaveContact:
             e += float(np.sum(wq * self.mu * p * (np.sqrt(gt ** 2 + self.delta ** 2) - self.delta)))
         return e
 
+    def state_energy(self, state: dict) -> float:
+        """:meth:`energy` at the displacement :meth:`assemble` returned ``state`` for, from its
+        pressures and slips (no second projection)."""
+        p, w = state["pressure"], state["weight"]
+        e = float(np.sum(w * p ** 2) / (2.0 * self.eps))
+        if self.mu > 0 and self.u_ref is not None:
+            e += float(np.sum(w * self.mu * p * (np.sqrt(state["slip"] ** 2 + self.delta ** 2) - self.delta)))
+        return e
+
     def update_multipliers(self, u: np.ndarray) -> float:
         """Augmented-Lagrangian update lambda <- max(0, lambda - eps g); returns max penetration."""
         x, _ = self.slave_points(u)

@@ -96,6 +96,11 @@ class LinearBulk:
         """(internal force, [tangent terms]): the tangent as a list of matrices to be summed."""
         return self.K @ u, [self.K]
 
+    def state(self, u: np.ndarray):
+        """(internal force, [tangent terms], stored energy) at u."""
+        f = self.K @ u
+        return f, [self.K], 0.5 * float(u @ f)
+
     def energy(self, u: np.ndarray) -> float:
         return 0.5 * float(u @ (self.K @ u))
 
@@ -111,11 +116,14 @@ class SumBulk:
         return f, _sum(terms)
 
     def internal_terms(self, u: np.ndarray):
-        f, terms = 0.0, []
+        return self.state(u)[:2]
+
+    def state(self, u: np.ndarray):
+        f, terms, energy = 0.0, [], 0.0
         for b in self.bulks:
-            fb, tb = b.internal_terms(u)
-            f, terms = f + fb, terms + tb
-        return f, terms
+            fb, tb, eb = b.state(u)
+            f, terms, energy = f + fb, terms + tb, energy + eb
+        return f, terms, energy
 
     def energy(self, u: np.ndarray) -> float:
         return float(sum(b.energy(u) for b in self.bulks))
@@ -142,11 +150,15 @@ class SVKBulk:
     def internal_terms(self, u: np.ndarray):
         """(internal force, [tangent terms]): one :class:`~fea.fastasm.ElementMatrices` per body,
         valid until the next call."""
-        f, terms = 0.0, []
+        return self.state(u)[:2]
+
+    def state(self, u: np.ndarray):
+        """:meth:`internal_terms` and the stored energy, from the same pass over the elements."""
+        f, terms, energy = 0.0, [], 0.0
         for a in self.assemblers:
-            fb, Kb = a.element_terms(u)
-            f, terms = f + fb, terms + [Kb]
-        return f, terms
+            fb, Kb, eb = a.element_state(u)
+            f, terms, energy = f + fb, terms + [Kb], energy + eb
+        return f, terms, energy
 
     def energy(self, u: np.ndarray) -> float:
         return float(sum(a.energy(u) for a in self.assemblers))

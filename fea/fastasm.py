@@ -101,14 +101,19 @@ class SVKAssembler:
     def element_terms(self, u: np.ndarray) -> tuple[np.ndarray, "ElementMatrices"]:
         """(internal force vector, tangent as element matrices) at the displacement u. The
         element matrices live in a buffer the next call overwrites."""
+        return self.element_state(u)[:2]
+
+    def element_state(self, u: np.ndarray) -> tuple[np.ndarray, "ElementMatrices", float]:
+        """:meth:`element_terms` and the stored energy (N mm per unit thickness), in one pass."""
         nel = self.dofs.shape[1]
-        f, K = self._f, self._K
+        f, K, energy = self._f, self._K, 0.0
         for s in range(0, nel, BLOCK):
             e = slice(s, min(nel, s + BLOCK))
-            fb, Kb, _ = self._block(u, e)
+            fb, Kb, eb = self._block(u, e)
             f[e], K[e] = fb.T, Kb.transpose(2, 0, 1)
+            energy += eb
         fint = np.bincount(self._rows, weights=f.ravel(), minlength=self.vb.N)
-        return fint, ElementMatrices(K.reshape(-1), self.slot, self.indices, self.indptr, self.vb.N)
+        return fint, ElementMatrices(K.reshape(-1), self.slot, self.indices, self.indptr, self.vb.N), energy
 
     def assemble(self, u: np.ndarray):
         """(internal force vector, tangent matrix) at the displacement u."""

@@ -107,13 +107,13 @@ def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, repo
     """Newton iterations with a stable active set and backtracking; returns (u, states)."""
     prev_active = report.last_active  # a converged earlier call counts as a stable active set
     scale = report.scale
-    cached = None  # merit at u, when the line search has already evaluated it
     n, held = system.n, system.fixed
+    at = None  # the terms at u, when the line search has evaluated them (its full step)
     last = ""  # where the previous step's time went: long steps show why they are long
     for it in range(max_iter):
         t0 = time.perf_counter()
-        fc, Kc, states = _contact(pairs, u, n)
-        f_int, K = bulk.internal_terms(u)
+        fc, Kc, states, f_int, K, pot = at if at is not None else _terms(bulk, pairs, u, n, f_ext)
+        at = None
         act = [st["active"] for st in states]
         r = f_ext + fc - f_int
         if constraint is not None:
@@ -149,16 +149,26 @@ def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, repo
         # backtracking on the total potential (the residual is its negative gradient), less
         # the constraint's work: the active set cannot cycle when every step lowers it. A step
         # that still has to meet the constraint (g != 0) is taken whole.
-        def merit(v: np.ndarray) -> float:
-            return potential(v) - (report.reaction * float(constraint[0] @ v) if constraint else 0.0)
+        def work(v: np.ndarray) -> float:
+            return report.reaction * float(constraint[0] @ v) if constraint else 0.0
 
         t2 = time.perf_counter()
         alpha = 1.0
         if abs(g) < 1e-15:
-            pi0 = cached if cached is not None else merit(u)
+            pi0 = pot - work(u)
             slope = -float(r @ du)
-            while True:
-                trial = merit(u + alpha * du)
+            # the full step is tried with all the terms of the next iteration: taken (most steps),
+            # they are its assembly, and the merit costs no second contact projection
+            full = _terms(bulk, pairs, u + du, n, f_ext)
+            trial = full[5] - work(u + du)
+            # with friction the merit is not the residual's potential, and near the solution it
+            # cannot judge Newton's step: below 1e-4 the backtracking ran down to 1e-3 and then
+            # took the full step anyway (5-7 s per step at the paper preset), so it is taken at once
+            if trial <= pi0 + 1e-4 * slope or (not sym and res < 1e-4):
+                at = full
+            while at is None:
+                alpha *= 0.5
+                trial = potential(u + alpha * du) - work(u + alpha * du)
                 if trial <= pi0 + 1e-4 * alpha * slope:
                     break
                 if alpha <= 1e-4 or (not sym and alpha <= 1e-3):
@@ -167,14 +177,11 @@ def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, repo
                     # potential (friction has none) and near the solution Newton's full step is
                     # right: backtracking further only stalls (measured: 27 steps of 1e-4)
                     if not sym:
-                        alpha, trial = 1.0, None
+                        alpha, at = 1.0, full  # the backtracking left its element buffer alone
                     break
-                alpha *= 0.5
-            # the merit of the next iterate is known; with a constraint it moves with the reaction
-            cached = trial if constraint is None else None
         u = u + alpha * du
         last = (f"  (step {it}: assembly {t1 - t0:.1f} s, linear solve {t2 - t1:.1f} s, "
-                f"line search {time.perf_counter() - t2:.1f} s)")
+                f"line search and the next terms {time.perf_counter() - t2:.1f} s)")
         report.newton_iterations += 1
         if prev_active is not None:
             report.chatter.append(sum(int(np.count_nonzero(a != b)) for a, b in zip(act, prev_active)))
@@ -184,6 +191,19 @@ def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, repo
     err.chatter = report.chatter[-5:]
     err.switched = report.switched  # per pair: slave facets whose contact status switched last
     raise err
+
+
+def _terms(bulk, pairs, u, n, f_ext):
+    """Everything a Newton iteration needs at u: contact force, tangents and states, internal
+    force and tangent terms, and the potential (the line search's merit, less the constraint's
+    work), from one contact projection and one pass over the elements."""
+    fc, Kc, states = _contact(pairs, u, n)
+    if hasattr(bulk, "state"):
+        f_int, K, stored = bulk.state(u)
+    else:
+        (f_int, K), stored = bulk.internal_terms(u), bulk.energy(u)
+    pot = stored - float(f_ext @ u) + sum(p.state_energy(st) for p, st in zip(pairs, states))
+    return fc, Kc, states, f_int, K, pot
 
 
 def _contact(pairs, u, n):

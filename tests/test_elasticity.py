@@ -83,6 +83,10 @@ def test_vectorised_assembly_matches_the_forms():
     e = SVKAssembler(b, Basis(b.mesh, ElementTriP2()), LAM, MU).energy(u)
     e0 = svk_energy.assemble(b, u=b.interpolate(u), lam=LAM, mu=MU)
     assert abs(e - e0) < 1e-12 * abs(e0)
+    # the line search's merit comes with the Newton terms (fea.solver._terms): the same energy,
+    # force and element matrices from the one pass (bitwise: the same blocks summed in order)
+    fs, Ks, es = SVKAssembler(b, None, LAM, MU).element_state(u)
+    assert es == e and np.array_equal(fs, f) and abs(Ks.tocsr() - K).max() == 0.0
 
 
 def test_vectorised_small_strain_stiffness_matches_the_form():

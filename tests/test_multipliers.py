@@ -15,6 +15,9 @@ pressure at least stays (the sweep's peaks grow x1.9-2.0 per doubling). Beyond t
 the first update, lambda <- lambda - eps g = p, opens every point at the standing-off state
 (lambda - eps g < 0), and a body held by the contact alone (this block) is then free: that case
 the gear model never starts from.
+
+Also here: the contact energy the line search reads off an assembled state (its full step's
+terms are the next iteration's) equals the contact energy of a fresh projection.
 """
 
 import numpy as np
@@ -54,3 +57,22 @@ def test_multipliers_too_large_are_brought_down_to_the_contact_pressure():
     # the same state as from zero multipliers: both within the gap tolerance of touching, so
     # their displacements differ by about that tolerance (1e-5 mm), nowhere by 3e-5 mm
     assert np.abs(u - u0).max() < 3 * TOL_MM
+
+
+def test_the_contact_energy_of_an_assembled_state_is_the_contact_energy():
+    # the line search takes the merit of its full step from the terms it assembles there
+    # (ContactPair.state_energy, no second projection): equal to ContactPair.energy, with the
+    # friction term, for a pressed, slid interface (bitwise: the same sums)
+    m = mesh(stacked_blocks(2.0, 1.0, 1.0, 0.13, 0.21), ("lower", "upper")).mesh
+    basis = Basis(m, ElementVector(ElementTriP2()))
+    pair = ContactPair(FacetSet.of(basis, m.boundaries["upper_bottom"]),
+                       FacetSet.of(basis, m.boundaries["lower_top"]), EPS, mu=0.1)
+    u = np.zeros(basis.N)
+    upper = basis.get_dofs(elements=m.subdomains["upper"])
+    pair.set_reference(u)
+    u[upper.nodal["u^1"]] = u[upper.facet["u^1"]] = 2e-5  # slid by 20 nm, pressed by 0.2 um
+    u[upper.nodal["u^2"]] = u[upper.facet["u^2"]] = -2e-4
+    pair.lam[:] = 1.0
+    _, _, state = pair.assemble(u, basis.N)
+    assert state["active"].all() and np.abs(state["slip"]).max() > 0
+    assert pair.state_energy(state) == pair.energy(u)
