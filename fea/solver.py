@@ -109,6 +109,7 @@ def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, repo
     scale = report.scale
     n, held = system.n, system.fixed
     at = None  # the terms at u, when the line search has evaluated them (its full step)
+    seen = []  # (active sets, residual) of this call's iterations
     last = ""  # where the previous step's time went: long steps show why they are long
     for it in range(max_iter):
         t0 = time.perf_counter()
@@ -124,7 +125,14 @@ def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, repo
         report.scale = scale
         res = np.linalg.norm(r[free]) / scale
         report.history.append(float(res))
-        same = not settle or (prev_active is not None and all(np.array_equal(a, b) for a, b in zip(act, prev_active)))
+        same = not settle or (prev_active is not None and _equal(act, prev_active))
+        # a two-cycle: the active set of two iterations ago again, and no progress since then.
+        # Newton alternates across the kink of p = max(0, lambda - eps g) at a point whose
+        # solution lies on it (measured: the paper preset's 200 % level, 35 iterations at
+        # 1.62e-6 / 1.63e-6); half a step lands near the kink instead
+        cycle = len(seen) >= 2 and _equal(act, seen[-2][0]) and not _equal(act, seen[-1][0]) \
+            and res > 0.5 * seen[-2][1]
+        seen.append((act, res))
         say(f"  Newton {it:2d}: residual {res:.3e}{last}")
         if res < tol and same:
             report.last_active = act
@@ -154,7 +162,9 @@ def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, repo
 
         t2 = time.perf_counter()
         alpha = 1.0
-        if abs(g) < 1e-15:
+        if cycle and abs(g) < 1e-15:
+            alpha = 0.5
+        elif abs(g) < 1e-15:
             pi0 = pot - work(u)
             slope = -float(r @ du)
             # the full step is tried with all the terms of the next iteration: taken (most steps),
@@ -191,6 +201,11 @@ def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, repo
     err.chatter = report.chatter[-5:]
     err.switched = report.switched  # per pair: slave facets whose contact status switched last
     raise err
+
+
+def _equal(a: list, b: list) -> bool:
+    """The same active sets, pair by pair."""
+    return all(np.array_equal(x, y) for x, y in zip(a, b))
 
 
 def _terms(bulk, pairs, u, n, f_ext):
