@@ -86,6 +86,7 @@ class StepLog:
     al_updates: int
     seconds: float
     reaction_nm: float
+    residual_floor: float = 0.0  # a flat residual accepted below the loose tolerance (fea.solver)
 
 
 @dataclass
@@ -327,7 +328,7 @@ class GearModel:
             torque = rep.reaction
             sol.history += rep.history
             sol.steps.append(StepLog("rotation_urad", d_theta * 1e6, rep.newton_iterations, rep.al_updates,
-                                     time.perf_counter() - t0, torque / self.scale / 1e3))
+                                     time.perf_counter() - t0, torque / self.scale / 1e3, rep.floor))
             say(f"engagement: {d_theta * 1e6:.1f} urad -> torque {torque / self.scale / 1e3:.3f} N m")
             u, done = u_try, d_theta
             history.append((done, torque, u))
@@ -383,7 +384,7 @@ class GearModel:
             history.append((rot, nxt * target, u))
             sol.history += rep.history
             sol.steps.append(StepLog("torque_nm", nxt * s.torque_nm, rep.newton_iterations, rep.al_updates,
-                                     time.perf_counter() - t0, nxt * s.torque_nm))
+                                     time.perf_counter() - t0, nxt * s.torque_nm, rep.floor))
         return u, rep
 
     def reactions(self, u: np.ndarray) -> dict[str, float]:

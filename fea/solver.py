@@ -34,6 +34,7 @@ class SolveReport:
     chatter: list[int] = field(default_factory=list)  # contact points that switched, per iteration
     last_active: list | None = None  # active sets of the last converged Newton loop
     switched: list = field(default_factory=list)  # per pair: slave facets that switched last
+    floor: float = 0.0  # the largest residual accepted as a floor (flat, below the loose tolerance)
 
 
 def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pairs: list[ContactPair],
@@ -47,7 +48,8 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
     tangent)`` and ``energy(u)`` (:class:`~fea.elasticity.SVKBulk`, total Lagrangian).
 
     Newton iterations until the relative residual is below ``tol`` and the active set is stable
-    (``settle=False``: below ``tol`` is enough, for a state only passed through); then
+    (``settle=False``: below ``tol`` is enough, for a state only passed through), or until it
+    stays flat below ``loose_tol`` for four iterations (a floor, ``report.floor``); then
     augmented-Lagrangian multiplier updates until no pressed point penetrates or stands off by
     ``penetration_tol_mm``. Raises :class:`ConvergenceError` with the residual history otherwise.
 
@@ -79,7 +81,7 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
         target = loose
         while True:
             u, states = _newton(bulk, f_ext, free, u, pairs, system, target, max_iter, constraint, report, say,
-                                potential, settle)
+                                potential, settle, floor=loose)
             pen = max((float(np.max(-st["gap"][st["active"]], initial=0.0)) for st in states), default=0.0)
             # a pressed point must touch: neither penetrate nor, with a multiplier larger than its
             # pressure (a predicted one), stand off
@@ -103,13 +105,14 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
     return u, report
 
 
-def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, report, say, potential, settle=True):
+def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, report, say, potential, settle=True,
+            floor=0.0):
     """Newton iterations with a stable active set and backtracking; returns (u, states)."""
     prev_active = report.last_active  # a converged earlier call counts as a stable active set
     scale = report.scale
     n, held = system.n, system.fixed
     at = None  # the terms at u, when the line search has evaluated them (its full step)
-    seen = []  # (active sets, residual) of this call's iterations
+    seen = []  # the residuals of this call's iterations
     last = ""  # where the previous step's time went: long steps show why they are long
     for it in range(max_iter):
         t0 = time.perf_counter()
@@ -126,15 +129,22 @@ def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, repo
         res = np.linalg.norm(r[free]) / scale
         report.history.append(float(res))
         same = not settle or (prev_active is not None and _equal(act, prev_active))
-        # a two-cycle: the active set of two iterations ago again, and no progress since then.
-        # Newton alternates across the kink of p = max(0, lambda - eps g) at a point whose
-        # solution lies on it (measured: the paper preset's 200 % level, 35 iterations at
-        # 1.62e-6 / 1.63e-6); half a step lands near the kink instead
-        cycle = len(seen) >= 2 and _equal(act, seen[-2][0]) and not _equal(act, seen[-1][0]) \
-            and res > 0.5 * seen[-2][1]
-        seen.append((act, res))
+        seen.append(res)
         say(f"  Newton {it:2d}: residual {res:.3e}{last}")
         if res < tol and same:
+            report.last_active = act
+            return u, states
+        # a floor: the residual below ``floor`` (the loose tolerance every multiplier pass
+        # accepts) and flat to 1 % over four iterations. Newton steps back and forth across a
+        # non-smooth detail of the contact (a point at the kink of max(0, lambda - eps g), or
+        # whose closest master facet alternates) without getting closer: measured on the paper
+        # preset's 200 % level, 35 iterations at 1.624e-6 / 1.625e-6 until the step was cut
+        # back. The state is kept, and the floor reported (SolveReport.floor).
+        if res < floor and len(seen) >= 4 and max(seen[-4:]) <= 1.01 * min(seen[-4:]):
+            moved = report.chatter[-1] if report.chatter else 0
+            say(f"  Newton {it:2d}: the residual stays at {res:.3e} (below {floor:.0e}) over four iterations, "
+                f"{moved} contact points switching: accepted as the floor")
+            report.floor = max(report.floor, res)
             report.last_active = act
             return u, states
         # all dofs in one system, diagonal at the fixed ones (their right-hand side is zero);
@@ -162,9 +172,7 @@ def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, repo
 
         t2 = time.perf_counter()
         alpha = 1.0
-        if cycle and abs(g) < 1e-15:
-            alpha = 0.5
-        elif abs(g) < 1e-15:
+        if abs(g) < 1e-15:
             pi0 = pot - work(u)
             slope = -float(r @ du)
             # the full step is tried with all the terms of the next iteration: taken (most steps),

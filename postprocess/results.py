@@ -100,7 +100,8 @@ def evaluate(model: GearModel, sol: GearSolution, seconds: float) -> tuple[dict,
         "dofs": model.dofs,
         "seconds": round(seconds, 2),
         "load_steps": [{"kind": s.name, "value": round(s.value, 4), "newton_iterations": s.newton_iterations,
-                        "al_updates": s.al_updates, "seconds": round(s.seconds, 2), "torque_nm": round(s.reaction_nm, 4)}
+                        "al_updates": s.al_updates, "seconds": round(s.seconds, 2),
+                        "torque_nm": round(s.reaction_nm, 4), "residual_floor": s.residual_floor}
                        for s in sol.steps],
         "load_share": c["summary"]["load_share"],
         "bands": [b.to_json() for b in c["bands"]],
