@@ -76,3 +76,44 @@ def test_the_contact_energy_of_an_assembled_state_is_the_contact_energy():
     _, _, state = pair.assemble(u, basis.N)
     assert state["active"].all() and np.abs(state["slip"]).max() > 0
     assert pair.state_energy(state) == pair.energy(u)
+
+
+class _Kinked:
+    """A bulk whose internal force k u + j(u), j = c above u = a and -c/3 below it, jumps across
+    the solution's place (f = k a lies inside the jump): Newton, with the tangent k, steps from
+    one side of the kink to the other and its residual cannot fall below about c / (3 k a). A
+    model of the paper preset's 200 % level, whose residual sat at 1.624e-6 / 1.625e-6 for 35
+    iterations (a contact point on the kink of max(0, lambda - eps g)). The jump is asymmetric
+    and a off any binary fraction, so no bisection of the line search lands on the kink."""
+
+    def __init__(self, c: float, k: float = 1.0, a: float = 1.0 + 1.234567e-7, n: int = 3):
+        from scipy.sparse import identity
+        self.c, self.k, self.a, self.K = c, k, a, identity(n, format="csr") * k
+
+    def state(self, u):
+        j = np.where(u > self.a, self.c, -self.c / 3)
+        return self.k * u + j, [self.K], float(np.sum(0.5 * self.k * u ** 2 + j * (u - self.a)))
+
+    def internal_terms(self, u):
+        return self.state(u)[:2]
+
+    def internal(self, u):
+        return self.state(u)[0], self.K
+
+    def energy(self, u):
+        return self.state(u)[2]
+
+
+def test_a_flat_residual_below_the_loose_tolerance_is_accepted_as_a_floor_and_reported():
+    import pytest
+
+    from fea.solver import ConvergenceError
+
+    f_ext, fixed = np.ones(3), np.zeros(0, dtype=int)
+    # a floor near 1.6e-7 of the load: below the loose tolerance (1e-5), the state is kept
+    u, rep = solve_contact(_Kinked(1e-6), f_ext, fixed, np.full(3, 1.3), [], tol=1e-9)
+    assert 1e-7 < rep.floor < 1e-5
+    assert np.abs(u - 1.0).max() < 1e-5  # on the kink to within the jump's c / k
+    # a floor above it (2.6e-5) is no convergence: the error, not a state
+    with pytest.raises(ConvergenceError):
+        solve_contact(_Kinked(1e-4), f_ext, fixed, np.full(3, 1.3), [], tol=1e-9)
