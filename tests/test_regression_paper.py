@@ -12,9 +12,13 @@ What the bands rest on (docs/fea.md, the sector convergence study, Gauss-point p
   against -0.7 % converged on the same sector). The quick preset can only say that the
   reduction lies within 24.36 +- 34 % of the paper's figure, and that is what it asserts.
 * At the paper preset (4 um) the peaks are converged within 0.3 %, and a remesh moves them by
-  0.2 %; the recorded figures are checked to 1 %.
+  0.2 %; the recorded figures are checked to 1 %. Converged, that is, at the contact's gap
+  tolerance of 0.05 um: tightening it to 0.005 um raises the sector's peaks by some 20 %, and
+  at 0.05 um the full model's answer depends on the solver's path (docs/fea.md, "The gap
+  tolerance decides the peaks"). The 1 % check guards the code's reproducibility, not the
+  physics.
 
-Where swg and the paper disagree (the paper preset's reduction is 5 % overall, 57 % away from
+Where swg and the paper disagree (the paper preset's reduction is 10 % overall, 55 % away from
 the singular tip-edge contacts, against the paper's 24.36 %; the FE teeth in contact do not
 grow) the tests assert swg's own figures and docs/results.md says why; they do not pretend.
 """
