@@ -280,7 +280,8 @@ class GearModel:
             raise ValueError("settings.torque_levels must contain 1.0, the requested torque")
         sol = GearSolution(u_mounted.copy(), u_mounted, [])
         theta0 = float(self.rotation @ u_mounted)
-        # (rotation, model torque, displacement) of the solved states: the predictor's secant
+        # (rotation, model torque, displacement) of the last two solved states: the predictor's
+        # secant (two displacement vectors, not one per step)
         history = [(0.0, 0.0, u_mounted)]
         u, done, torque, rep = self._engage(u_mounted, theta0, sol, history, progress)
         level, result = torque / self._target, None
@@ -303,8 +304,8 @@ class GearModel:
 
     def _engage(self, u: np.ndarray, theta0: float, sol: GearSolution, history: list, progress):
         """Driven rotation, growing until the teeth carry ``engage_fraction`` of the torque.
-        Appends every solved state to ``history``. Returns (u, rotation from the mounted state
-        (rad), model torque, solve report)."""
+        Each solved state becomes the last of ``history``. Returns (u, rotation from the mounted
+        state (rad), model torque, solve report)."""
         say = progress or (lambda msg: None)
         s, c, target = self.settings, self.rotation, self._target
         pitch = 2 * np.pi / self.gear.z_f
@@ -331,7 +332,7 @@ class GearModel:
                                      time.perf_counter() - t0, torque / self.scale / 1e3, rep.floor))
             say(f"engagement: {d_theta * 1e6:.1f} urad -> torque {torque / self.scale / 1e3:.3f} N m")
             u, done = u_try, d_theta
-            history.append((done, torque, u))
+            history[:] = history[-1:] + [(done, torque, u)]  # the predictor reads the last two
             if torque >= s.engage_fraction * target:
                 return u, done, torque, rep
             # torque grows faster than linearly as teeth engage: aim at the fraction, at most x4
@@ -341,8 +342,8 @@ class GearModel:
                       sol: GearSolution, progress):
         """Torque control from ``level`` to ``goal`` (fractions of the requested torque), cut back
         when Newton fails; goal may lie below level (the engagement may have overshot a small
-        torque: this unloads to it). ``history`` collects (rotation, model torque, u). Returns
-        (u, report)."""
+        torque: this unloads to it). ``history`` keeps the last two (rotation, model torque, u).
+        Returns (u, report)."""
         say = progress or (lambda msg: None)
         s, c, target = self.settings, self.rotation, self._target
         pitch = 2 * np.pi / self.gear.z_f
@@ -381,7 +382,7 @@ class GearModel:
                 raise ModelError(f"the flexspline turned {np.degrees(rot):.3f} deg (over a quarter pitch) under "
                                  f"{nxt * s.torque_nm:.3f} N m: the torque exceeds what the teeth can carry")
             u, level, rep = u_try, nxt, rep_try
-            history.append((rot, nxt * target, u))
+            history[:] = history[-1:] + [(rot, nxt * target, u)]
             sol.history += rep.history
             sol.steps.append(StepLog("torque_nm", nxt * s.torque_nm, rep.newton_iterations, rep.al_updates,
                                      time.perf_counter() - t0, nxt * s.torque_nm, rep.floor))

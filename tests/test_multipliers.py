@@ -1,23 +1,26 @@
-"""Augmented-Lagrangian multipliers that start too large (fea/solver.py, fea/gear_model.py).
+"""Augmented-Lagrangian multipliers that start too large, and the Newton loop's floor
+(fea/solver.py, fea/gear_model.py).
 
 A torque step starts its flank multipliers from the last pressures scaled by the torque ratio
 (``GearModel._apply_torque``), so a multiplier may exceed the pressure its point ends with. Such a
 point is pressed (p = lambda - eps g > 0) while it stands off the master (g > 0): a force at a
 distance. The multiplier loop must therefore stop on the gap of every pressed point, not on the
 penetration alone. Checked on the contact patch (two blocks, non-matching meshes, uniform
-pressure p, whose exact contact pressure is p): from multipliers three times too large, the loop
+pressure p, whose exact contact pressure is p): from multipliers 1.8 times too large, the loop
 ends with every pressed point within the tolerance of its master and the pressure p again, as
 from zero multipliers. With the penetration as the only criterion it would stop at once with the
 blocks 0.8 p / eps = 0.08 um apart.
 
-The multipliers start 1.8 times too large: the torque step's scaling doubles them at most while a
-pressure at least stays (the sweep's peaks grow x1.9-2.0 per doubling). Beyond twice the pressure
-the first update, lambda <- lambda - eps g = p, opens every point at the standing-off state
-(lambda - eps g < 0), and a body held by the contact alone (this block) is then free: that case
-the gear model never starts from.
+Why 1.8: the gear's torque ratios between levels are 2 at most, and where a point's pressure
+grows with the torque (the sweep's peaks: x1.9-2.0 per doubling) its multiplier starts below
+twice its pressure. Beyond twice the pressure the first update, lambda <- lambda - eps g = p,
+opens the point at the standing-off state (lambda - eps g < 0); on the patch every point would
+open and the block, held by the contact alone, would be free. In the gear a point whose pressure
+falls opens while the others hold the teeth.
 
 Also here: the contact energy the line search reads off an assembled state (its full step's
-terms are the next iteration's) equals the contact energy of a fresh projection.
+terms are the next iteration's) equals the contact energy of a fresh projection; and a residual
+that a non-smooth detail keeps flat is accepted as a floor below the loose tolerance only.
 """
 
 import numpy as np
