@@ -1,7 +1,7 @@
 """Regression cases for the paper's comparison (cases/paper.toml), both designs.
 
-`-m regression` (CI, 4-8 min): `swg run` at the quick preset. `-m paper` (opt-in, about
-40 min and 8.5 GB): the paper preset, checked against the figures recorded in
+`-m regression` (CI, 3-8 min): `swg run` at the quick preset. `-m paper` (opt-in, about
+20 min and 8.6 GB): the paper preset, checked against the figures recorded in
 docs/results_paper_preset.json (benchmarks/record_results.py; the designs recorded there).
 
 What the bands rest on (docs/fea.md, the sector convergence study, Gauss-point peaks):
