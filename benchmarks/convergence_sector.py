@@ -31,6 +31,24 @@ from meshing.pipeline import mesh_alone  # noqa: E402
 from synthesis.pipeline import synthesize  # noqa: E402
 
 
+def synthesized(case_path: str, design: str):
+    """(case, synthesis result) of one design of the case file."""
+    case = load_case(case_path)
+    inp = case.synthesis
+    inp.designs = (design,)
+    return case, synthesize(inp)
+
+
+def sector(case, res, design: str, preset: str, h: float, centre: int = -11):
+    """The reduced sector model (fea.reduced) cut out of the gear mesh at engaging-flank size
+    ``h`` (um): every other input of ``preset``, the refine depth at least 2 h."""
+    base = case.mesh_preset(preset)
+    settings = replace(base, flank_size_um=h, far_flank_size_um=max(base.far_flank_size_um, h),
+                       refine_depth_um=max(base.refine_depth_um, 2 * h))
+    mres = mesh_alone(res.designs[design], res.analyses[design], settings, preset)
+    return build(mres.data, case.synthesis.gear, centre=centre)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--case", default=str(ROOT / "cases" / "paper.toml"))
@@ -45,18 +63,11 @@ def main() -> None:
     ap.add_argument("--penetration-um", type=float, default=0.02)
     ap.add_argument("--out", default=str(ROOT / "out" / "convergence_sector.json"))
     args = ap.parse_args()
-    case = load_case(args.case)
-    inp = case.synthesis
-    inp.designs = (args.design,)
-    res = synthesize(inp)
+    case, res = synthesized(args.case, args.design)
     rows = []
     for h in args.sizes:
-        base = case.mesh_preset(args.preset)
-        settings = replace(base, flank_size_um=h, far_flank_size_um=max(base.far_flank_size_um, h),
-                           refine_depth_um=max(base.refine_depth_um, 2 * h))
         t0 = time.perf_counter()
-        mres = mesh_alone(res.designs[args.design], res.analyses[args.design], settings, args.preset)
-        red = build(mres.data, inp.gear, centre=args.centre_tooth)
+        red = sector(case, res, args.design, args.preset, h, args.centre_tooth)
         t1 = time.perf_counter()
         r = solve_swg(red, args.theta_urad * 1e-6, args.eps, penetration_tol_mm=args.penetration_um * 1e-3)
         row = {"flank_size_um": h, "sector_nodes": int(len(red.data.points)),

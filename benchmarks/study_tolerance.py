@@ -19,17 +19,14 @@ import argparse
 import json
 import sys
 import time
-from dataclasses import replace
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from cases.case import load_case  # noqa: E402
-from fea.reduced import build, solve_swg  # noqa: E402
+from convergence_sector import sector, synthesized  # noqa: E402  (the mesh study's sector, benchmarks/)
+from fea.reduced import solve_swg  # noqa: E402
 from fea.solver import ConvergenceError  # noqa: E402
-from meshing.pipeline import mesh_alone  # noqa: E402
-from synthesis.pipeline import synthesize  # noqa: E402
 
 # (penalty MPa/mm, gap tolerance um): the gear case's 1e7 / 0.05 first, then tighter, then stiffer
 PAIRS = [(1e7, 0.05), (1e7, 0.02), (1e7, 0.005), (1e7, 0.001), (1e8, 0.005), (1e8, 0.001), (1e9, float("inf"))]
@@ -43,17 +40,10 @@ def main() -> None:
     ap.add_argument("--theta-urad", type=float, default=50.0)
     ap.add_argument("--out", default=str(ROOT / "out" / "study_tolerance.json"))
     args = ap.parse_args()
-    case = load_case(args.case)
-    inp = case.synthesis
-    inp.designs = (args.design,)
-    res = synthesize(inp)
+    case, res = synthesized(args.case, args.design)
     rows = []
     for h in args.sizes:
-        base = case.mesh_preset("quick")
-        settings = replace(base, flank_size_um=h, far_flank_size_um=max(base.far_flank_size_um, h),
-                           refine_depth_um=max(base.refine_depth_um, 2 * h))
-        red = build(mesh_alone(res.designs[args.design], res.analyses[args.design], settings, "quick").data,
-                    inp.gear, centre=-11)
+        red = sector(case, res, args.design, "quick", h)
         for eps, tol in PAIRS:
             t0 = time.perf_counter()
             row = {"flank_size_um": h, "penalty_mpa_per_mm": eps, "tolerance_um": tol}

@@ -45,7 +45,8 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
     """Solve f_int(u) = f_ext + f_contact(u) for u with ``u[fixed]`` held at its given values.
 
     ``bulk`` is a sparse stiffness K (small strain) or an object with ``internal(u) -> (f_int,
-    tangent)`` and ``energy(u)`` (:class:`~fea.elasticity.SVKBulk`, total Lagrangian).
+    tangent)``, ``state(u) -> (f_int, [tangent terms], stored energy)`` and ``energy(u)``
+    (:class:`~fea.elasticity.SVKBulk`, total Lagrangian; :class:`~fea.elasticity.SumBulk`).
 
     Newton iterations until the relative residual is below ``tol`` and the active set is stable
     (``settle=False``: below ``tol`` is enough, for a state only passed through), or until it
@@ -221,10 +222,7 @@ def _terms(bulk, pairs, u, n, f_ext):
     force and tangent terms, and the potential (the line search's merit, less the constraint's
     work), from one contact projection and one pass over the elements."""
     fc, Kc, states = _contact(pairs, u, n)
-    if hasattr(bulk, "state"):
-        f_int, K, stored = bulk.state(u)
-    else:
-        (f_int, K), stored = bulk.internal_terms(u), bulk.energy(u)
+    f_int, K, stored = bulk.state(u)
     pot = stored - float(f_ext @ u) + sum(p.state_energy(st) for p, st in zip(pairs, states))
     return fc, Kc, states, f_int, K, pot
 
