@@ -38,18 +38,23 @@ def main() -> None:
     ap.add_argument("--design", default="traditional")
     ap.add_argument("--sizes", type=float, nargs="+", default=[7.5, 3.75], help="flank element sizes (um)")
     ap.add_argument("--theta-urad", type=float, default=50.0)
+    ap.add_argument("--weighting", default="point", choices=("point", "node"),
+                    help="constraint rows: slave nodes (mortar) or Gauss points (fea.contact)")
+    ap.add_argument("--pairs", type=float, nargs="+", help="penalty tolerance ... (default: the table's)")
     ap.add_argument("--out", default=str(ROOT / "out" / "study_tolerance.json"))
     args = ap.parse_args()
     case, res = synthesized(args.case, args.design)
     rows = []
     for h in args.sizes:
         red = sector(case, res, args.design, "quick", h)
-        for eps, tol in PAIRS:
+        pairs = PAIRS if not args.pairs else list(zip(args.pairs[::2], args.pairs[1::2]))
+        for eps, tol in pairs:
             t0 = time.perf_counter()
             row = {"flank_size_um": h, "penalty_mpa_per_mm": eps, "tolerance_um": tol}
             try:
-                r = solve_swg(red, args.theta_urad * 1e-6, eps, penetration_tol_mm=tol * 1e-3)
-                row.update(peak_gauss_mpa=round(r["peak_gauss"], 2), peak_facet_mpa=round(r["peak_facet"], 2),
+                r = solve_swg(red, args.theta_urad * 1e-6, eps, penetration_tol_mm=tol * 1e-3, weighting=args.weighting)
+                row.update(peak_gauss_mpa=round(r["peak_gauss"], 2), peak_row_mpa=round(r["peak_row"], 2),
+                           peak_facet_mpa=round(r["peak_facet"], 2),
                            torque_n_mm_per_mm=round(r["torque"], 3), penetration_um=round(r["penetration"] * 1e3, 5),
                            newton=r["newton"])
             except ConvergenceError as e:
@@ -58,7 +63,7 @@ def main() -> None:
             print(json.dumps(row), flush=True)
             rows.append(row)
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.out).write_text(json.dumps({"design": args.design, "theta_urad": args.theta_urad, "rows": rows},
+    Path(args.out).write_text(json.dumps({"design": args.design, "weighting": args.weighting, "theta_urad": args.theta_urad, "rows": rows},
                                          indent=2) + "\n")
 
 

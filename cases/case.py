@@ -228,6 +228,7 @@ _FEA_KEYS = {  # TOML key: (FEASettings field, type, default, check)
     "wave_generator_penalty_mpa_per_mm": ("wave_generator_penalty", float, 1e5, "positive"),
     "flank_penalty_mpa_per_mm": ("flank_penalty", float, 1e7, "positive"),
     "penetration_tol_um": ("penetration_tol_um", float, 0.05, "positive"),
+    "contact_weighting": ("contact_weighting", str, "point", ("point", "node")),
     "contact_search_um": ("search_um", float, 30.0, "positive"),
     "newton_tol": ("tol", float, 1e-7, "positive"),
     "max_newton_iterations": ("max_iter", int, 40, "positive"),

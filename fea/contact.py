@@ -23,7 +23,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse import coo_matrix
+from scipy.sparse import coo_matrix, diags
 from scipy.spatial import cKDTree
 
 GAUSS = 6
@@ -72,17 +72,44 @@ class FacetSet:
 class _SlaveContact:
     """Gauss points of a slave facet set, penalty / augmented-Lagrangian pressure, assembly.
 
-    Subclasses find, for the current slave points, the gap, the master normal and the master's
-    shape-function coefficients and dofs (none for a rigid master): :meth:`master`.
+    The non-penetration condition is imposed on weighted gaps, one per constraint row:
+
+    - ``weighting="node"`` (mortar): a row per slave node A, with the gap
+      ``g_A = int N_A g / int N_A`` and the pressure field ``p = sum_A N_A p_A`` (quadratic, like
+      the displacements). Two conditions per P2 facet, which the master can meet;
+    - ``weighting="point"`` (the default): a row per slave Gauss point (``g_A = g(x_q)``), six conditions per
+      facet. On non-matching P2 meshes no displacement meets them all: at a tight gap tolerance
+      the multipliers of neighbouring points drift apart without end, and the peak pressure
+      follows the penalty (docs/fea.md, "The gap tolerance decides the peaks").
+
+    Both are the same discrete potential ``sum_A W_A <lambda_A - eps g_A>^2 / (2 eps)`` with
+    ``W_A = int N_A`` (``W_A`` = the point's weight for ``"point"``), so one code path serves
+    both. Subclasses find, for the current slave points, the gap, the master normal and the
+    master's shape-function coefficients and dofs (none for a rigid master): :meth:`master`.
     """
 
-    def __init__(self, slave: FacetSet, eps: float, mu: float = 0.0, delta_mm: float = 5e-5):
+    def __init__(self, slave: FacetSet, eps: float, mu: float = 0.0, delta_mm: float = 5e-5,
+                 weighting: str = "point"):
+        if weighting not in ("node", "point"):
+            raise ValueError(f"weighting must be 'node' or 'point', not {weighting!r}")
         self.slave, self.eps = slave, eps
         self.mu, self.delta = mu, delta_mm
+        self.weighting = weighting
         xi, w = np.polynomial.legendre.leggauss(GAUSS)
         self.xi, self.w = 0.5 * (xi + 1.0), 0.5 * w
         self.N, self.dN = _shape(self.xi)
-        self.lam = np.zeros((len(slave.facets), GAUSS))  # multipliers (MPa) per Gauss point
+        F = len(slave.facets)
+        if weighting == "node":
+            # a node is told by its x dof; every point feeds the rows of its facet's three nodes
+            _, inv = np.unique(slave.dofs[:, :, 0], return_inverse=True)
+            self.n_rows = int(inv.max()) + 1 if F else 0
+            self._rix = np.broadcast_to(inv.reshape(F, 1, 3), (F, GAUSS, 3))
+            self._rco = np.broadcast_to(self.N[None], (F, GAUSS, 3))
+        else:
+            self.n_rows = F * GAUSS
+            self._rix = np.arange(F * GAUSS).reshape(F, GAUSS, 1)
+            self._rco = np.ones((F, GAUSS, 1))
+        self.lam = np.zeros(self.n_rows)  # multipliers (MPa), one per constraint row
         self.u_ref = None  # reference displacement of the friction slip
         self.reserved = None  # pattern of the couplings kept in the Newton system (reserve)
 
@@ -108,84 +135,139 @@ class _SlaveContact:
         """(gap (F, Q), normal (F, Q, 2), coefficients (F, Q, k), dofs (F, Q, k, 2)); gap inf = none."""
         raise NotImplementedError
 
-    def assemble(self, u: np.ndarray, ndofs: int):
-        """Contact force vector (added to the external load side) and penalty tangent.
+    def _rows(self, values: np.ndarray, wq: np.ndarray) -> np.ndarray:
+        """Row integrals sum_q c_Aq w_q values_q of a point field (F, Q)."""
+        return np.bincount(self._rix.ravel(), weights=(self._rco * (wq * values)[..., None]).ravel(),
+                           minlength=self.n_rows)
 
-        Returns ``(f_c, K_c, state)``: f_c (ndofs,), K_c sparse (ndofs, ndofs), and a dict with
-        gap, pressure, weights, points, normals and the active set for reporting.
-        """
+    def _at_points(self, rows: np.ndarray) -> np.ndarray:
+        """A row field interpolated at the points (F, Q): sum_A c_Aq rows_A."""
+        return np.einsum("fqm,fqm->fq", self._rco, rows[self._rix])
+
+    def row_facets(self, rows: np.ndarray) -> np.ndarray:
+        """The slave facets that the constraint rows flagged in ``rows`` (bool, n_rows) act on."""
+        return np.nonzero((rows[self._rix] & (self._rco != 0)).any(axis=(1, 2)))[0]
+
+    def _evaluate(self, u: np.ndarray) -> dict:
+        """Points, their projections, the row gaps and pressures, and the slip at ``u``."""
         x, wq = self.slave_points(u)
         g, n, cm, dm = self.master(u, x)
-        gg = np.where(np.isfinite(g), g, np.inf)
-        trial = self.lam - self.eps * gg
-        # closed (touching) points count as active so a body held only by contact is not free
-        active = np.isfinite(g) & (trial >= 0.0)
-        p = np.where(active, trial, 0.0)
+        found = np.isfinite(g)
+        wf = np.where(found, wq, 0.0)  # points without a master do not enter the rows
+        W = self._rows(np.ones_like(g), wf)
+        on = W > 0
+        g_row = np.full(self.n_rows, np.inf)
+        g_row[on] = self._rows(np.where(found, g, 0.0), wf)[on] / W[on]
+        trial = self.lam - self.eps * np.where(on, g_row, 0.0)
+        # closed (touching) rows count as active so a body held only by contact is not free
+        active = on & (trial >= 0.0)
+        p_row = np.where(active, trial, 0.0)
         Fs, Q = g.shape
         # B: d(gap)/d(dofs): slave shape functions along n, master ones against it
         coef = np.concatenate([np.broadcast_to(self.N[None], (Fs, Q, 3)), -cm], axis=-1)
         dofs = np.concatenate([np.broadcast_to(self.slave.dofs[:, None], (Fs, Q, 3, 2)), dm], axis=2)
+        slip, slip_row = np.zeros_like(g), np.zeros(self.n_rows)
+        if self.mu > 0 and self.u_ref is not None:
+            gt, t = self._slip(u, coef, dofs, np.where(found[..., None], n, 0.0))
+            slip = np.where(found, gt, 0.0)
+            slip_row[on] = self._rows(slip, wf)[on] / W[on]
+        else:
+            t = None
+        pt_active = found & (active[self._rix] & (self._rco != 0)).any(axis=-1)
+        return {"gap": g, "pressure": np.where(found, self._at_points(p_row), 0.0), "weight": wq, "points": x,
+                "normal": n, "active": pt_active, "slip": np.where(pt_active, slip, 0.0),
+                "row_gap": g_row, "row_weight": W, "row_pressure": p_row, "row_active": active, "row_slip": slip_row,
+                "_found": found, "_wf": wf, "_coef": coef, "_dofs": dofs, "_t": t}
+
+    def _row_matrix(self, vec: np.ndarray, st: dict, rows: np.ndarray, ndofs: int):
+        """Sparse (len(rows), ndofs) matrix of sum_q c_Aq w_q vec_q (vec: (F, Q, 2) direction
+        along which the points' coefficients act), for the given rows."""
+        coef, dofs = st["_coef"], st["_dofs"]
         k = 2 * coef.shape[-1]
-        Ba = (coef[..., :, None] * n[..., None, :])[active].reshape(-1, k)
-        da = dofs[active].reshape(-1, k)
-        pa, wa = p[active], wq[active]
-        f = np.zeros(ndofs)
-        np.add.at(f, da.ravel(), (Ba * (pa * wa)[:, None]).ravel())
-        kk = (self.eps * wa)[:, None, None] * Ba[:, :, None] * Ba[:, None, :]
-        slip = np.zeros_like(p)
-        if self.mu > 0 and self.u_ref is not None and active.any():
-            gt, t = self._slip(u, coef, dofs, n)
-            slip = np.where(active, gt, 0.0)
-            Bt = (coef[..., :, None] * t[..., None, :])[active].reshape(-1, k)
-            ga = gt[active]
+        compact = np.full(self.n_rows, -1)
+        compact[rows] = np.arange(len(rows))
+        sel = st["_found"][..., None] & (compact[self._rix] >= 0) & (self._rco != 0)  # (F, Q, m)
+        f, q, m = np.nonzero(sel)
+        B = (coef[f, q, :, None] * vec[f, q, None, :]).reshape(-1, k)
+        val = (self._rco[f, q, m] * st["_wf"][f, q])[:, None] * B
+        r = np.repeat(compact[self._rix[f, q, m]], k)
+        return coo_matrix((val.ravel(), (r, dofs[f, q].reshape(-1, k).ravel())), shape=(len(rows), ndofs)).tocsr()
+
+    @staticmethod
+    def _point_force(st: dict, vec: np.ndarray, traction: np.ndarray, ndofs: int) -> np.ndarray:
+        """int traction B along vec (F, Q, 2): the nodal force of a traction given at the points."""
+        f, q = np.nonzero(st["_found"] & (traction != 0))
+        coef, dofs = st["_coef"][f, q], st["_dofs"][f, q]  # (P, k), (P, k, 2)
+        val = (coef[:, :, None] * vec[f, q, None, :]) * (traction[f, q] * st["_wf"][f, q])[:, None, None]
+        return np.bincount(dofs.ravel(), weights=val.ravel(), minlength=ndofs)
+
+    def assemble(self, u: np.ndarray, ndofs: int):
+        """Contact force vector (added to the external load side) and penalty tangent.
+
+        Returns ``(f_c, K_c, state)``: f_c (ndofs,), K_c sparse (ndofs, ndofs), and a dict with,
+        per slave point (F, Q), gap, pressure (the interpolated field), weights, points, normals,
+        active and slip, and per constraint row gap, weight, pressure, active and slip.
+        """
+        st = self._evaluate(u)
+        n = st["normal"]
+        # the force is int p B with p interpolated from the rows: per point, as with one row each
+        f = self._point_force(st, n, st["pressure"], ndofs)
+        act = np.nonzero(st["row_active"])[0]
+        G = self._row_matrix(n, st, act, ndofs)
+        W = st["row_weight"][act]
+        K = G.T @ diags(self.eps / W) @ G
+        if self.mu > 0 and self.u_ref is not None and len(act):
+            ga, pa = st["row_slip"][act], st["row_pressure"][act]
             root = np.sqrt(ga ** 2 + self.delta ** 2)
             phi, dphi = ga / root, self.delta ** 2 / root ** 3
-            np.add.at(f, da.ravel(), (Bt * (-self.mu * pa * phi * wa)[:, None]).ravel())
-            # K = w [eps Bn Bn^T - mu phi eps Bt Bn^T + mu p phi' Bt Bt^T]  (not symmetric)
-            kk = kk + wa[:, None, None] * (-self.mu * self.eps * phi[:, None, None] * Bt[:, :, None] * Ba[:, None, :]
-                                           + (self.mu * pa * dphi)[:, None, None] * Bt[:, :, None] * Bt[:, None, :])
-        rows, cols = np.repeat(da, k, axis=1).ravel(), np.tile(da, (1, k)).ravel()
-        K = coo_matrix((kk.ravel(), (rows, cols)), shape=(ndofs, ndofs)).tocsr()
-        state = {"gap": g, "pressure": p, "weight": wq, "points": x, "normal": n, "active": active, "slip": slip}
-        return f, K, state
+            t = st["_t"]
+            fric = -self.mu * self._at_points(_scatter(self.n_rows, act, pa * phi))
+            f += self._point_force(st, t, fric, ndofs)
+            T = self._row_matrix(t, st, act, ndofs)
+            # K = sum_A [eps/W G G^T - mu phi eps/W T G^T + mu p phi'/W T T^T]  (not symmetric)
+            K = K + T.T @ diags(-self.mu * self.eps * phi / W) @ G + T.T @ diags(self.mu * pa * dphi / W) @ T
+        state = {key: v for key, v in st.items() if not key.startswith("_")}
+        return f, K.tocsr(), state
 
     def energy(self, u: np.ndarray) -> float:
-        """Contact potential integral of <lambda - eps g>^2 / (2 eps): its gradient is -f_c.
+        """Contact potential sum_A W_A <lambda_A - eps g_A>^2 / (2 eps): its gradient is -f_c.
 
-        With friction, plus the dissipation-like term integral mu p sqrt(g_T^2 + delta^2), whose
-        gradient at fixed p is the friction force: not a potential (friction has none), a merit
-        function for the line search that is exact where the pressure does not change.
+        With friction, plus the dissipation-like term sum_A W_A mu p_A sqrt(g_T,A^2 + delta^2),
+        whose gradient at fixed p is the friction force: not a potential (friction has none), a
+        merit function for the line search that is exact where the pressure does not change.
         """
-        x, wq = self.slave_points(u)
-        g, n, cm, dm = self.master(u, x)
-        trial = np.where(np.isfinite(g), self.lam - self.eps * np.where(np.isfinite(g), g, 0.0), 0.0)
-        p = np.maximum(trial, 0.0)
-        e = float(np.sum(wq * p ** 2) / (2.0 * self.eps))
-        if self.mu > 0 and self.u_ref is not None:
-            Fs, Q = g.shape
-            coef = np.concatenate([np.broadcast_to(self.N[None], (Fs, Q, 3)), -cm], axis=-1)
-            dofs = np.concatenate([np.broadcast_to(self.slave.dofs[:, None], (Fs, Q, 3, 2)), dm], axis=2)
-            gt, _ = self._slip(u, coef, dofs, np.where(np.isfinite(g)[..., None], n, 0.0))
-            e += float(np.sum(wq * self.mu * p * (np.sqrt(gt ** 2 + self.delta ** 2) - self.delta)))
-        return e
+        return self.state_energy(self._evaluate(u))
 
     def state_energy(self, state: dict) -> float:
         """:meth:`energy` at the displacement :meth:`assemble` returned ``state`` for, from its
-        pressures and slips (no second projection)."""
-        p, w = state["pressure"], state["weight"]
+        row pressures and slips (no second projection)."""
+        p, w = state["row_pressure"], state["row_weight"]
         e = float(np.sum(w * p ** 2) / (2.0 * self.eps))
         if self.mu > 0 and self.u_ref is not None:
-            e += float(np.sum(w * self.mu * p * (np.sqrt(state["slip"] ** 2 + self.delta ** 2) - self.delta)))
+            e += float(np.sum(w * self.mu * p * (np.sqrt(state["row_slip"] ** 2 + self.delta ** 2) - self.delta)))
         return e
 
     def update_multipliers(self, u: np.ndarray) -> float:
-        """Augmented-Lagrangian update lambda <- max(0, lambda - eps g); returns max penetration."""
-        x, _ = self.slave_points(u)
-        g = self.master(u, x)[0]
-        gg = np.where(np.isfinite(g), g, np.inf)
-        self.lam = np.where(np.isfinite(g), np.maximum(0.0, self.lam - self.eps * gg), 0.0)
-        pen = -gg[(self.lam > 0)]
+        """Augmented-Lagrangian update lambda <- max(0, lambda - eps g) of every row; returns
+        the max penetration of the rows left pressed."""
+        g = self._evaluate(u)["row_gap"]
+        on = np.isfinite(g)
+        self.lam = np.where(on, np.maximum(0.0, self.lam - self.eps * np.where(on, g, 0.0)), 0.0)
+        pen = -g[self.lam > 0]
         return float(pen.max()) if pen.size else 0.0
+
+
+def _incidence(rows: np.ndarray, cols: np.ndarray, n_rows: int, n_cols: int):
+    """A 0/1 sparse matrix with an entry at every (row, col) given (repeats merged)."""
+    H = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n_rows, n_cols)).tocsr()
+    H.data[:] = 1.0
+    return H
+
+
+def _scatter(n: int, idx: np.ndarray, values: np.ndarray) -> np.ndarray:
+    out = np.zeros(n)
+    out[idx] = values
+    return out
 
 
 class ContactPair(_SlaveContact):
@@ -200,8 +282,9 @@ class ContactPair(_SlaveContact):
         Slave points farther than this from every master node are not projected (no contact).
     """
 
-    def __init__(self, slave: FacetSet, master: FacetSet, eps: float, search_mm: float = 0.05, mu: float = 0.0):
-        super().__init__(slave, eps, mu)
+    def __init__(self, slave: FacetSet, master: FacetSet, eps: float, search_mm: float = 0.05, mu: float = 0.0,
+                 weighting: str = "point"):
+        super().__init__(slave, eps, mu, weighting=weighting)
         self.master_set, self.search_mm = master, search_mm
         # slave points this close (mm) to the master at a step's start reserve their couplings
         # with every master facet this close: more than a load step closes and slides (the full
@@ -247,8 +330,19 @@ class ContactPair(_SlaveContact):
             return self.reserved
         s, m = pair // len(mid), pair % len(mid)
         dofs = np.concatenate([self.slave.dofs[s].reshape(-1, 6), ms.dofs[m].reshape(-1, 6)], axis=1)
-        rows, cols = np.repeat(dofs, 12, axis=1).ravel(), np.tile(dofs, (1, 12)).ravel()
-        P = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(ndofs, ndofs)).tocsr()  # only its pattern counts
+        if self.weighting == "point":
+            rows, cols = np.repeat(dofs, 12, axis=1).ravel(), np.tile(dofs, (1, 12)).ravel()
+            P = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(ndofs, ndofs)).tocsr()  # only its pattern counts
+        else:
+            # a node's row couples the dofs of its facets and of their masters: every pair's
+            # facet and master for its three nodes, and the nodes' other facets
+            node3 = self._rix[:, 0, :]
+            touched = np.unique(node3[s])
+            fo, ao = np.nonzero(np.isin(node3, touched))
+            H = _incidence(np.r_[np.repeat(node3[s], 12, axis=1).ravel(), np.repeat(node3[fo, ao], 6)],
+                           np.r_[np.tile(dofs, (1, 3)).ravel(), self.slave.dofs[fo].reshape(-1)],
+                           self.n_rows, ndofs)
+            P = (H.T @ H).tocsr()
         self.reserved, self._pairs = P, pair
         return P
 
@@ -289,9 +383,19 @@ class RigidContact(_SlaveContact):
     the free side) for points x (P, 2).
     """
 
-    def __init__(self, slave: FacetSet, distance, eps: float):
-        super().__init__(slave, eps)
+    def __init__(self, slave: FacetSet, distance, eps: float, weighting: str = "point"):
+        super().__init__(slave, eps, weighting=weighting)
         self.distance = distance
+
+    def assemble(self, u: np.ndarray, ndofs: int):
+        if self.weighting == "node" and self.reserved is None:
+            # a node's row couples the nodes of its two facets, which no element does: the
+            # couplings of the whole (small) slave surface are reserved once
+            node3 = self._rix[:, 0, :]
+            H = _incidence(np.repeat(node3, 6, axis=1).ravel(), np.repeat(self.slave.dofs.reshape(-1, 1, 6), 3,
+                                                                            axis=1).ravel(), self.n_rows, ndofs)
+            self.reserved = (H.T @ H).tocsr()
+        return super().assemble(u, ndofs)
 
     def master(self, u: np.ndarray, x: np.ndarray):
         g, n = self.distance(x.reshape(-1, 2))

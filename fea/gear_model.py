@@ -65,6 +65,7 @@ class FEASettings:
     wave_generator_penalty: float = 1e5  # MPa/mm
     flank_penalty: float = 1e7           # MPa/mm
     penetration_tol_um: float = 0.05
+    contact_weighting: str = "point"     # constraint rows: "point" or "node" (mortar), fea.contact
     search_um: float = 30.0
     tol: float = 1e-7                    # relative residual (roundoff stalls near 3e-9)
     max_iter: int = 40
@@ -141,12 +142,13 @@ class GearModel:
                                                          gear.rim_thickness / 2)
         self._check_generator()
         rim = FacetSet.of(self.basis, m.boundaries["fs_inner_rim"])
-        self.generator_contact = RigidContact(rim, self.wave_generator.distance, settings.wave_generator_penalty)
+        self.generator_contact = RigidContact(rim, self.wave_generator.distance, settings.wave_generator_penalty,
+                                              weighting=settings.contact_weighting)
         self.slave_tooth, self.slave_side, fs_facets = self._flank_facets("fs", gear.z_f, ("right", "left", "tip"))
         _, _, cs_facets = self._flank_facets("cs", gear.z_c, ("right", "left", "tip", "root"))
         self.flank_contact = ContactPair(FacetSet.of(self.basis, fs_facets), FacetSet.of(self.basis, cs_facets),
                                          settings.flank_penalty, search_mm=settings.search_um * 1e-3,
-                                         mu=settings.friction)
+                                         mu=settings.friction, weighting=settings.contact_weighting)
         self.rotation = mean_rotation(self.basis, m.boundaries["fs_inner_rim"])
         self.pairs = [self.generator_contact, self.flank_contact]
         self.scale = 1.0 / settings.face_width_mm if settings.plane == "stress" else 1.0

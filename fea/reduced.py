@@ -109,9 +109,11 @@ def build(data: MeshData, gear, teeth: int = 2, centre: int = 0) -> Reduced:
 
 
 def solve_swg(model: Reduced, theta: float, eps: float, material: Material = STEEL,
-              penetration_tol_mm: float = np.inf) -> dict:
-    """swg's solution: reaction torque (N mm per mm of thickness), peak facet-averaged and
-    Gauss-point pressures (MPa), the active slave facets and the largest penetration (mm).
+              penetration_tol_mm: float = np.inf, weighting: str = "point") -> dict:
+    """swg's solution: reaction torque (N mm per mm of thickness), peak facet-averaged,
+    Gauss-point and constraint-row pressures (MPa; the rows are the slave nodes with
+    ``weighting="node"``, see :mod:`fea.contact`), the active slave facets and the largest
+    penetration (mm).
 
     Pure penalty by default (as ccx); a finite ``penetration_tol_mm`` adds augmented-Lagrangian
     updates until the penetration is below it (the mesh convergence study)."""
@@ -136,7 +138,7 @@ def solve_swg(model: Reduced, theta: float, eps: float, material: Material = STE
     u[rx], u[ry] = rotation_displacement(X, theta).T
     facets = lambda names: np.concatenate([m.boundaries[n] for n in names])
     pair = ContactPair(FacetSet.of(basis, facets(model.slave)), FacetSet.of(basis, facets(model.master)), eps,
-                       search_mm=0.03)
+                       search_mm=0.03, weighting=weighting)
     # points at the edge of the contact zone switch on and off near a relative residual of 1e-8
     u, rep = solve_contact(K, np.zeros(basis.N), fixed, u, [pair], tol=1e-7, max_iter=60,
                            penetration_tol_mm=penetration_tol_mm, max_al=60)
@@ -147,6 +149,7 @@ def solve_swg(model: Reduced, theta: float, eps: float, material: Material = STE
     return {"torque": float(np.sum(X[:, 0] * R[ry] - X[:, 1] * R[rx])),
             "rim_force": float(np.hypot(R[rx].sum(), R[ry].sum())),
             "peak_facet": float(facet_pressure(st).max()), "peak_gauss": float(st["pressure"].max()),
+            "peak_row": float(st["row_pressure"].max()),
             "peak_nodal": float(eps * max(0.0, -np.min(g_node))),
             "active_facets": int(st["active"].any(axis=1).sum()), "penetration": rep.max_penetration_mm,
             "newton": rep.newton_iterations, "seconds": time.perf_counter() - t0}

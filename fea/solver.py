@@ -83,10 +83,11 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
         while True:
             u, states = _newton(bulk, f_ext, free, u, pairs, system, target, max_iter, constraint, report, say,
                                 potential, settle, floor=loose)
-            pen = max((float(np.max(-st["gap"][st["active"]], initial=0.0)) for st in states), default=0.0)
-            # a pressed point must touch: neither penetrate nor, with a multiplier larger than its
-            # pressure (a predicted one), stand off
-            err = max((float(np.max(np.abs(st["gap"][st["active"]]), initial=0.0)) for st in states), default=0.0)
+            # the (weighted) gaps of the pressed constraint rows: a pressed row must touch, neither
+            # penetrate nor, with a multiplier larger than its pressure (a predicted one), stand off
+            pen = max((float(np.max(-st["row_gap"][st["row_active"]], initial=0.0)) for st in states), default=0.0)
+            err = max((float(np.max(np.abs(st["row_gap"][st["row_active"]]), initial=0.0)) for st in states),
+                      default=0.0)
             if err >= penetration_tol_mm or target <= tol:
                 break
             target = tol
@@ -119,7 +120,7 @@ def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, repo
         t0 = time.perf_counter()
         fc, Kc, states, f_int, K, pot = at if at is not None else _terms(bulk, pairs, u, n, f_ext)
         at = None
-        act = [st["active"] for st in states]
+        act = [st["row_active"] for st in states]
         r = f_ext + fc - f_int
         if constraint is not None:
             r = r + constraint[0] * report.reaction  # the constraint's force on the structure
@@ -204,7 +205,7 @@ def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, repo
         report.newton_iterations += 1
         if prev_active is not None:
             report.chatter.append(sum(int(np.count_nonzero(a != b)) for a, b in zip(act, prev_active)))
-            report.switched = [np.nonzero((a != b).any(axis=1))[0] for a, b in zip(act, prev_active)]
+            report.switched = [p.row_facets(a != b) for p, a, b in zip(pairs, act, prev_active)]
         prev_active = act
     err = ConvergenceError(f"Newton did not converge in {max_iter} iterations", report.history)
     err.chatter = report.chatter[-5:]

@@ -91,7 +91,7 @@ def _dofs(basis, facets, component: str) -> np.ndarray:
 
 
 def patch(p: float = 10.0, eps: float = 1e5, upper: Material = Material(210_000.0, 0.3),
-          lower: Material = Material(70_000.0, 0.33)) -> list[Check]:
+          lower: Material = Material(70_000.0, 0.33), weighting: str = "point") -> list[Check]:
     """Contact patch test: two blocks (steel on aluminium), non-matching meshes, uniform pressure.
 
     Closed form: sigma_yy = -p everywhere, so the contact pressure is p on every slave facet.
@@ -116,7 +116,7 @@ def patch(p: float = 10.0, eps: float = 1e5, upper: Material = Material(210_000.
                             _dofs(basis, m.boundaries["lower_bottom"], "u^2")])
     slave = FacetSet.of(basis, m.boundaries["upper_bottom"])
     master = FacetSet.of(basis, m.boundaries["lower_top"])
-    pair = ContactPair(slave, master, eps)
+    pair = ContactPair(slave, master, eps, weighting=weighting)
     u, rep = solve_contact(K, f, fixed, np.zeros(K.shape[0]), [pair])
     state = rep.states[0]
     pf = facet_pressure(state)
@@ -209,6 +209,7 @@ def _cylinder_on_block(R: float, W: float, H: float, cyl: Material, block: Mater
                                    penetration_tol_mm=penetration_tol_mm)
         return -2.0 * float((K @ u)[top_y].sum()), rep.states[0]
 
+    load.pair = pair  # its facets' reference geometry (the band estimate's test reads the curvatures)
     return load
 
 

@@ -30,6 +30,8 @@ class Band:
     mean_mpa: float
     force_n: float
     edge: bool = False  # reaches the end of the FS flank (tip or root corner): edge contact
+    hertz_p0_mpa: float = float("nan")  # Hertz line contact of this force and curvature (postprocess.hertz)
+    hertz_half_width_um: float = float("nan")
 
     @property
     def length_mm(self) -> float:
@@ -38,7 +40,12 @@ class Band:
     def to_json(self) -> dict:
         return {"tooth": self.tooth, "side": self.side, "s_mm": [round(self.s_start_mm, 5), round(self.s_end_mm, 5)],
                 "length_um": round(1e3 * self.length_mm, 3), "peak_mpa": round(self.peak_mpa, 3),
-                "mean_mpa": round(self.mean_mpa, 3), "force_n": round(self.force_n, 4), "edge": self.edge}
+                "mean_mpa": round(self.mean_mpa, 3), "force_n": round(self.force_n, 4), "edge": self.edge,
+                "hertz_p0_mpa": _finite(self.hertz_p0_mpa, 3), "hertz_half_width_um": _finite(self.hertz_half_width_um, 3)}
+
+
+def _finite(v: float, digits: int) -> float | None:
+    return round(float(v), digits) if np.isfinite(v) else None
 
 
 def flank_coordinates(X: np.ndarray, ends: np.ndarray, group: np.ndarray, xi: np.ndarray
@@ -120,6 +127,7 @@ def summary(band_list: list[Band]) -> dict:
     share = {t: sum(b.force_n for b in band_list if b.tooth == t) / total for t in teeth}
     inner = [b for b in band_list if not b.edge and b.side != "tip"]
     top = max(inner, key=lambda b: b.peak_mpa, default=None)
+    hz = max((b for b in inner if np.isfinite(b.hertz_p0_mpa)), key=lambda b: b.hertz_p0_mpa, default=None)
     return {"teeth_in_contact": len(teeth), "two_band_teeth": len(two), "two_band_tooth_ids": two,
             "tip_contact_teeth": sorted({b.tooth for b in band_list if b.side == "tip"}),
             "edge_contact_teeth": sorted({b.tooth for b in band_list if b.edge}),
@@ -127,4 +135,8 @@ def summary(band_list: list[Band]) -> dict:
             # where: the sweep keeps only these figures per level, so the location goes with them
             "peak_flank_at": {"tooth": top.tooth, "side": top.side, "s_mm": round(0.5 * (top.s_start_mm + top.s_end_mm), 5)}
             if top else None,
+            "hertz_peak_mpa": round(hz.hertz_p0_mpa, 3) if hz else None,
+            "hertz_peak_at": {"tooth": hz.tooth, "side": hz.side, "s_mm": round(0.5 * (hz.s_start_mm + hz.s_end_mm), 5),
+                              "half_width_um": round(hz.hertz_half_width_um, 3), "fe_peak_mpa": round(hz.peak_mpa, 3)}
+            if hz else None,
             "load_share": {int(t): round(v, 5) for t, v in share.items()}}

@@ -19,6 +19,7 @@ from fea.gear_model import GearModel, GearSolution
 from fea.stress import element_node_stress, nodal_average, von_mises
 
 from .contact import SIDES, bands, flank_coordinates, summary as band_summary
+from .hertz import curvature, line_contact
 
 
 def _region(model: GearModel, body: int, r: float) -> str:
@@ -65,6 +66,7 @@ def contact(model: GearModel, state: dict) -> dict:
     peak = float(pf.max()) if pf.size else 0.0
     thickness = model.settings.face_width_mm if model.settings.plane == "stress" else 1.0
     bl = bands(s, p, w, model.slave_tooth, model.slave_side, float(p.max(initial=0.0)), thickness, lengths)
+    _hertz(model, state, s, bl, thickness)
     f, q = (int(i) for i in np.unravel_index(np.argmax(p), p.shape)) if p.size else (0, 0)
     x = state["points"]
     return {"s": s, "facet_pressure": pf, "bands": bl, "summary": band_summary(bl), "peak_facet": peak,
@@ -72,6 +74,30 @@ def contact(model: GearModel, state: dict) -> dict:
                         "s_mm": round(float(s[f, q]), 5),
                         "x_mm": round(float(x[f, q, 0]), 5), "y_mm": round(float(x[f, q, 1]), 5)},
             "peak_gauss": float(p.max()) if p.size else 0.0}
+
+
+def _hertz(model: GearModel, state: dict, s: np.ndarray, band_list: list, thickness: float) -> None:
+    """Each flank band's Hertz peak and half-width (postprocess.hertz): its force per unit
+    thickness between the FS and CS flank curvatures at its peak point (reference geometry: the
+    mounting turns a tooth by about 0.03 rad and bends it little; the CS hardly moves)."""
+    pair, st = model.flank_contact, model.settings
+    E = st.flexspline.contact_modulus(st.circular_spline, st.plane)
+    S, M = pair.slave, pair.master_set
+    master_nodes = M.X.reshape(-1, 2)
+    p, n, x = state["pressure"], state["normal"], state["points"]
+    for b in band_list:
+        if b.side == "tip" or b.edge:
+            continue
+        flank = (model.slave_tooth == b.tooth) & (model.slave_side == SIDES.index(b.side))
+        inside = flank[:, None] & (s >= b.s_start_mm - 1e-12) & (s <= b.s_end_mm + 1e-12)
+        f, q = np.unravel_index(np.argmax(np.where(inside, p, -np.inf)), p.shape)
+        h = float(np.linalg.norm(S.X[f, 1] - S.X[f, 0]))
+        window = max(0.03, 2.5 * h)
+        x_ref = pair.N[q] @ S.X[f]
+        k_fs = curvature(S.X[flank].reshape(-1, 2), x_ref, -n[f, q], window)
+        k_cs = curvature(master_nodes, x[f, q], n[f, q], window)
+        b.hertz_p0_mpa, half = line_contact(b.force_n / thickness, k_fs + k_cs, E)
+        b.hertz_half_width_um = 1e3 * half
 
 
 def evaluate(model: GearModel, sol: GearSolution, seconds: float) -> tuple[dict, dict, dict]:
@@ -86,7 +112,7 @@ def evaluate(model: GearModel, sol: GearSolution, seconds: float) -> tuple[dict,
         "peak_facet_pressure_mpa": round(c["peak_facet"], 3),
         **{k: c["summary"][k] for k in ("teeth_in_contact", "two_band_teeth", "two_band_tooth_ids",
                                         "tip_contact_teeth", "edge_contact_teeth", "peak_flank_pressure_mpa",
-                                        "peak_flank_at")},
+                                        "peak_flank_at", "hertz_peak_mpa", "hertz_peak_at")},
         "max_von_mises_mpa": vm["max_von_mises_mpa"],
         "von_mises": st["bodies"],
         "applied_torque_nm": model.settings.torque_nm,
@@ -115,7 +141,7 @@ def level_summary(model: GearModel, sol: GearSolution) -> dict:
     return {"torque_nm": round(sol.torque_nm, 6),
             "peak_contact_pressure_mpa": round(c["peak_gauss"], 3),
             "peak_facet_pressure_mpa": round(c["peak_facet"], 3),
-            **{k: c["summary"][k] for k in ("peak_flank_pressure_mpa", "peak_flank_at", "teeth_in_contact",
+            **{k: c["summary"][k] for k in ("peak_flank_pressure_mpa", "peak_flank_at", "hertz_peak_mpa", "teeth_in_contact",
                                             "two_band_teeth", "edge_contact_teeth")},
             "rotation_urad": round(sol.rotation_rad * 1e6, 4),
             **{f"{k}_torque_nm": round(v, 5) for k, v in sol.reactions.items()},

@@ -50,11 +50,11 @@ def test_multipliers_too_large_are_brought_down_to_the_contact_pressure():
                        FacetSet.of(basis, m.boundaries["lower_top"]), EPS)
     u0, rep0 = solve_contact(K, f, fixed, np.zeros(K.shape[0]), [pair], penetration_tol_mm=TOL_MM)
 
-    pair.lam = 1.8 * rep0.states[0]["pressure"]  # a prediction 1.8 times too large
+    pair.lam = 1.8 * rep0.states[0]["row_pressure"]  # a prediction 1.8 times too large
     u, rep = solve_contact(K, f, fixed, u0, [pair], penetration_tol_mm=TOL_MM)
     st = rep.states[0]
     assert rep.al_updates >= 1  # the loop had to act: the first solve stands off
-    assert np.abs(st["gap"][st["active"]]).max() < TOL_MM
+    assert np.abs(st["row_gap"][st["row_active"]]).max() < TOL_MM
     # the patch's closed form, within the 0.5 % of the verification problem
     np.testing.assert_allclose(facet_pressure(st), P, rtol=5e-3)
     # the same state as from zero multipliers: both within the gap tolerance of touching, so
