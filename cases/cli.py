@@ -134,13 +134,13 @@ def cmd_solve(args: argparse.Namespace) -> int:
 
 
 def _print_fea_table(summary: dict) -> None:
-    keys = ("peak_contact_pressure_mpa", "peak_flank_pressure_mpa", "teeth_in_contact", "two_band_teeth",
+    keys = ("peak_contact_pressure_mpa", "peak_flank_pressure_mpa", "hertz_peak_mpa", "teeth_in_contact", "two_band_teeth",
             "max_von_mises_mpa", "reaction_torque_nm", "wave_generator_torque_nm", "max_penetration_um",
             "newton_iterations", "dofs", "seconds")
     names = list(summary)
     print(f"{'':<28}" + "".join(f"  {n:>14}" for n in names))
     for k in keys:
-        print(f"{k:<28}" + "".join(f"  {str(summary[n][k]):>14}" for n in names))
+        print(f"{k:<28}" + "".join(f"  {str(summary[n].get(k)):>14}" for n in names))
 
 
 def cmd_run(args: argparse.Namespace) -> int:

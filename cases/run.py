@@ -295,7 +295,15 @@ def _notes(designs: dict) -> list[str]:
                          f"{f['peak_flank_pressure_mpa']:.1f} MPa (headline {f['peak_contact_pressure_mpa']:.1f} MPa).")
         if f.get("preset") == "quick":
             notes.append(f"{name}: quick preset (30 um flank elements): contact pressures are not mesh-converged "
-                         "(up to 2x off, docs/fea.md); the paper preset (4 um) is within 0.3 %.")
+                         "(up to 2x off, docs/fea.md); "
+                         "the paper preset's 4 um are not converged either (19 % low at the gap tolerance, docs/fea.md "
+                         "'What the peak needs'); the bands' Hertz peak (hertz_peak_mpa) does not need the resolution.")
+        elif f.get("preset") == "paper":
+            notes.append(f"{name}: paper preset (4 um flank elements, 2-3 across the 10 um bands): on the mesh study's "
+                         "sector the peak at this gap tolerance (0.05 um) is 19 % below the converged one, which "
+                         "equals its band's Hertz peak (docs/fea.md, 'What the peak needs'); the bands' Hertz peak "
+                         f"here is {f['hertz_peak_mpa']:.1f} MPa." if f.get("hertz_peak_mpa") else
+                         f"{name}: paper preset: see docs/fea.md, 'What the peak needs', for the peak's resolution.")
     notes.append("The torque, face width, rim thickness, clearance and friction are not in the paper (case-file "
                  "inputs with their sources in cases/paper.toml); absolute pressures depend on them, the "
                  "comparison of the designs less so.")

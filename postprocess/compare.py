@@ -98,6 +98,10 @@ FIGURES: tuple[Figure, ...] = (
            _fea("peak_contact_pressure_mpa")),
     Figure("peak_flank_pressure_mpa", "peak contact pressure away from tip-edge contacts", "MPa",
            "design", "number", 2, _fea("peak_flank_pressure_mpa"), swg_only=True),
+    # the resolution-free figure: the most loaded flank band's Hertz peak from its force and the
+    # two flank curvatures (postprocess.hertz; docs/fea.md, "What the peak needs")
+    Figure("hertz_peak_mpa", "Hertz peak of the most loaded flank band", "MPa", "design", "number", 2,
+           _fea("hertz_peak_mpa"), swg_only=True),
     Figure("teeth_in_contact", "teeth in contact (FE)", "teeth", "design", "number", 0, _fea("teeth_in_contact")),
     # "Finite Element Analysis and Contact Stress Validation": "On several teeth in the conjugate design"
     Figure("two_band_teeth", "teeth with two contact bands (FE)", "teeth", "design", "number", 0,
@@ -106,6 +110,8 @@ FIGURES: tuple[Figure, ...] = (
            _reduction("peak_contact_pressure_mpa")),
     Figure("flank_stress_reduction_percent", "stress reduction away from tip-edge contacts", "%", "overall",
            "number", 2, _reduction("peak_flank_pressure_mpa"), swg_only=True),
+    Figure("hertz_stress_reduction_percent", "reduction of the bands' Hertz peak", "%", "overall", "number", 2,
+           _reduction("hertz_peak_mpa"), swg_only=True),
 )
 
 DESIGN_FIGURES = tuple(f.name for f in FIGURES if f.scope == "design")

@@ -441,6 +441,9 @@ def plot_sweep(sweep: dict[str, list[dict]], path: str | os.PathLike) -> Path:
                   label=f"{name}: peak (tip edges included)")
         ax_p.plot(T, [r["peak_flank_pressure_mpa"] for r in runs], "--s", color=c, ms=4, mfc="none",
                   label=f"{name}: peak away from the flank edges")
+        hz = [(t, r.get("hertz_peak_mpa")) for t, r in zip(T, runs) if r.get("hertz_peak_mpa") is not None]
+        if hz:  # the resolution-free figure (postprocess.hertz)
+            ax_p.plot(*zip(*hz), ":^", color=c, ms=4, label=f"{name}: Hertz peak of the bands")
         ax_n.plot(T, [r["teeth_in_contact"] for r in runs], "-o", color=c, ms=4, label=name)
     ax_p.set_xlabel("applied torque (N m)")
     ax_p.set_ylabel("contact pressure (MPa)")

@@ -239,6 +239,15 @@ def _ids(x: Any) -> str:
     return ", ".join(str(i) for i in x) if x else "none"
 
 
+def _hertz(fea: dict) -> str:
+    """The bands' largest Hertz peak, its band and the FE peak there (postprocess.hertz)."""
+    at = fea.get("hertz_peak_at")
+    if not at:
+        return "n/a"
+    return (f"{_num(fea.get('hertz_peak_mpa'), 2)} (tooth {at['tooth']} {at['side']}, half-width "
+            f"{_num(at['half_width_um'], 2)} um; FE peak of that band {_num(at['fe_peak_mpa'], 2)})")
+
+
 def _von_mises(fea: dict) -> str:
     parts = [f"{body.replace('_', ' ')} {_num(v.get('max_von_mises_mpa'), 1)} MPa ({v.get('region', '?')})"
              for body, v in (fea.get("von_mises") or {}).items()]
@@ -269,6 +278,7 @@ def _fea_rows(fea: dict) -> list[tuple[str, str]]:
         ("peak contact pressure (MPa)", _num(fea.get("peak_contact_pressure_mpa"), 2)),
         ("peak at", where),
         ("peak away from tip-edge contacts (MPa)", _num(fea.get("peak_flank_pressure_mpa"), 2)),
+        ("Hertz peak of the most loaded band (MPa; its force and flank curvatures)", _hertz(fea)),
         ("teeth in contact", _num(fea.get("teeth_in_contact"))),
         ("teeth with two contact bands", f"{_num(fea.get('two_band_teeth'))}: {_ids(fea.get('two_band_tooth_ids'))}"),
         ("edge-contact teeth (tip corner)", _ids(fea.get("edge_contact_teeth"))),

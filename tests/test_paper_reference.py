@@ -183,11 +183,11 @@ def test_comparison_rows_follow_the_figures_and_end_with_the_stress_reduction():
     c = compare(_designs(), load_case(PAPER).paper, z_f=160)
     rows = comparison_rows(c)
     assert len(rows) == len(FIGURES) and all(r.figure.startswith(f.label) for r, f in zip(rows, FIGURES))
-    assert rows[-2].figure.startswith("peak contact stress reduction") and rows[-1].swg_only
+    assert rows[-3].figure.startswith("peak contact stress reduction") and rows[-2].swg_only and rows[-1].swg_only
     first = rows[0].cells["traditional"]
     assert (first.computed, first.paper, first.deviation) == ("9.500–49.800", "9.561–49.589", "-0.061 / +0.211")
     peak = next(r for r in rows if r.figure == "peak contact pressure (MPa)")
     assert peak.cells["conjugate"].paper == "107.27" and peak.cells["conjugate"].deviation == "+0.00 (+0.0 %)"
-    red = rows[-2]
+    red = rows[-3]
     assert red.cells["traditional"].computed == "baseline"
     assert (red.cells["conjugate"].computed, red.cells["conjugate"].paper) == ("24.36", "24.36")

@@ -124,10 +124,12 @@ def test_the_comparison_table_has_the_numbers(tmp_path, images):
     flank = _cells(text, "peak contact pressure away from tip-edge contacts (MPa), swg only")
     assert flank == ["2784.70", "", "", "1300.12", "", ""]
     assert "5.26 % below the traditional design" in text and "the paper reports 24.36 %" in text
-    # the stress reduction closes the table
+    # the stress reductions close the table: the paper's, then swg's away from edges and of the
+    # bands' Hertz peaks
     table = text[text.index("<h2>Computed against the paper"):text.index("</table>")]
     rows = re.findall(r"<tr[^>]*><td>(.*?)</td>", table)
-    assert rows[-2].startswith("peak contact stress reduction")
+    assert rows[-3].startswith("peak contact stress reduction")
+    assert rows[-1].startswith("reduction of the bands&#x27; Hertz peak")
 
 
 def test_sections_come_in_order_and_the_sweep_has_its_reductions(tmp_path, images):
