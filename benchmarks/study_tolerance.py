@@ -7,7 +7,8 @@ Lagrangian loop's, ``penetration_tol_um``) is then no longer small against the d
 is meant to leave untouched. This study measures it on the sector model of the mesh convergence
 study (fea/reduced.py: five FS teeth and the CS teeth beside them, FS rim turned by ``theta``,
 plane strain, frictionless): per flank size, the peak Gauss-point and facet-averaged pressures
-for every (penalty, tolerance) pair, pure penalty included (tolerance ``inf``).
+for every (penalty, tolerance) pair, pure penalty included (tolerance ``inf``), and the largest
+Hertz peak of the bands (postprocess.hertz), which needs no resolution of the band.
 
 Run: `.venv/bin/python benchmarks/study_tolerance.py [--design traditional] [--sizes 7.5 3.75]`;
 figures quoted in docs/fea.md ("The gap tolerance decides the Gauss-point peaks").
@@ -21,15 +22,44 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from convergence_sector import sector, synthesized  # noqa: E402  (the mesh study's sector, benchmarks/)
+from fea.material import STEEL  # noqa: E402
 from fea.reduced import solve_swg  # noqa: E402
 from fea.solver import ConvergenceError  # noqa: E402
+from postprocess.hertz import curvature, line_contact  # noqa: E402
 
 # (penalty MPa/mm, gap tolerance um): the gear case's 1e7 / 0.05 first, then tighter, then stiffer
 PAIRS = [(1e7, 0.05), (1e7, 0.02), (1e7, 0.005), (1e7, 0.001), (1e8, 0.005), (1e8, 0.001), (1e9, float("inf"))]
+
+
+def band_hertz(red, r: dict) -> dict:
+    """The largest Hertz peak of the sector's flank bands (postprocess.hertz: each slave flank
+    group's force between the two curvatures at its peak point, window max(30 um, 2.5 facets),
+    plane strain steel), with that band's FE peak."""
+    st, pair, m = r["state"], r["pair"], r["mesh"]
+    p, w, x, n = st["pressure"], st["weight"], st["points"], st["normal"]
+    where = {int(f): k for k, name in enumerate(red.slave) for f in m.boundaries[name]}
+    group = np.array([where[int(f)] for f in pair.slave.facets])
+    best = {"hertz_peak_mpa": None}
+    for k in np.unique(group):
+        idx = np.nonzero(group == k)[0]
+        if p[idx].max() <= 0:
+            continue
+        f, q = np.unravel_index(np.argmax(p[idx]), p[idx].shape)
+        f = idx[f]
+        win = max(0.03, 2.5 * float(np.linalg.norm(pair.slave.X[f, 1] - pair.slave.X[f, 0])))
+        kappa = (curvature(pair.slave.X[idx].reshape(-1, 2), pair.N[q] @ pair.slave.X[f], -n[f, q], win)
+                 + curvature(pair.master_set.X.reshape(-1, 2), x[f, q], n[f, q], win))
+        p0, b = line_contact(float((p[idx] * w[idx]).sum()), kappa, STEEL.contact_modulus(STEEL, "strain"))
+        if np.isfinite(p0) and (best["hertz_peak_mpa"] is None or p0 > best["hertz_peak_mpa"]):
+            best = {"hertz_peak_mpa": round(p0, 2), "hertz_band": red.slave[k], "hertz_half_width_um": round(1e3 * b, 3),
+                    "fe_peak_of_that_band_mpa": round(float(p[idx].max()), 2)}
+    return best
 
 
 def main() -> None:
@@ -56,7 +86,7 @@ def main() -> None:
                 row.update(peak_gauss_mpa=round(r["peak_gauss"], 2), peak_row_mpa=round(r["peak_row"], 2),
                            peak_facet_mpa=round(r["peak_facet"], 2),
                            torque_n_mm_per_mm=round(r["torque"], 3), penetration_um=round(r["penetration"] * 1e3, 5),
-                           newton=r["newton"])
+                           newton=r["newton"], **band_hertz(red, r))
             except ConvergenceError as e:
                 row["error"] = str(e)
             row["seconds"] = round(time.perf_counter() - t0, 1)

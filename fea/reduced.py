@@ -113,7 +113,7 @@ def solve_swg(model: Reduced, theta: float, eps: float, material: Material = STE
     """swg's solution: reaction torque (N mm per mm of thickness), peak facet-averaged,
     Gauss-point and constraint-row pressures (MPa; the rows are the slave nodes with
     ``weighting="node"``, see :mod:`fea.contact`), the active slave facets and the largest
-    penetration (mm).
+    penetration (mm); and the contact state, the pair and the skfem mesh.
 
     Pure penalty by default (as ccx); a finite ``penetration_tol_mm`` adds augmented-Lagrangian
     updates until the penetration is below it (the mesh convergence study)."""
@@ -152,7 +152,8 @@ def solve_swg(model: Reduced, theta: float, eps: float, material: Material = STE
             "peak_row": float(st["row_pressure"].max()),
             "peak_nodal": float(eps * max(0.0, -np.min(g_node))),
             "active_facets": int(st["active"].any(axis=1).sum()), "penetration": rep.max_penetration_mm,
-            "newton": rep.newton_iterations, "seconds": time.perf_counter() - t0}
+            "newton": rep.newton_iterations, "seconds": time.perf_counter() - t0,
+            "state": st, "pair": pair, "mesh": m}  # for post-processing (benchmarks/study_tolerance.py)
 
 
 def deck(model: Reduced, theta: float, eps: float, material: Material = STEEL):

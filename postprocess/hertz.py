@@ -1,9 +1,10 @@
 """Hertz line-contact estimate of a contact band: its peak pressure from its force and curvatures.
 
 A flank band of this gear is about 10 um wide (the 22 N m over some 40 teeth) and the FE peak
-needs about five P2 elements across it to converge: on the sector of the mesh study it is 1250 MPa
-at 1.875 um flank elements and any tight gap tolerance, but +11 to +15 % at 3.75 um with exact
-contact, and -19 % at 3.75 um with the 0.05 um tolerance (docs/fea.md, "What the peak needs").
+needs about five P2 elements across it to converge: on the sector of the mesh study it is
+1227-1276 MPa at 1.875 um flank elements and any tight gap tolerance, but up to 1433 (point rows)
+or 1536 (mortar rows) at 3.75 um with the gap enforced, and 996-1015 at 3.75 um with the 0.05 um
+tolerance (docs/fea.md, "What the peak needs").
 The band's force converges far sooner (an integral: the torque agrees to 0.8 % over the same
 study). So each band also gets the Hertz peak of a line contact carrying its force between the
 two flank curvatures at its peak point,
@@ -11,8 +12,10 @@ two flank curvatures at its peak point,
     p0 = sqrt(P E* / (pi R*)),  b = sqrt(4 P R* / (pi E*)),  1/R* = kappa_FS + kappa_CS,
 
 with P the band's force per unit thickness (N/mm), kappa a flank's curvature (1/mm, positive
-convex), and E* the contact modulus (:meth:`fea.material.Material.contact_modulus`). On the sector at 1.875 um it gives 1248.9 MPa against the FE's 1248.7 (b = 4.70 um
-against the FE's band of 9.9 um). It is a closed form, not a model: it holds while b is small
+convex), and E* the contact modulus (:meth:`fea.material.Material.contact_modulus`). On the
+sector's most loaded band it gives 1236-1242 MPa from 7.5 to 1.875 um flank elements and from
+0.05 to 0.001 um of tolerance, where the FE peak ranges from 996 to 2040 MPa; at 1.875 um the
+FE peak of that band is 1242.8 MPa against 1242.2. It is a closed form, not a model: it holds while b is small
 against R* and the band is not at a flank's end (an edge contact is singular); conformal flanks
 (1/R* <= 0) have none.
 """
