@@ -114,6 +114,7 @@ _MESH_KEYS = {  # key: (type, default); defaults are the quick preset's
     "flank_size_um": (float, None), "far_flank_size_um": (float, None), "coarse_size_um": (float, None),
     "rim_layers": (int, 3), "refine_depth_um": (float, 10.0), "grading": (float, 0.8),
     "engage_clearance_um": (float, 10.0), "curvature_elements": (int, 8), "far_curvature_elements": (int, 3),
+    "band_size_um": (float, 0.0), "band_within_um": (float, 3.0), "band_reach_um": (float, 15.0),
 }
 
 

@@ -14,10 +14,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from synthesis.analysis import MeshingAnalysis
+from scipy.spatial import cKDTree
+
+from synthesis.analysis import MeshingAnalysis, band_spots
 from synthesis.designs import Design
 from synthesis.profiles import min_radius
 
+from .geometry import rotation
 from .model import WORKING, MeshSettings, RingTopology, build_geometry
 
 
@@ -117,6 +120,42 @@ def _size_field(gmsh, design: Design, topo: RingTopology, settings: MeshSettings
     gmsh.option.setNumber("Mesh.LcIntegrationPrecision", 1e-3)
 
 
+def band_points(design: Design, settings: MeshSettings) -> np.ndarray:
+    """The band spots (synthesis.analysis.band_spots) of both bodies in the mesh's frame (P, 2) mm:
+    FS tooth i turned by 2 pi i / z_f about the gear centre, CS space j by 2 pi j / z_c, as the
+    geometry places them (meshing.model)."""
+    gear = design.gear
+    out = []
+    for (i, _), (fs, cs, j) in band_spots(design, settings.engage_clearance_um, settings.band_within_um).items():
+        for pts, offset, angle in ((fs, design.fs.frame_offset, 2 * np.pi * i / gear.z_f),
+                                   (cs, design.cs.frame_offset, 2 * np.pi * j / gear.z_c)):
+            R = rotation(angle)[:2, :2]
+            out.append((pts - [0.0, offset]) @ R.T)
+    return np.vstack(out) if out else np.zeros((0, 2))
+
+
+def _band_size(gmsh, design: Design, settings: MeshSettings) -> int:
+    """A size callback: ``band_size_um`` within ``band_reach_um`` of the band spots, graded at
+    ``grading`` beyond (never above what the background field asks). Returns the spot count."""
+    pts = band_points(design, settings)
+    if not len(pts):
+        return 0
+    tree = cKDTree(pts)
+    h, reach, rate = settings.band_size_um * 1e-3, settings.band_reach_um * 1e-3, settings.grading
+    r = np.hypot(pts[:, 0], pts[:, 1])
+    lo, hi = float(r.min()) - 0.5, float(r.max()) + 0.5  # the ring of the teeth: elsewhere no query
+
+    def size(dim, tag, x, y, z, lc):
+        rr = (x * x + y * y) ** 0.5
+        if rr < lo or rr > hi:
+            return lc
+        d = tree.query((x, y), distance_upper_bound=reach + (lc - h) / rate)[0]
+        return lc if not np.isfinite(d) else min(lc, h + rate * max(0.0, d - reach))
+
+    gmsh.model.mesh.setSizeCallback(size)
+    return len(pts)
+
+
 def generate(gmsh, design: Design, analysis: MeshingAnalysis, settings: MeshSettings,
              progress=None) -> tuple[RingTopology, GeneratedMesh]:
     """Build the geometry and mesh it in the current gmsh session."""
@@ -127,6 +166,9 @@ def generate(gmsh, design: Design, analysis: MeshingAnalysis, settings: MeshSett
     topo = build_geometry(gmsh, design, settings)
     engaged = engaged_flanks(design, analysis, settings.engage_clearance_um)
     _size_field(gmsh, design, topo, settings, engaged)
+    if settings.band_size_um > 0:
+        n = _band_size(gmsh, design, settings)
+        say(f"{design.name}: {settings.band_size_um:g} um elements around {n} band spots")
     gmsh.option.setNumber("Mesh.Algorithm", 6)  # Frontal-Delaunay
     gmsh.option.setNumber("General.NumThreads", 2)
     gmsh.option.setNumber("Mesh.MaxNumThreads2D", 2)

@@ -54,6 +54,11 @@ class MeshSettings:
         Elements per full turn on the fillets and pitch blends of engaging sides.
     far_curvature_elements : int
         The same on the other sides (they only need valid, well-shaped elements).
+    band_size_um : float
+        Element size where the loaded contact bands will lie (0: no band refinement): the flank
+        stretches whose rigid clearance is within ``band_within_um`` of their tooth's smallest
+        (:func:`synthesis.analysis.band_spots`), on the FS and on the CS, to ``band_reach_um``
+        around them, then graded at ``grading``.
     """
 
     flank_size_um: float
@@ -65,6 +70,9 @@ class MeshSettings:
     engage_clearance_um: float = 30.0
     curvature_elements: int = 24
     far_curvature_elements: int = 6
+    band_size_um: float = 0.0
+    band_within_um: float = 3.0
+    band_reach_um: float = 15.0
     cs_outer_radius_mm: float = 25.0
     order: int = 2
 

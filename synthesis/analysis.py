@@ -408,3 +408,39 @@ def analyse(design: Design, *, step_deg: float = 0.25, contact_tol_um: float = 1
         settings={"step_deg": step_deg, "contact_tolerance_um": contact_tol_um,
                   "mesh_tolerance_um": mesh_tol_um, "flank_spacing_um": spacing_um},
     )
+
+
+def band_spots(design: Design, engage_um: float, within_um: float, spacing_um: float = 1.0
+               ) -> dict[tuple[int, str], tuple[np.ndarray, np.ndarray, int]]:
+    """Where the loaded contact bands will lie: for every FS tooth and side whose rigid clearance
+    at its phi1 is below ``engage_um``, the flank samples whose clearance is within ``within_um``
+    of that tooth's smallest (the bands spread from the minima as the load closes the gap), as
+    ``(fs_points, cs_points, cs_space)``: the samples in the FS side frame, their feet on the CS
+    side (CS frame, the reference tooth space), both (n, 2) in mm, and the CS tooth space that
+    foot lies in. With z_c - z_f = 2 the FS falls one CS space behind per half turn of the wave
+    generator, so FS tooth i at phi1 meets space i + floor((phi1 + 90 deg) / 180 deg): checked
+    against the paper preset's loaded bands, whose points lie within 0.4-0.8 um of these feet.
+    Left flanks are the mirror images of the right flank at -phi1, as in :func:`analyse`."""
+    gear = design.gear
+    sw = _Sweeper(design, spacing_um)
+    pts = sw.flank.points
+    unfolded = np.degrees(gear.tooth_phi1(np.arange(gear.z_f)))
+    ph = (unfolded + 90.0) % 180.0 - 90.0
+    space = (np.arange(gear.z_f) + np.floor((unfolded + 90.0) / 180.0).astype(int)) % gear.z_c
+    mirror = np.array([-1.0, 1.0])
+    out = {}
+    for side, sign in (("right", 1.0), ("left", -1.0)):
+        p2 = sw.kin.to_cs(pts[None, :, :], np.radians(sign * ph)[:, None])
+        d, piece, t = sw.chain.signed_distance(p2, near=0.03)
+        for i in np.nonzero(d.min(axis=1) < engage_um * 1e-3)[0]:
+            sel = np.nonzero(d[i] < d[i].min() + within_um * 1e-3)[0]
+            foot = np.empty((len(sel), 2))
+            for k, c in enumerate(sw.pieces):
+                on = piece[i, sel] == k
+                if on.any():
+                    foot[on] = c(t[i, sel][on])
+            fs, cs = pts[sel], foot
+            if side == "left":
+                fs, cs = fs * mirror, cs * mirror
+            out[(int(i), side)] = (fs, cs, int(space[i]))
+    return out
