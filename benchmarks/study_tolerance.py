@@ -31,35 +31,36 @@ from convergence_sector import sector, synthesized  # noqa: E402  (the mesh stud
 from fea.material import STEEL  # noqa: E402
 from fea.reduced import solve_swg  # noqa: E402
 from fea.solver import ConvergenceError  # noqa: E402
-from postprocess.hertz import curvature, line_contact  # noqa: E402
+from postprocess.hertz import band_peaks  # noqa: E402
 
 # (penalty MPa/mm, gap tolerance um): the gear case's 1e7 / 0.05 first, then tighter, then stiffer
 PAIRS = [(1e7, 0.05), (1e7, 0.02), (1e7, 0.005), (1e7, 0.001), (1e8, 0.005), (1e8, 0.001), (1e9, float("inf"))]
 
 
 def band_hertz(red, r: dict) -> dict:
-    """The largest Hertz peak of the sector's flank bands (postprocess.hertz: each slave flank
-    group's force between the two curvatures at its peak point, window max(30 um, 2.5 facets),
-    plane strain steel), with that band's FE peak."""
+    """The largest Hertz peak of the sector's flank bands (postprocess.hertz.band_peaks: each
+    slave flank group's force between the two facet curvatures at its peak; plane strain
+    steel), with that band's FE peak."""
     st, pair, m = r["state"], r["pair"], r["mesh"]
-    p, w, x, n = st["pressure"], st["weight"], st["points"], st["normal"]
+    p, w = st["pressure"], st["weight"]
     where = {int(f): k for k, name in enumerate(red.slave) for f in m.boundaries[name]}
     group = np.array([where[int(f)] for f in pair.slave.facets])
-    best = {"hertz_peak_mpa": None}
-    for k in np.unique(group):
-        idx = np.nonzero(group == k)[0]
-        if p[idx].max() <= 0:
-            continue
-        f, q = np.unravel_index(np.argmax(p[idx]), p[idx].shape)
-        f = idx[f]
-        win = max(0.03, 2.5 * float(np.linalg.norm(pair.slave.X[f, 1] - pair.slave.X[f, 0])))
-        kappa = (curvature(pair.slave.X[idx].reshape(-1, 2), pair.N[q] @ pair.slave.X[f], -n[f, q], win)
-                 + curvature(pair.master_set.X.reshape(-1, 2), x[f, q], n[f, q], win))
-        p0, b = line_contact(float((p[idx] * w[idx]).sum()), kappa, STEEL.contact_modulus(STEEL, "strain"))
-        if np.isfinite(p0) and (best["hertz_peak_mpa"] is None or p0 > best["hertz_peak_mpa"]):
-            best = {"hertz_peak_mpa": round(p0, 2), "hertz_band": red.slave[k], "hertz_half_width_um": round(1e3 * b, 3),
-                    "fe_peak_of_that_band_mpa": round(float(p[idx].max()), 2)}
-    return best
+    bands = [k for k in np.unique(group) if p[group == k].max() > 0]
+    pts, force = [], []
+    for k in bands:
+        inside = (group == k)[:, None] & (p > 0)
+        peak = np.unravel_index(np.argmax(np.where(inside, p, -np.inf)), p.shape)
+        n = st["normal"][peak]
+        s = (st["points"] - st["points"][peak]) @ np.array([-n[1], n[0]])  # along the flank
+        pts.append([peak] + [np.unravel_index(np.argmax(np.where(inside, v, -np.inf)), p.shape) for v in (s, -s)])
+        force.append(float((p[group == k] * w[group == k]).sum()))
+    p0, half = band_peaks(pair, st, np.array(pts), np.array(force), STEEL.contact_modulus(STEEL, "strain"))
+    if not np.isfinite(p0).any():
+        return {"hertz_peak_mpa": None}
+    i = int(np.nanargmax(p0))
+    return {"hertz_peak_mpa": round(float(p0[i]), 2), "hertz_band": red.slave[bands[i]],
+            "hertz_half_width_um": round(1e3 * float(half[i]), 3),
+            "fe_peak_of_that_band_mpa": round(float(p[group == bands[i]].max()), 2)}
 
 
 def main() -> None:

@@ -348,8 +348,16 @@ class ContactPair(_SlaveContact):
 
     def master(self, u: np.ndarray, x: np.ndarray):
         """Closest point on the curved master facets of every slave Gauss point (KD-tree, Newton)."""
+        g, n, f, eta = self.closest(u, x)
+        Nm, _ = _shape(eta)
+        return g, n, Nm, self.master_set.dofs[f]
+
+    def closest(self, u: np.ndarray, x: np.ndarray):
+        """For points x (..., 2): gap, master normal, closest master facet (index into the
+        master set) and its parameter eta in [0, 1]; gap inf (facet 0) where none is in reach.
+        ``u = None``: the reference geometry."""
         ms = self.master_set
-        xm = ms.positions(u)  # (M, 3, 2)
+        xm = ms.X if u is None else ms.positions(u)  # (M, 3, 2)
         flat = x.reshape(-1, 2)
         dist, idx = cKDTree(xm.reshape(-1, 2)).query(flat, k=6, distance_upper_bound=self.search_mm)
         n_pts = len(flat)
@@ -371,9 +379,8 @@ class ContactPair(_SlaveContact):
             sel = pts[better]
             best_abs[sel], best_g[sel], best_f[sel] = d[better], g[better], fac[better]
             best_eta[sel], best_n[sel] = eta[better], n[better]
-        shp = x.shape[:2]
-        Nm, _ = _shape(best_eta.reshape(shp))
-        return best_g.reshape(shp), best_n.reshape(shp + (2,)), Nm, ms.dofs[best_f.reshape(shp)]
+        shp = x.shape[:-1]
+        return best_g.reshape(shp), best_n.reshape(shp + (2,)), best_f.reshape(shp), best_eta.reshape(shp)
 
 
 class RigidContact(_SlaveContact):

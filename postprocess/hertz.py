@@ -35,20 +35,42 @@ def line_contact(force_n_per_mm: float, kappa_sum_per_mm: float, estar_mpa: floa
             float(np.sqrt(4.0 * force_n_per_mm * R / (np.pi * estar_mpa))))
 
 
-def curvature(nodes: np.ndarray, x0: np.ndarray, outward: np.ndarray, window_mm: float) -> float:
-    """Signed curvature (1/mm, positive where the body is convex) of a boundary at x0 from its
-    ``nodes`` (P, 2) within ``window_mm`` of x0; ``outward`` is the body's outward normal there.
+def facet_curvature(X: np.ndarray, xi: float, outward: np.ndarray) -> float:
+    """Signed curvature (1/mm, positive where the body is convex) of a P2 boundary facet with
+    nodes X (3, 2: end 0, end 1, middle; all on the exact curve, as the mesh stage puts them) at
+    its parameter xi in [0, 1]; ``outward`` is the body's outward normal there.
 
-    The nodes' height along the normal is fitted as a polynomial of their tangential position
-    (degree 4, fewer for fewer nodes), so a straight boundary gives 0 and a circle of radius R
-    gives 1/R to O((window / R)^4). nan with fewer than three nodes."""
-    pts = nodes[np.linalg.norm(nodes - x0, axis=1) < window_mm]
-    if len(pts) < 3:
-        return float("nan")
-    nrm = outward / np.linalg.norm(outward)
-    t = (pts - x0) @ np.array([-nrm[1], nrm[0]])
-    y = (pts - x0) @ nrm
-    c = np.polynomial.polynomial.polyfit(t, y, min(4, len(pts) - 1))
-    slope, second = c[1], 2.0 * c[2]
-    # a convex boundary falls away from its outward normal: y'' < 0
-    return float(-second / (1.0 + slope ** 2) ** 1.5)
+    The facet's own quadratic: a circle of radius R through its three nodes gives 1/R to
+    O((h / R)^2), a straight facet 0, and it is local, so a band on a 6 um pitch blend sees the
+    blend's curvature, not an average with its neighbours."""
+    d1 = (4 * xi - 3) * X[0] + (4 * xi - 1) * X[1] + (4 - 8 * xi) * X[2]
+    d2 = 4.0 * (X[0] + X[1] - 2.0 * X[2])
+    speed2 = float(d1 @ d1)
+    t = d1 / np.sqrt(speed2)
+    k = (d2 - (d2 @ t) * t) / speed2  # curvature vector: towards the centre of curvature
+    return float(-k @ (outward / np.linalg.norm(outward)))
+
+
+def band_peaks(pair, state: dict, points: np.ndarray, force_n_per_mm: np.ndarray, estar_mpa: float
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """Hertz p0 (MPa) and half-width b (mm) of bands of a :class:`fea.contact.ContactPair` state.
+
+    ``points`` (B, 3, 2): per band the (slave facet, Gauss point) of its peak and of its two ends;
+    ``force_n_per_mm`` (B,): its force per unit thickness. The relative curvature is taken at
+    each of the three points from the FS facet and the CS facet closest to it (reference
+    geometry: the mounting turns a tooth by about 0.03 rad and bends it little, the CS hardly
+    moves). nan where Hertz does not hold: the relative curvature changes by more than a quarter
+    across the band (a pitch blend's end), b exceeds a tenth of R*, or the flanks are conformal.
+    """
+    S, M = pair.slave, pair.master_set
+    n, x = state["normal"], state["points"]
+    fq = np.asarray(points).reshape(-1, 2)
+    _, nm, m, eta = pair.closest(None, x[fq[:, 0], fq[:, 1]])
+    kappa = np.array([facet_curvature(S.X[f], float(pair.xi[q]), -n[f, q]) + facet_curvature(M.X[mi], float(e), nn)
+                      for (f, q), mi, e, nn in zip(fq, m, eta, nm)]).reshape(-1, 3)
+    p0, half = np.full(len(kappa), np.nan), np.full(len(kappa), np.nan)
+    for i, ((k0, *ends), P) in enumerate(zip(kappa, force_n_per_mm)):
+        a, b = line_contact(float(P), k0, estar_mpa)
+        if np.isfinite(a) and b * k0 <= 0.1 and all(abs(k - k0) <= 0.25 * k0 for k in ends):
+            p0[i], half[i] = a, b
+    return p0, half

@@ -19,7 +19,7 @@ from fea.gear_model import GearModel, GearSolution
 from fea.stress import element_node_stress, nodal_average, von_mises
 
 from .contact import SIDES, bands, flank_coordinates, summary as band_summary
-from .hertz import curvature, line_contact
+from .hertz import band_peaks
 
 
 def _region(model: GearModel, body: int, r: float) -> str:
@@ -77,27 +77,24 @@ def contact(model: GearModel, state: dict) -> dict:
 
 
 def _hertz(model: GearModel, state: dict, s: np.ndarray, band_list: list, thickness: float) -> None:
-    """Each flank band's Hertz peak and half-width (postprocess.hertz): its force per unit
-    thickness between the FS and CS flank curvatures at its peak point (reference geometry: the
-    mounting turns a tooth by about 0.03 rad and bends it little; the CS hardly moves)."""
-    pair, st = model.flank_contact, model.settings
-    E = st.flexspline.contact_modulus(st.circular_spline, st.plane)
-    S, M = pair.slave, pair.master_set
-    master_nodes = M.X.reshape(-1, 2)
-    p, n, x = state["pressure"], state["normal"], state["points"]
+    """Each flank band's Hertz peak and half-width (postprocess.hertz.band_peaks), from its force
+    per unit thickness; none at tip lands and edge contacts, nor where Hertz does not hold."""
+    st = model.settings
+    p = state["pressure"]
+    todo = []  # (band, [(f, q) of its peak, far end, near end])
     for b in band_list:
         if b.side == "tip" or b.edge:
             continue
         flank = (model.slave_tooth == b.tooth) & (model.slave_side == SIDES.index(b.side))
-        inside = flank[:, None] & (s >= b.s_start_mm - 1e-12) & (s <= b.s_end_mm + 1e-12)
-        f, q = np.unravel_index(np.argmax(np.where(inside, p, -np.inf)), p.shape)
-        h = float(np.linalg.norm(S.X[f, 1] - S.X[f, 0]))
-        window = max(0.03, 2.5 * h)
-        x_ref = pair.N[q] @ S.X[f]
-        k_fs = curvature(S.X[flank].reshape(-1, 2), x_ref, -n[f, q], window)
-        k_cs = curvature(master_nodes, x[f, q], n[f, q], window)
-        b.hertz_p0_mpa, half = line_contact(b.force_n / thickness, k_fs + k_cs, E)
-        b.hertz_half_width_um = 1e3 * half
+        inside = flank[:, None] & (s >= b.s_start_mm - 1e-12) & (s <= b.s_end_mm + 1e-12) & (p > 0)
+        todo.append((b, [np.unravel_index(np.argmax(np.where(inside, v, -np.inf)), p.shape) for v in (p, s, -s)]))
+    if not todo:
+        return
+    p0, half = band_peaks(model.flank_contact, state, np.array([pts for _, pts in todo]),
+                          np.array([b.force_n / thickness for b, _ in todo]),
+                          st.flexspline.contact_modulus(st.circular_spline, st.plane))
+    for (b, _), a, h in zip(todo, p0, half):
+        b.hertz_p0_mpa, b.hertz_half_width_um = float(a), 1e3 * float(h)
 
 
 def evaluate(model: GearModel, sol: GearSolution, seconds: float) -> tuple[dict, dict, dict]:

@@ -1,35 +1,40 @@
 """The Hertz estimate of a contact band (postprocess/hertz.py) against closed forms.
 
-- A circle's curvature from nodes on it, to the fit's O((window / R)^4), with the sign of the
-  body's side (convex +, concave -); a straight line's is zero.
+- A P2 facet's curvature with its nodes on a circle, to O((h / R)^2), with the sign of the
+  body's side (convex +, concave -); a straight facet's is zero.
 - The line-contact formulas against DESIGN-NOTES section 7's Hertz numbers, which swg verify's
   cylinder on a block meets within 1 % (p0 = sqrt(P E* / (pi R)), b = sqrt(4 P R / (pi E*))),
   and the pair of them: the force they imply, pi b p0 / 2, is the force put in.
 - The FE state of the Hertz verification problem (fea.verify): the band's force and the
-  cylinder's and block's curvatures measured from their meshes give the closed-form p0 within
-  1 % (the curvature fit over a 30 um window of a R = 10 mm arc, and the FE band force, which is
-  the applied load within the solver tolerance).
+  cylinder's and block's curvatures from their facets at the peak give the closed-form p0 within
+  1 % (the facet curvature of a R = 10 mm arc, and the FE band force, which is the applied load
+  within the solver tolerance).
 """
 
 import numpy as np
 import pytest
 
 from fea.material import Material
-from postprocess.hertz import curvature, line_contact
+from postprocess.hertz import facet_curvature, line_contact
 
 
 @pytest.mark.parametrize("convex", [True, False])
-def test_the_curvature_of_nodes_on_a_circle_is_one_over_its_radius(convex):
-    R, c = 0.42, np.array([3.0, -1.0])
-    t = np.linspace(-0.2, 0.2, 41)
-    nodes = c + R * np.c_[np.cos(t), np.sin(t)]
-    x0 = c + R * np.array([1.0, 0.0])
-    outward = np.array([1.0, 0.0]) if convex else np.array([-1.0, 0.0])
-    k = curvature(nodes, x0, outward, 0.03)
-    # the quartic fit of an arc over a 30 um window of R 0.42 mm: error (w / R)^4 ~ 3e-5
-    assert k == pytest.approx((1 if convex else -1) / R, rel=1e-4)
-    line = curvature(np.c_[t, 0 * t], np.zeros(2), np.array([0.0, 1.0]), 0.03)
-    assert abs(line) < 1e-9  # a straight line
+def test_the_curvature_of_a_facet_on_a_circle_is_one_over_its_radius(convex):
+    # a P2 facet of 4 um (the paper preset's) with its three nodes on a circle of R 0.42 mm:
+    # the quadratic through them has curvature 1/R to O((h / R)^2) ~ 1e-4; on the traditional
+    # design's 5.8 um pitch blend (h / R = 0.7) 12.5 % low at a facet end and 3 % high at its
+    # middle (measured), so the band estimate carries up to 6 % there (p0 ~ sqrt(kappa))
+    for R, h, tol in ((0.42, 0.004, 1e-4), (0.006, 0.004, 0.13)):
+        c = np.array([3.0, -1.0])
+        a = h / R
+        X = c + R * np.array([[np.cos(-a / 2), np.sin(-a / 2)], [np.cos(a / 2), np.sin(a / 2)], [1.0, 0.0]])
+        for xi in (0.0, 0.3, 0.5):
+            mid = X[0] * (1 - xi) * (1 - 2 * xi) + X[1] * xi * (2 * xi - 1) + X[2] * 4 * xi * (1 - xi)
+            out = (mid - c) / np.linalg.norm(mid - c) * (1 if convex else -1)
+            k = facet_curvature(X, xi, out)
+            assert k == pytest.approx((1 if convex else -1) / R, rel=tol), (R, xi)
+    line = np.array([[0.0, 0.0], [0.004, 0.0], [0.002, 0.0]])
+    assert facet_curvature(line, 0.3, np.array([0.0, 1.0])) == 0.0  # a straight facet
 
 
 def test_line_contact_is_hertz():
@@ -50,11 +55,12 @@ def test_the_band_estimate_of_the_hertz_verification_problem_is_its_closed_form(
     P, st = load(delta)
     pair = load.pair
     Es = steel.contact_modulus(steel, "strain")
-    x, n, p, w = st["points"], st["normal"], st["pressure"], st["weight"]
+    n, p, w = st["normal"], st["pressure"], st["weight"]
     f, q = np.unravel_index(np.argmax(p), p.shape)
-    k_cyl = curvature(pair.slave.X.reshape(-1, 2), pair.N[q] @ pair.slave.X[f], -n[f, q], 0.03)
-    k_blk = curvature(pair.master_set.X.reshape(-1, 2), x[f, q], n[f, q], 0.03)
-    assert k_cyl == pytest.approx(1 / R, rel=1e-3) and abs(k_blk) < 1e-3 / R
+    k_cyl = facet_curvature(pair.slave.X[f], float(pair.xi[q]), -n[f, q])
+    _, nm, m, eta = pair.closest(None, st["points"][f, q][None])
+    k_blk = facet_curvature(pair.master_set.X[m[0]], float(eta[0]), nm[0])
+    assert k_cyl == pytest.approx(1 / R, rel=1e-3) and abs(k_blk) < 1e-9
     band = 2.0 * float((p * w).sum())  # the half model's band, both halves
     assert band == pytest.approx(P, rel=1e-3)
     p0, b = line_contact(band, k_cyl + k_blk, Es)
