@@ -45,6 +45,12 @@ def check_settings(settings: MeshSettings, gear: Gear, field_prefix: str) -> Non
                                                       f"use at most {tooth_um / 4:.0f} um (four elements per flank)")
     if settings.flank_size_um > settings.far_flank_size_um:
         raise MeshError(f"{field_prefix}.flank_size_um", "must not exceed far_flank_size_um")
+    if settings.band_size_um < 0 or settings.band_size_um > settings.flank_size_um:
+        raise MeshError(f"{field_prefix}.band_size_um", f"must lie in [0, flank_size_um = {settings.flank_size_um}] "
+                                                        f"(got {settings.band_size_um}; 0 switches band refinement off)")
+    for name in ("band_within_um", "band_reach_um"):
+        if settings.band_size_um > 0 and not getattr(settings, name) > 0:
+            raise MeshError(f"{field_prefix}.{name}", f"must be positive (got {getattr(settings, name)})")
     if settings.rim_layers < 1:
         raise MeshError(f"{field_prefix}.rim_layers", f"must be at least 1 (got {settings.rim_layers})")
     if not 0 < settings.grading <= 2:

@@ -114,6 +114,7 @@ def test_generator_too_large_exits_3_and_keeps_earlier_results(tmp_path):
 
 @pytest.mark.parametrize("extra, field", [("torque_nm = -1.0", "fea.torque_nm"), ("plane = \"shell\"", "fea.plane"),
                                           ("penetration_tol_um = 2.0", "fea.penetration_tol_um"),
+                                          ("contact_weighting = \"mortar\"", "fea.contact_weighting"),
                                           ("colour = 1", "fea.colour")])
 def test_bad_fea_input_is_one_line_exit_2(tmp_path, extra, field):
     case = _case_with(tmp_path, extra)

@@ -182,6 +182,10 @@ def test_bad_sizes_are_refused(paper_result, quick):
         check_settings(replace(quick, flank_size_um=0.0), gear, "mesh.quick")
     with pytest.raises(MeshError, match="too large for a 362 um tooth"):
         check_settings(replace(quick, far_flank_size_um=500.0), gear, "mesh.quick")
+    with pytest.raises(MeshError, match="mesh.quick.band_size_um: must lie in"):
+        check_settings(replace(quick, band_size_um=2 * quick.flank_size_um), gear, "mesh.quick")
+    with pytest.raises(MeshError, match="mesh.quick.band_reach_um: must be positive"):
+        check_settings(replace(quick, band_size_um=10.0, band_reach_um=0.0), gear, "mesh.quick")
 
 
 def test_self_intersecting_profile_is_refused(paper_result):
