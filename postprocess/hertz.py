@@ -60,7 +60,9 @@ def band_peaks(pair, state: dict, points: np.ndarray, force_n_per_mm: np.ndarray
     each of the three points from the FS facet and the CS facet closest to it (reference
     geometry: the mounting turns a tooth by about 0.03 rad and bends it little, the CS hardly
     moves). nan where Hertz does not hold: the relative curvature changes by more than a quarter
-    across the band (a pitch blend's end), b exceeds a tenth of R*, or the flanks are conformal.
+    across the band (a pitch blend's end), b exceeds R* / 20 (a band on the traditional design's
+    5.8 um pitch blend has b / R* near 0.1, and its figure jumped between torque levels), or
+    the flanks are conformal.
     """
     S, M = pair.slave, pair.master_set
     n, x = state["normal"], state["points"]
@@ -71,6 +73,6 @@ def band_peaks(pair, state: dict, points: np.ndarray, force_n_per_mm: np.ndarray
     p0, half = np.full(len(kappa), np.nan), np.full(len(kappa), np.nan)
     for i, ((k0, *ends), P) in enumerate(zip(kappa, force_n_per_mm)):
         a, b = line_contact(float(P), k0, estar_mpa)
-        if np.isfinite(a) and b * k0 <= 0.1 and all(abs(k - k0) <= 0.25 * k0 for k in ends):
+        if np.isfinite(a) and b * k0 <= 0.05 and all(abs(k - k0) <= 0.25 * k0 for k in ends):
             p0[i], half[i] = a, b
     return p0, half

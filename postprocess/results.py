@@ -66,7 +66,7 @@ def contact(model: GearModel, state: dict) -> dict:
     peak = float(pf.max()) if pf.size else 0.0
     thickness = model.settings.face_width_mm if model.settings.plane == "stress" else 1.0
     bl = bands(s, p, w, model.slave_tooth, model.slave_side, float(p.max(initial=0.0)), thickness, lengths)
-    _hertz(model, state, s, bl, thickness)
+    _hertz(model, state, s, bl, thickness, lengths)
     f, q = (int(i) for i in np.unravel_index(np.argmax(p), p.shape)) if p.size else (0, 0)
     x = state["points"]
     return {"s": s, "facet_pressure": pf, "bands": bl, "summary": band_summary(bl), "peak_facet": peak,
@@ -76,9 +76,12 @@ def contact(model: GearModel, state: dict) -> dict:
             "peak_gauss": float(p.max()) if p.size else 0.0}
 
 
-def _hertz(model: GearModel, state: dict, s: np.ndarray, band_list: list, thickness: float) -> None:
+def _hertz(model: GearModel, state: dict, s: np.ndarray, band_list: list, thickness: float,
+           lengths: dict[int, float]) -> None:
     """Each flank band's Hertz peak and half-width (postprocess.hertz.band_peaks), from its force
-    per unit thickness; none at tip lands and edge contacts, nor where Hertz does not hold."""
+    per unit thickness; none at tip lands and edge contacts, nor where Hertz does not hold, nor
+    for a band closer to its flank's end than its own length (a half-space no longer: on the
+    paper preset such bands, 6 um from the FS tip corner, ran 23 % above their Hertz figure)."""
     st = model.settings
     p = state["pressure"]
     todo = []  # (band, [(f, q) of its peak, far end, near end])
@@ -94,7 +97,9 @@ def _hertz(model: GearModel, state: dict, s: np.ndarray, band_list: list, thickn
                           np.array([b.force_n / thickness for b, _ in todo]),
                           st.flexspline.contact_modulus(st.circular_spline, st.plane))
     for (b, _), a, h in zip(todo, p0, half):
-        b.hertz_p0_mpa, b.hertz_half_width_um = float(a), 1e3 * float(h)
+        end = lengths[int(b.tooth * len(SIDES) + SIDES.index(b.side))]
+        if min(b.s_start_mm, end - b.s_end_mm) >= b.length_mm:
+            b.hertz_p0_mpa, b.hertz_half_width_um = float(a), 1e3 * float(h)
 
 
 def evaluate(model: GearModel, sol: GearSolution, seconds: float) -> tuple[dict, dict, dict]:
@@ -138,7 +143,8 @@ def level_summary(model: GearModel, sol: GearSolution) -> dict:
     return {"torque_nm": round(sol.torque_nm, 6),
             "peak_contact_pressure_mpa": round(c["peak_gauss"], 3),
             "peak_facet_pressure_mpa": round(c["peak_facet"], 3),
-            **{k: c["summary"][k] for k in ("peak_flank_pressure_mpa", "peak_flank_at", "hertz_peak_mpa", "teeth_in_contact",
+            **{k: c["summary"][k] for k in ("peak_flank_pressure_mpa", "peak_flank_at", "hertz_peak_mpa", "hertz_peak_at",
+                                            "teeth_in_contact",
                                             "two_band_teeth", "edge_contact_teeth")},
             "rotation_urad": round(sol.rotation_rad * 1e6, 4),
             **{f"{k}_torque_nm": round(v, 5) for k, v in sol.reactions.items()},
