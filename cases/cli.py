@@ -215,8 +215,9 @@ def cmd_verify(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps({"checks": [c.to_json() for c in checks], "passed": ok}, indent=2))
     else:
+        width = max(len(c.quantity) for c in checks)
         for c in checks:
-            print(f"{c.problem:<7} {c.quantity:<45} {c.computed:12.4f} {c.closed_form:12.4f} "
+            print(f"{c.problem:<7} {c.quantity:<{width}} {c.computed:12.4f} {c.closed_form:12.4f} "
                   f"{c.error_percent:+8.3f} %  (tol {c.tolerance_percent} %)  {'ok' if c.passed else 'FAILED'}")
     return 0 if ok else 1
 

@@ -103,12 +103,10 @@ class _SlaveContact:
             # a node is told by its x dof; every point feeds the rows of its facet's three nodes
             _, inv = np.unique(slave.dofs[:, :, 0], return_inverse=True)
             self.n_rows = int(inv.max()) + 1 if F else 0
-            self._rix = np.broadcast_to(inv.reshape(F, 1, 3), (F, GAUSS, 3))
-            self._rco = np.broadcast_to(self.N[None], (F, GAUSS, 3))
+            self._facet_rows = inv.reshape(F, 3)
         else:
             self.n_rows = F * GAUSS
-            self._rix = np.arange(F * GAUSS).reshape(F, GAUSS, 1)
-            self._rco = np.ones((F, GAUSS, 1))
+            self._facet_rows = np.arange(F * GAUSS).reshape(F, GAUSS)
         self.lam = np.zeros(self.n_rows)  # multipliers (MPa), one per constraint row
         self.u_ref = None  # reference displacement of the friction slip
         self.reserved = None  # pattern of the couplings kept in the Newton system (reserve)
@@ -135,62 +133,78 @@ class _SlaveContact:
         """(gap (F, Q), normal (F, Q, 2), coefficients (F, Q, k), dofs (F, Q, k, 2)); gap inf = none."""
         raise NotImplementedError
 
-    def _rows(self, values: np.ndarray, wq: np.ndarray) -> np.ndarray:
+    def _quadrature(self, u: np.ndarray):
+        """The slave points at ``u``: parameters xi (F, Q), arc-length weights (F, Q), positions
+        (F, Q, 2) and :meth:`master` of them. Here the Gauss points of every facet."""
+        x, wq = self.slave_points(u)
+        return np.broadcast_to(self.xi, wq.shape), wq, x, self.master(u, x)
+
+    def _row_map(self, xi: np.ndarray):
+        """Rows and coefficients (F, Q, m) through which the points at ``xi`` feed the rows."""
+        if self.weighting == "node":
+            F, Q = xi.shape
+            return np.broadcast_to(self._facet_rows[:, None, :], (F, Q, 3)), _shape(xi)[0]
+        return self._facet_rows[..., None], np.ones(xi.shape + (1,))
+
+    def _rows(self, st: dict, values: np.ndarray) -> np.ndarray:
         """Row integrals sum_q c_Aq w_q values_q of a point field (F, Q)."""
-        return np.bincount(self._rix.ravel(), weights=(self._rco * (wq * values)[..., None]).ravel(),
+        rix, rco = st["_rix"], st["_rco"]
+        return np.bincount(rix.ravel(), weights=(rco * (st["_wf"] * values)[..., None]).ravel(),
                            minlength=self.n_rows)
 
-    def _at_points(self, rows: np.ndarray) -> np.ndarray:
+    @staticmethod
+    def _at_points(st: dict, rows: np.ndarray) -> np.ndarray:
         """A row field interpolated at the points (F, Q): sum_A c_Aq rows_A."""
-        return np.einsum("fqm,fqm->fq", self._rco, rows[self._rix])
+        return np.einsum("fqm,fqm->fq", st["_rco"], rows[st["_rix"]])
 
     def row_facets(self, rows: np.ndarray) -> np.ndarray:
         """The slave facets that the constraint rows flagged in ``rows`` (bool, n_rows) act on."""
-        return np.nonzero((rows[self._rix] & (self._rco != 0)).any(axis=(1, 2)))[0]
+        return np.nonzero(rows[self._facet_rows].any(axis=1))[0]
 
     def _evaluate(self, u: np.ndarray) -> dict:
         """Points, their projections, the row gaps and pressures, and the slip at ``u``."""
-        x, wq = self.slave_points(u)
-        g, n, cm, dm = self.master(u, x)
+        xi, wq, x, (g, n, cm, dm) = self._quadrature(u)
+        rix, rco = self._row_map(xi)
         found = np.isfinite(g)
-        wf = np.where(found, wq, 0.0)  # points without a master do not enter the rows
-        W = self._rows(np.ones_like(g), wf)
+        st = {"_rix": rix, "_rco": rco, "_wf": np.where(found, wq, 0.0)}  # points without a master do not count
+        W = self._rows(st, np.ones_like(g))
         on = W > 0
         g_row = np.full(self.n_rows, np.inf)
-        g_row[on] = self._rows(np.where(found, g, 0.0), wf)[on] / W[on]
+        g_row[on] = self._rows(st, np.where(found, g, 0.0))[on] / W[on]
         trial = self.lam - self.eps * np.where(on, g_row, 0.0)
         # closed (touching) rows count as active so a body held only by contact is not free
         active = on & (trial >= 0.0)
         p_row = np.where(active, trial, 0.0)
         Fs, Q = g.shape
         # B: d(gap)/d(dofs): slave shape functions along n, master ones against it
-        coef = np.concatenate([np.broadcast_to(self.N[None], (Fs, Q, 3)), -cm], axis=-1)
+        coef = np.concatenate([_shape(xi)[0], -cm], axis=-1)
         dofs = np.concatenate([np.broadcast_to(self.slave.dofs[:, None], (Fs, Q, 3, 2)), dm], axis=2)
         slip, slip_row = np.zeros_like(g), np.zeros(self.n_rows)
         if self.mu > 0 and self.u_ref is not None:
             gt, t = self._slip(u, coef, dofs, np.where(found[..., None], n, 0.0))
             slip = np.where(found, gt, 0.0)
-            slip_row[on] = self._rows(slip, wf)[on] / W[on]
+            slip_row[on] = self._rows(st, slip)[on] / W[on]
         else:
             t = None
-        pt_active = found & (active[self._rix] & (self._rco != 0)).any(axis=-1)
-        return {"gap": g, "pressure": np.where(found, self._at_points(p_row), 0.0), "weight": wq, "points": x,
-                "normal": n, "active": pt_active, "slip": np.where(pt_active, slip, 0.0),
-                "row_gap": g_row, "row_weight": W, "row_pressure": p_row, "row_active": active, "row_slip": slip_row,
-                "_found": found, "_wf": wf, "_coef": coef, "_dofs": dofs, "_t": t}
+        pt_active = found & (active[rix] & (rco != 0)).any(axis=-1)
+        st.update({"gap": g, "pressure": np.where(found, self._at_points(st, p_row), 0.0), "weight": wq,
+                   "points": x, "xi": xi, "normal": n, "active": pt_active, "slip": np.where(pt_active, slip, 0.0),
+                   "row_gap": g_row, "row_weight": W, "row_pressure": p_row, "row_active": active,
+                   "row_slip": slip_row, "_found": found, "_coef": coef, "_dofs": dofs, "_t": t})
+        return st
 
     def _row_matrix(self, vec: np.ndarray, st: dict, rows: np.ndarray, ndofs: int):
         """Sparse (len(rows), ndofs) matrix of sum_q c_Aq w_q vec_q (vec: (F, Q, 2) direction
         along which the points' coefficients act), for the given rows."""
-        coef, dofs = st["_coef"], st["_dofs"]
+        coef, dofs, rix, rco = st["_coef"], st["_dofs"], st["_rix"], st["_rco"]
         k = 2 * coef.shape[-1]
         compact = np.full(self.n_rows, -1)
         compact[rows] = np.arange(len(rows))
-        sel = st["_found"][..., None] & (compact[self._rix] >= 0) & (self._rco != 0)  # (F, Q, m)
+        sel = st["_found"][..., None] & (compact[rix] >= 0) & (rco != 0)  # (F, Q, m)
         f, q, m = np.nonzero(sel)
         B = (coef[f, q, :, None] * vec[f, q, None, :]).reshape(-1, k)
-        val = (self._rco[f, q, m] * st["_wf"][f, q])[:, None] * B
-        r = np.repeat(compact[self._rix[f, q, m]], k)
+        val = (rco[f, q, m] * st["_wf"][f, q])[:, None] * B
+        r = np.repeat(compact[rix[f, q, m]], k)
         return coo_matrix((val.ravel(), (r, dofs[f, q].reshape(-1, k).ravel())), shape=(len(rows), ndofs)).tocsr()
 
     @staticmethod
@@ -221,7 +235,7 @@ class _SlaveContact:
             root = np.sqrt(ga ** 2 + self.delta ** 2)
             phi, dphi = ga / root, self.delta ** 2 / root ** 3
             t = st["_t"]
-            fric = -self.mu * self._at_points(_scatter(self.n_rows, act, pa * phi))
+            fric = -self.mu * self._at_points(st, _scatter(self.n_rows, act, pa * phi))
             f += self._point_force(st, t, fric, ndofs)
             T = self._row_matrix(t, st, act, ndofs)
             # K = sum_A [eps/W G G^T - mu phi eps/W T G^T + mu p phi'/W T T^T]  (not symmetric)
@@ -291,6 +305,9 @@ class ContactPair(_SlaveContact):
         # torque turns the teeth by about 6 um). 20 um reserves 3.3 M entries on the paper-preset
         # model against 0.9 M at 10 um, for the same LU time (benchmarks/bench_reach.py)
         self.pattern_reach_mm = 0.02
+        # node rows: facets this close (mm) to the master get segment-wise rules (_quadrature);
+        # a row can press only within lambda / eps of the master, far less than 2 um here
+        self.segment_reach_mm = getattr(type(self), "segment_reach_mm", 0.002)
         self._pairs = np.zeros(0, dtype=np.int64)  # slave facet * M + master facet, reserved
 
     def set_reference(self, u: np.ndarray) -> None:
@@ -336,7 +353,7 @@ class ContactPair(_SlaveContact):
         else:
             # a node's row couples the dofs of its facets and of their masters: every pair's
             # facet and master for its three nodes, and the nodes' other facets
-            node3 = self._rix[:, 0, :]
+            node3 = self._facet_rows
             touched = np.unique(node3[s])
             fo, ao = np.nonzero(np.isin(node3, touched))
             H = _incidence(np.r_[np.repeat(node3[s], 12, axis=1).ravel(), np.repeat(node3[fo, ao], 6)],
@@ -345,6 +362,51 @@ class ContactPair(_SlaveContact):
             P = (H.T @ H).tocsr()
         self.reserved, self._pairs = P, pair
         return P
+
+    def _quadrature(self, u: np.ndarray):
+        """Node rows: Gauss points per segment of the slave facet between the kinks of the master.
+
+        The gap and the master's shape functions are smooth only on each master facet, so a rule
+        over the whole slave facet integrates their kinks inexactly (0.6 % on the patch test).
+        Near the master (within ``segment_reach_mm``, or with a pressed row) a facet is split where
+        its closest master facet changes: at the point whose offset from the shared master node
+        is normal to the master there. The split points move with ``u``; the integrand is
+        continuous across them, so the tangent needs no term for that. Facets get GAUSS points
+        per segment, padded to the same count with weightless copies of their end point.
+        """
+        if self.weighting != "node" or self.segment_reach_mm <= 0:
+            return super()._quadrature(u)
+        S, ms = self.slave, self.master_set
+        pos, F = S.positions(u), len(S.facets)
+        xs = np.r_[0.0, self.xi, 1.0]  # ends and Gauss points: where the master facet changes
+        xp = np.einsum("sa,fak->fsk", _shape(xs)[0], pos)
+        g, n, mf, eta = self.closest(u, xp)
+        fin = np.isfinite(g)
+        near = (fin & (g < self.segment_reach_mm)).any(axis=1) | (self.lam[self._facet_rows] > 0).any(axis=1)
+        fi, ki = np.nonzero(fin[:, :-1] & fin[:, 1:] & (mf[:, :-1] != mf[:, 1:]) & near[:, None])
+        cut = _kink(pos[fi], xs[ki], xs[ki + 1], ms.positions(u), ms.dofs[:, :2, 0], mf[fi, ki], mf[fi, ki + 1])
+        count = np.bincount(fi, minlength=F)
+        n_seg = int(count.max(initial=0)) + 1
+        Q = GAUSS * n_seg
+        take = np.r_[np.arange(1, GAUSS + 1), np.full(Q - GAUSS, GAUSS + 1)]  # unsplit: Gauss points, then end 1
+        xi = np.broadcast_to(xs[take], (F, Q)).copy()
+        wx = np.zeros((F, Q))
+        wx[:, :GAUSS] = self.w
+        x, g, n, mf, eta = xp[:, take], g[:, take], n[:, take], mf[:, take], eta[:, take]
+        split = np.nonzero(count)[0]
+        if len(split):
+            bounds = np.ones((F, n_seg + 1))
+            bounds[:, 0] = 0.0
+            slot = np.arange(len(fi)) - np.searchsorted(fi, fi)  # fi is sorted (np.nonzero)
+            bounds[fi, 1 + slot] = cut
+            b = np.sort(bounds[split], axis=1)
+            length = np.diff(b, axis=1)
+            xi[split] = (b[:, :-1, None] + length[..., None] * self.xi).reshape(len(split), Q)
+            wx[split] = (length[..., None] * self.w).reshape(len(split), Q)
+            x[split] = np.einsum("fqa,fak->fqk", _shape(xi[split])[0], pos[split])
+            g[split], n[split], mf[split], eta[split] = self.closest(u, x[split])
+        jac = np.linalg.norm(np.einsum("fqa,fak->fqk", _shape(xi)[1], S.X), axis=-1)
+        return xi, wx * jac, x, (g, n, _shape(eta)[0], ms.dofs[mf])
 
     def master(self, u: np.ndarray, x: np.ndarray):
         """Closest point on the curved master facets of every slave Gauss point (KD-tree, Newton)."""
@@ -398,7 +460,7 @@ class RigidContact(_SlaveContact):
         if self.weighting == "node" and self.reserved is None:
             # a node's row couples the nodes of its two facets, which no element does: the
             # couplings of the whole (small) slave surface are reserved once
-            node3 = self._rix[:, 0, :]
+            node3 = self._facet_rows
             H = _incidence(np.repeat(node3, 6, axis=1).ravel(), np.repeat(self.slave.dofs.reshape(-1, 1, 6), 3,
                                                                             axis=1).ravel(), self.n_rows, ndofs)
             self.reserved = (H.T @ H).tocsr()
@@ -408,6 +470,41 @@ class RigidContact(_SlaveContact):
         g, n = self.distance(x.reshape(-1, 2))
         shp = x.shape[:2]
         return g.reshape(shp), n.reshape(shp + (2,)), np.zeros(shp + (0,)), np.zeros(shp + (0, 2), dtype=int)
+
+
+def _kink(xs: np.ndarray, a: np.ndarray, b: np.ndarray, xm: np.ndarray, ends: np.ndarray, m1: np.ndarray,
+          m2: np.ndarray, iterations: int = 6) -> np.ndarray:
+    """Slave parameters in [a, b] (K,) where the closest master facet changes from m1 to m2.
+
+    xs (K, 3, 2) slave facets; xm (M, 3, 2) current master facets, ends (M, 2) their end-node
+    ids. Where m1 and m2 share a node y, the point whose offset from y is normal to the master
+    at y (the mean of the two facets' tangents there): a quadratic root, by safeguarded Newton.
+    Elsewhere (facets not adjacent) the midpoint.
+    """
+    dN_end = np.array([[-3.0, -1.0, 4.0], [1.0, 3.0, -4.0]])  # dN at eta = 0 and 1
+    share = ends[m1][:, :, None] == ends[m2][:, None, :]  # (K, 2, 2)
+    adjacent = share.any(axis=(1, 2))
+    e1, e2 = np.unravel_index(np.argmax(share.reshape(-1, 4), axis=1), (2, 2))
+    y = xm[m1, 0] * (e1 == 0)[:, None] + xm[m1, 1] * (e1 == 1)[:, None]
+    t1 = np.einsum("ka,kad->kd", dN_end[e1], xm[m1])
+    t2 = np.einsum("ka,kad->kd", dN_end[e2], xm[m2])
+    t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
+    t2 /= np.linalg.norm(t2, axis=1, keepdims=True)
+    t = t1 + np.sign(np.einsum("kd,kd->k", t1, t2))[:, None] * t2
+
+    def h(xi):  # offset from y along t, and its derivative in xi
+        N, dN = _shape(xi)
+        return (np.einsum("ka,kad,kd->k", N, xs, t) - np.einsum("kd,kd->k", y, t),
+                np.einsum("ka,kad,kd->k", dN, xs, t))
+
+    ha, hb = h(a)[0], h(b)[0]
+    bracket = adjacent & (ha * hb < 0)
+    xi = np.where(bracket, a + (b - a) * ha / np.where(bracket, ha - hb, 1.0), 0.5 * (a + b))
+    for _ in range(iterations):
+        v, dv = h(xi)
+        step = np.where(bracket & (dv != 0), v / np.where(dv != 0, dv, 1.0), 0.0)
+        xi = np.clip(xi - step, a, b)
+    return xi
 
 
 def _project(x: np.ndarray, xm: np.ndarray, outward: np.ndarray, iterations: int = 8):

@@ -91,7 +91,7 @@ def _dofs(basis, facets, component: str) -> np.ndarray:
 
 
 def patch(p: float = 10.0, eps: float = 1e5, upper: Material = Material(210_000.0, 0.3),
-          lower: Material = Material(70_000.0, 0.33), weighting: str = "point") -> list[Check]:
+          lower: Material = Material(70_000.0, 0.33), weighting: str | None = None) -> list[Check]:
     """Contact patch test: two blocks (steel on aluminium), non-matching meshes, uniform pressure.
 
     Closed form: sigma_yy = -p everywhere, so the contact pressure is p on every slave facet.
@@ -101,7 +101,13 @@ def patch(p: float = 10.0, eps: float = 1e5, upper: Material = Material(210_000.
     The penalty (1e5 MPa/mm, about E h / 0.7 of the slave facets) is moderate and the augmented-
     Lagrangian updates remove the penetration: with 1e7 MPa/mm the Gauss-point gaps over-
     constrain the non-matching interface and the facet pressures scatter by 1.5 % (measured).
+    ``weighting=None`` checks both rows: the Gauss-point rows at ``eps`` and the node (mortar)
+    rows at the gear's 1e7 MPa/mm, which pass at any penalty.
     """
+    if weighting is None:
+        return patch(p, eps, upper, lower, "point") + [
+            Check(c.problem, f"mortar rows, 1e7 MPa/mm: {c.quantity}", c.computed, c.closed_form, c.tolerance_percent)
+            for c in patch(p, 1e7, upper, lower, "node")]
     from .contact import ContactPair, FacetSet, facet_pressure
     from .solver import solve_contact
 

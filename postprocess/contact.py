@@ -50,7 +50,7 @@ def _finite(v: float, digits: int) -> float | None:
 
 def flank_coordinates(X: np.ndarray, ends: np.ndarray, group: np.ndarray, xi: np.ndarray
                       ) -> tuple[np.ndarray, dict[int, float]]:
-    """Arc length s (mm) at points xi (Q,) of every facet along its group's chain, and the
+    """Arc length s (mm) at points xi (Q,) or (F, Q) of every facet along its group's chain, and the
     length (mm) of every group.
 
     X (F, 3, 2) reference nodes (end 0, end 1, middle); ends (F, 2) end-node ids; group (F,)
@@ -64,11 +64,12 @@ def flank_coordinates(X: np.ndarray, ends: np.ndarray, group: np.ndarray, xi: np
         return np.linalg.norm(np.einsum("fka,fad->fkd", dN, X), axis=-1)
 
     F = len(X)
+    xi = np.broadcast_to(xi, (F, np.shape(xi)[-1]))
     length = (speed(np.broadcast_to(g8, (F, 8))) * w8).sum(axis=1)
     # arc from end 0 to each xi: 8-point rule on [0, xi]
-    t = xi[:, None] * g8[None, :]  # (Q, 8)
-    partial = (speed(np.broadcast_to(t.ravel(), (F, t.size))).reshape(F, len(xi), 8) * w8).sum(axis=2) * xi
-    s = np.zeros((F, len(xi)))
+    t = xi[..., None] * g8  # (F, Q, 8)
+    partial = (speed(t.reshape(F, -1)).reshape(t.shape) * w8).sum(axis=2) * xi
+    s = np.zeros(xi.shape)
     total = {}
     for gid in np.unique(group):
         idx = np.nonzero(group == gid)[0]

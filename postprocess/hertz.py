@@ -68,7 +68,7 @@ def band_peaks(pair, state: dict, points: np.ndarray, force_n_per_mm: np.ndarray
     n, x = state["normal"], state["points"]
     fq = np.asarray(points).reshape(-1, 2)
     _, nm, m, eta = pair.closest(None, x[fq[:, 0], fq[:, 1]])
-    kappa = np.array([facet_curvature(S.X[f], float(pair.xi[q]), -n[f, q]) + facet_curvature(M.X[mi], float(e), nn)
+    kappa = np.array([facet_curvature(S.X[f], float(state["xi"][f, q]), -n[f, q]) + facet_curvature(M.X[mi], float(e), nn)
                       for (f, q), mi, e, nn in zip(fq, m, eta, nm)]).reshape(-1, 3)
     p0, half = np.full(len(kappa), np.nan), np.full(len(kappa), np.nan)
     for i, ((k0, *ends), P) in enumerate(zip(kappa, force_n_per_mm)):

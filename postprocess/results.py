@@ -60,7 +60,7 @@ def contact(model: GearModel, state: dict) -> dict:
     S = pair.slave
     ends = S.dofs[:, :2, 0]
     group = model.slave_tooth * len(SIDES) + model.slave_side
-    s, lengths = flank_coordinates(S.X, ends, group, pair.xi)
+    s, lengths = flank_coordinates(S.X, ends, group, state["xi"])
     p, w = state["pressure"], state["weight"]
     pf = facet_pressure(state)
     peak = float(pf.max()) if pf.size else 0.0
@@ -155,7 +155,7 @@ def level_summary(model: GearModel, sol: GearSolution) -> dict:
 def write_contact_csv(model: GearModel, state: dict, c: dict, path: Path) -> None:
     """One row per contact point (slave Gauss point with positive pressure)."""
     p, g, x = state["pressure"], state["gap"], state["points"]
-    fi, qi = np.nonzero(p > 0)
+    fi, qi = np.nonzero((p > 0) & (state["weight"] > 0))  # weightless points pad segment rules
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["tooth", "side", "s_mm", "x_mm", "y_mm", "pressure_mpa", "gap_um"])

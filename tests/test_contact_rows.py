@@ -102,10 +102,28 @@ def test_the_row_weights_integrate_the_facets_and_a_uniform_row_pressure_is_unif
 def test_mortar_rows_keep_the_patch_uniform_at_a_stiff_penalty(eps):
     # swg verify patch (fea.verify.patch): uniform pressure across non-matching meshes. The
     # Gauss-point rows over-constrain it as the penalty stiffens (worst facet +1.5 % at 1e7,
-    # -2.1 % at 1e9, measured); the node rows stay within 0.7 % at any penalty (-0.58 %, -0.67 %).
-    # Not within the 0.1 % of an exact mortar: the rows integrate N_A g with the slave facet's
-    # six Gauss points, not segment by segment across the master facets' kinks. 1 % bounds it.
+    # -2.1 % at 1e9, measured). The node rows, integrated segment by segment between the master's
+    # kinks, pass it as a mortar should: a uniform pressure is in their space and the rule is
+    # exact on each segment (measured 0.018 % / 0.017 %, the multiplier loop's gap tolerance;
+    # 0.6 % with one rule over the whole slave facet). 0.1 % is five times that.
     from fea.verify import patch
 
     for check in patch(eps=eps, weighting="node"):
-        assert abs(check.error_percent) < 1.0, check
+        assert abs(check.error_percent) < 0.1, check
+
+
+def test_node_rows_split_the_slave_facets_where_the_master_facet_changes(blocks):
+    m, basis = blocks
+    pair = ContactPair(FacetSet.of(basis, m.boundaries["upper_bottom"]),
+                       FacetSet.of(basis, m.boundaries["lower_top"]), EPS, weighting="node")
+    u = _pressed(basis, m, np.random.default_rng(0), dy=-1e-4)
+    st = pair.assemble(u, basis.N)[2]
+    xi, w = st["xi"], st["weight"]
+    assert xi.shape[1] > 6  # 0.21 mm slave facets on 0.13 mm master facets: split
+    # each slave facet's rule still integrates its length (the segments tile it) ...
+    length = np.linalg.norm(pair.slave.X[:, 1] - pair.slave.X[:, 0], axis=1)  # straight facets
+    np.testing.assert_allclose(w.sum(axis=1), length, rtol=1e-12)
+    # ... and the points of one segment (six in a row, weighted) all lie on one master facet
+    facet = pair.closest(u, st["points"])[2].reshape(len(xi), -1, 6)
+    seg = w.reshape(len(xi), -1, 6) > 0
+    assert all(len(set(facet[f, k][seg[f, k]])) == 1 for f in range(len(xi)) for k in range(seg.shape[1]) if seg[f, k].any())

@@ -57,7 +57,7 @@ def test_the_band_estimate_of_the_hertz_verification_problem_is_its_closed_form(
     Es = steel.contact_modulus(steel, "strain")
     n, p, w = st["normal"], st["pressure"], st["weight"]
     f, q = np.unravel_index(np.argmax(p), p.shape)
-    k_cyl = facet_curvature(pair.slave.X[f], float(pair.xi[q]), -n[f, q])
+    k_cyl = facet_curvature(pair.slave.X[f], float(st["xi"][f, q]), -n[f, q])
     _, nm, m, eta = pair.closest(None, st["points"][f, q][None])
     k_blk = facet_curvature(pair.master_set.X[m[0]], float(eta[0]), nm[0])
     assert k_cyl == pytest.approx(1 / R, rel=1e-3) and abs(k_blk) < 1e-9
