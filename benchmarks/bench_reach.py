@@ -46,7 +46,7 @@ def main() -> None:
     contact = [p.assemble(u, model.dofs)[1] for p in model.pairs]
     b = np.where(np.isin(np.arange(model.dofs), model.cs_fixed), 0.0, 1.0)
     for reach in args.reach:
-        pair.reserved, pair._pairs = None, np.zeros(0, dtype=np.int64)
+        pair.forget_reserved()
         pair.pattern_reach_mm = reach * 1e-3
         t = time.perf_counter()
         P = pair.reserve(u, model.dofs)

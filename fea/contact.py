@@ -315,6 +315,10 @@ class ContactPair(_SlaveContact):
         super().set_reference(u)
         self.reserve(u, len(u))
 
+    def forget_reserved(self) -> None:
+        """Drop the reserved couplings: the next :meth:`reserve` starts from none."""
+        self.reserved, self._pairs = None, np.zeros(0, dtype=np.int64)
+
     def reserve(self, u: np.ndarray, ndofs: int):
         """Add to :attr:`reserved` (a sparse pattern, ndofs x ndofs) the couplings of every
         (slave facet, master facet) pair within ``pattern_reach_mm`` of each other at ``u``.
