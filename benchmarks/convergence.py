@@ -65,7 +65,7 @@ def main() -> None:
         t0 = time.perf_counter()
         mres = mesh_alone(res.designs[args.design], res.analyses[args.design], settings, args.preset)
         t_mesh = time.perf_counter() - t0
-        model = GearModel(to_skfem(mres.data), inp.gear, case.fea)
+        model = GearModel(to_skfem(mres.data), inp.gear, case.fea_preset(args.preset))
         print(f"flank {h} um: {model.dofs} dofs, meshed in {t_mesh:.1f} s", flush=True)
         t1 = time.perf_counter()
         u0, rep = model.mount(progress=None)

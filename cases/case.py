@@ -81,6 +81,7 @@ class Case:
     synthesis: SynthesisInputs
     mesh: dict[str, MeshSettings] = field(default_factory=dict)
     fea: FEASettings = field(default_factory=FEASettings)
+    fea_presets: dict[str, FEASettings] = field(default_factory=dict)  # [fea.<preset>] overrides
     data: dict = field(default_factory=dict)  # the parsed TOML, for content keys
     paper: dict = field(default_factory=dict)  # the paper's figures ([paper]), for the comparison
 
@@ -100,9 +101,16 @@ class Case:
             tables = {k: v for k, v in tables.items() if k in ("gear", "profile", "analysis")}
         elif stage == "mesh":
             tables.pop("fea", None)
+        if "fea" in tables:  # a solve depends on [fea] and its own preset's [fea.<preset>] only
+            fea = {k: v for k, v in tables["fea"].items() if k not in PRESETS or k == preset}
+            tables["fea"] = fea
         blob = json.dumps({"stage": stage, "preset": preset, "tables": tables, "version": KEY_VERSION[stage]},
                           sort_keys=True, default=str)
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+    def fea_preset(self, preset: str) -> FEASettings:
+        """The FE settings of a mesh preset: ``[fea]`` with that preset's ``[fea.<preset>]`` keys."""
+        return self.fea_presets.get(preset, self.fea)
 
     def mesh_preset(self, preset: str) -> MeshSettings:
         if preset not in self.mesh:
@@ -204,7 +212,8 @@ def parse_case(data: dict) -> Case:
     name = data.get("name", "case")
     if not isinstance(name, str):
         raise CaseError("name", "must be a string")
-    return Case(name, inputs, parse_mesh(data), parse_fea(data), data, parse_paper(data))
+    fea = parse_fea_presets(data)
+    return Case(name, inputs, parse_mesh(data), fea.pop(None), fea, data, parse_paper(data))
 
 
 def _material(f: dict, section: str) -> Material:
@@ -237,43 +246,71 @@ _FEA_KEYS = {  # TOML key: (FEASettings field, type, default, check)
 }
 
 
-def _levels(v: list) -> tuple[float, ...]:
+def _levels(v: list, field: str = "fea.torque_levels") -> tuple[float, ...]:
     """Torque levels: positive fractions of torque_nm including 1.0, solved in the given order."""
     fix = "write fractions of torque_nm in load order, e.g. [0.25, 0.5, 1.0, 2.0]"
     if not v or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and 0 < x <= 10 for x in v):
-        raise CaseError("fea.torque_levels", f"must be a list of numbers in (0, 10] (got {v!r}); {fix}")
+        raise CaseError(field, f"must be a list of numbers in (0, 10] (got {v!r}); {fix}")
     if 1.0 not in v or len(set(v)) != len(v):
-        raise CaseError("fea.torque_levels", f"must contain 1.0 (the requested torque) once (got {v!r}); {fix}")
+        raise CaseError(field, f"must contain 1.0 (the requested torque) once (got {v!r}); {fix}")
     return tuple(float(x) for x in v)
 
 
 def parse_fea(data: dict) -> FEASettings:
     """The ``[fea]`` table: load, bodies, contact and solver inputs (all optional)."""
+    return parse_fea_presets(data)[None]
+
+
+def parse_fea_presets(data: dict) -> dict[str | None, FEASettings]:
+    """``[fea]`` (key None) and, per mesh preset, ``[fea.<preset>]``: the keys of ``[fea]`` that
+    differ for that preset (a finer mesh wants a tighter gap tolerance), the rest inherited."""
     f = _table(data, "fea")
+    allowed = [*_FEA_KEYS, "flexspline", "circular_spline", *PRESETS]
     for k in f:
-        if k not in _FEA_KEYS and k not in ("flexspline", "circular_spline"):
-            raise CaseError(f"fea.{k}", f"unknown key; expected one of {', '.join([*_FEA_KEYS, 'flexspline', 'circular_spline'])}")
+        if k not in allowed:
+            raise CaseError(f"fea.{k}", f"unknown key; expected one of {', '.join(allowed)}")
+    base = {k: v for k, v in f.items() if k not in PRESETS}
+    out = {None: _fea_settings(base, f, "fea")}
+    for preset in PRESETS:
+        if preset not in f:
+            continue
+        over = _table(f, preset)
+        for k in over:
+            if k not in _FEA_KEYS:
+                raise CaseError(f"fea.{preset}.{k}", f"unknown key; a preset may set {', '.join(_FEA_KEYS)}")
+        out[preset] = _fea_settings({**base, **over}, f, f"fea.{preset}", over)
+    return out
+
+
+def _fea_settings(f: dict, materials: dict, section: str, named: dict | None = None) -> FEASettings:
+    """FEASettings from the keys ``f``; errors name ``section`` for the keys in ``named``
+    (all of them by default) and ``fea`` for the inherited ones."""
+    def where(key):
+        return section if named is None or key in named else "fea"
+
     values = {}
     for key, (name, kind, default, check) in _FEA_KEYS.items():
-        v = _get(f, "fea", key, kind, default)
+        v = _get(f, where(key), key, kind, default)
         if key == "wave_generator_deflection_mm" and key not in f:
             values[name] = None
             continue
         if check == "levels":
-            v = _levels(v)
+            v = _levels(v, f"{where(key)}.{key}")
         elif check == "positive":
-            _positive(f"fea.{key}", v)
+            _positive(f"{where(key)}.{key}", v)
         elif check == "nonneg":
-            _nonneg(f"fea.{key}", v)
+            _nonneg(f"{where(key)}.{key}", v)
         elif v not in check:
-            raise CaseError(f"fea.{key}", f"must be one of {', '.join(check)} (got {v!r})")
+            raise CaseError(f"{where(key)}.{key}", f"must be one of {', '.join(check)} (got {v!r})")
         values[name] = v
     if values["friction"] > 1.0:
-        raise CaseError("fea.friction", f"a Coulomb coefficient above 1 is not a lubricated steel flank (got {values['friction']})")
+        raise CaseError(f"{where('friction')}.friction",
+                        f"a Coulomb coefficient above 1 is not a lubricated steel flank (got {values['friction']})")
     if values["penetration_tol_um"] >= 1.0:
-        raise CaseError("fea.penetration_tol_um", "must be far below 1 um (the clearances are a few um); use 0.05")
-    return FEASettings(**values, flexspline=_material(f, "fea.flexspline"),
-                       circular_spline=_material(f, "fea.circular_spline"))
+        raise CaseError(f"{where('penetration_tol_um')}.penetration_tol_um",
+                        "must be far below 1 um (the clearances are a few um); use 0.05")
+    return FEASettings(**values, flexspline=_material(materials, "fea.flexspline"),
+                       circular_spline=_material(materials, "fea.circular_spline"))
 
 
 def _is_number(v: Any) -> bool:

@@ -175,7 +175,7 @@ def cmd_export(args: argparse.Namespace) -> int:
 
     out, case, _, result, say = _meshable_designs(args)
     inp = case.synthesis
-    fea = case.fea
+    fea = case.fea_preset(args.preset)
     if fea.flexspline != fea.circular_spline:
         raise CaseError("fea.circular_spline", "the deck writer takes one material for both bodies; "
                                                "export with equal [fea.flexspline] and [fea.circular_spline]")

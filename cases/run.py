@@ -100,7 +100,7 @@ def solve_design(case, name: str, design, analysis, preset: str, out: Path, say)
     from meshing.io import to_skfem
     from postprocess.results import evaluate, level_summary, write_contact_csv, write_vtu
 
-    fea = case.fea
+    fea = case.fea_preset(preset)
     t0 = time.perf_counter()
     with staging(out, name) as tmp:
         data = design_mesh(case, name, design, analysis, preset, out, tmp, say)

@@ -135,3 +135,20 @@ def test_a_stage_that_fails_leaves_no_report(tmp_path):
     code, _, err = _run(["run", str(case), "--design", "conjugate", "--out", str(out), "--quiet"])
     assert code == 3 and err.count("\n") == 1 and "does not fit" in err
     assert not (out / "report.html").exists() and not list(out.glob(".*tmp*"))
+
+
+def test_a_preset_fea_table_overrides_its_keys_for_that_preset_only(tmp_path):
+    """[fea.<preset>] changes the named keys for that preset's solve, inherits the rest, and
+    enters only that preset's solve key: a tighter gap for the paper mesh re-solves no quick run."""
+    text = SMALL.read_text()
+    base = load_case(SMALL)
+    p = tmp_path / "case.toml"
+    p.write_text(text + '\n[fea.paper]\npenetration_tol_um = 0.005\ncontact_weighting = "node"\n')
+    case = load_case(p)
+    paper, quick = case.fea_preset("paper"), case.fea_preset("quick")
+    assert (paper.penetration_tol_um, paper.contact_weighting) == (0.005, "node")
+    assert paper.torque_nm == base.fea.torque_nm and paper.friction == base.fea.friction
+    assert quick == base.fea == case.fea
+    assert case.key("solve", "quick") == base.key("solve", "quick")
+    assert case.key("solve", "paper") != base.key("solve", "paper")
+    assert case.key("mesh", "paper") == base.key("mesh", "paper")
