@@ -377,7 +377,7 @@ class GearModel:
                                      f"{s.max_cutbacks} cutbacks ({_diagnosis(e, self.slave_tooth)}); the torque "
                                      "may exceed what the teeth can carry") from None
                 step /= 2.0
-                say(f"  no convergence: cutting the step back to {100 * step:.1f} %")
+                say(f"  no convergence: cutting the step back to {100 * step:.1f} % ({_diagnosis(e, self.slave_tooth)})")
                 continue
             rot = float(c @ u_try) - theta0
             if rot > pitch / 4:
