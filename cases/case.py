@@ -68,7 +68,7 @@ def _nonneg(field: str, v: float) -> float:
     return v
 
 
-PRESETS = ("quick", "paper")
+PRESETS = ("quick", "paper", "fine")
 # Bump a stage's version when its code changes what it computes from the same inputs.
 KEY_VERSION = {"synth": 1, "mesh": 1, "solve": 2}
 
@@ -101,9 +101,9 @@ class Case:
             tables = {k: v for k, v in tables.items() if k in ("gear", "profile", "analysis")}
         elif stage == "mesh":
             tables.pop("fea", None)
-        if "fea" in tables:  # a solve depends on [fea] and its own preset's [fea.<preset>] only
-            fea = {k: v for k, v in tables["fea"].items() if k not in PRESETS or k == preset}
-            tables["fea"] = fea
+        for t in ("mesh", "fea"):  # a preset's stages depend on its own [mesh.<p>] / [fea.<p>] only
+            if isinstance(tables.get(t), dict):
+                tables[t] = {k: v for k, v in tables[t].items() if k not in PRESETS or k == preset}
         blob = json.dumps({"stage": stage, "preset": preset, "tables": tables, "version": KEY_VERSION[stage]},
                           sort_keys=True, default=str)
         return hashlib.sha256(blob.encode()).hexdigest()[:16]

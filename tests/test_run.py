@@ -152,3 +152,18 @@ def test_a_preset_fea_table_overrides_its_keys_for_that_preset_only(tmp_path):
     assert case.key("solve", "quick") == base.key("solve", "quick")
     assert case.key("solve", "paper") != base.key("solve", "paper")
     assert case.key("mesh", "paper") == base.key("mesh", "paper")
+
+
+def test_a_preset_mesh_table_enters_only_its_own_keys():
+    """Editing [mesh.fine] re-meshes and re-solves no other preset."""
+    import copy
+
+    from cases.case import parse_case
+
+    data = copy.deepcopy(load_case(ROOT / "cases" / "paper.toml").data)
+    edited = copy.deepcopy(data)
+    edited["mesh"]["fine"]["band_size_um"] = 1.0
+    a, b = parse_case(data), parse_case(edited)
+    for stage in ("mesh", "solve"):
+        assert a.key(stage, "paper") == b.key(stage, "paper") and a.key(stage, "quick") == b.key(stage, "quick")
+        assert a.key(stage, "fine") != b.key(stage, "fine")
