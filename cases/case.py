@@ -239,6 +239,7 @@ _FEA_KEYS = {  # TOML key: (FEASettings field, type, default, check)
     "flank_penalty_mpa_per_mm": ("flank_penalty", float, 1e7, "positive"),
     "penetration_tol_um": ("penetration_tol_um", float, 0.05, "positive"),
     "contact_weighting": ("contact_weighting", str, "point", ("point", "node")),
+    "extrapolate_multipliers": ("extrapolate_multipliers", bool, False, None),
     "contact_search_um": ("search_um", float, 30.0, "positive"),
     "newton_tol": ("tol", float, 1e-7, "positive"),
     "max_newton_iterations": ("max_iter", int, 40, "positive"),
@@ -300,7 +301,7 @@ def _fea_settings(f: dict, materials: dict, section: str, named: dict | None = N
             _positive(f"{where(key)}.{key}", v)
         elif check == "nonneg":
             _nonneg(f"{where(key)}.{key}", v)
-        elif v not in check:
+        elif check is not None and v not in check:
             raise CaseError(f"{where(key)}.{key}", f"must be one of {', '.join(check)} (got {v!r})")
         values[name] = v
     if values["friction"] > 1.0:

@@ -66,6 +66,7 @@ class FEASettings:
     flank_penalty: float = 1e7           # MPa/mm
     penetration_tol_um: float = 0.05
     contact_weighting: str = "point"     # constraint rows: "point" or "node" (mortar), fea.contact
+    extrapolate_multipliers: bool = False  # fea.solver.solve_contact(extrapolate=...)
     search_um: float = 30.0
     tol: float = 1e-7                    # relative residual (roundoff stalls near 3e-9)
     max_iter: int = 40
@@ -217,7 +218,7 @@ class GearModel:
             system = self._system = self._system or SystemMatrix(self.dofs, fixed)
         return solve_contact(bulk, f_ext, fixed, u, pairs, tol=tol, max_iter=s.max_iter,
                              penetration_tol_mm=pen * 1e-3, progress=progress, constraint=constraint,
-                             settle=not loose, system=system)
+                             settle=not loose, system=system, extrapolate=s.extrapolate_multipliers)
 
     def mount(self, progress=None) -> tuple[np.ndarray, SolveReport]:
         """Push the FS onto the generator (FS-CS contact off). Returns (u, report)."""

@@ -109,7 +109,7 @@ def build(data: MeshData, gear, teeth: int = 2, centre: int = 0) -> Reduced:
 
 
 def solve_swg(model: Reduced, theta: float, eps: float, material: Material = STEEL,
-              penetration_tol_mm: float = np.inf, weighting: str = "point") -> dict:
+              penetration_tol_mm: float = np.inf, weighting: str = "point", extrapolate: bool = False) -> dict:
     """swg's solution: reaction torque (N mm per mm of thickness), peak facet-averaged,
     Gauss-point and constraint-row pressures (MPa; the rows are the slave nodes with
     ``weighting="node"``, see :mod:`fea.contact`), the active slave facets and the largest
@@ -141,7 +141,7 @@ def solve_swg(model: Reduced, theta: float, eps: float, material: Material = STE
                        search_mm=0.03, weighting=weighting)
     # points at the edge of the contact zone switch on and off near a relative residual of 1e-8
     u, rep = solve_contact(K, np.zeros(basis.N), fixed, u, [pair], tol=1e-7, max_iter=60,
-                           penetration_tol_mm=penetration_tol_mm, max_al=60)
+                           penetration_tol_mm=penetration_tol_mm, max_al=60, extrapolate=extrapolate)
     fc, _, st = pair.assemble(u, basis.N)
     R = K @ u - fc  # what the held dofs exert on the structure
     # the gap at the slave nodes themselves: comparable with ccx's nodal CPRESS (eps x overclosure)

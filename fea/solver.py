@@ -40,8 +40,8 @@ class SolveReport:
 def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pairs: list[ContactPair],
                   tol: float = 1e-9, max_iter: int = 40, penetration_tol_mm: float = 1e-5,
                   max_al: int = 20, progress=None, constraint: tuple | None = None,
-                  loose_tol: float = 1e-5, settle: bool = True, system: SystemMatrix | None = None
-                  ) -> tuple[np.ndarray, SolveReport]:
+                  loose_tol: float = 1e-5, settle: bool = True, system: SystemMatrix | None = None,
+                  extrapolate: bool = False) -> tuple[np.ndarray, SolveReport]:
     """Solve f_int(u) = f_ext + f_contact(u) for u with ``u[fixed]`` held at its given values.
 
     ``bulk`` is a sparse stiffness K (small strain) or an object with ``internal(u) -> (f_int,
@@ -61,6 +61,13 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
 
     ``system`` is the :class:`~fea.system.SystemMatrix` of these fixed dofs to reuse (its
     pattern and slots carry over from earlier load steps); a new one by default.
+
+    ``extrapolate``: each multiplier update after the first is stretched to the limit of the
+    geometric series its last two updates suggest, ``lambda + d / (1 - rho)`` with ``rho`` the
+    ratio of the two updates (projected, clipped to [0, 0.9]). Where the penalty is soft against
+    the contact (the gear's 2 um bands at 1e7 MPa/mm: the gap shrinks by 3-5 % per plain update)
+    this replaces tens of updates by a few; the fixed point is the same (d = 0), and an update
+    that made the gaps worse is followed by a plain one.
     """
     say = progress or (lambda msg: None)
     if not hasattr(bulk, "internal"):
@@ -78,6 +85,7 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
     # once the penetration is within bounds (exact solves of multipliers about to change are
     # wasted: they halve the Newton iterations of a gear step).
     loose = max(tol, loose_tol)
+    steps, last_err = {}, np.inf  # per pair: the last multiplier update (extrapolate)
     for al in range(max_al + 1):
         target = loose
         while True:
@@ -98,8 +106,12 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
             + (f", max gap of a pressed point {err * 1e3:.3e} um" if err > pen else ""))
         if err < penetration_tol_mm:
             break
-        for p in pairs:
+        for i, p in enumerate(pairs):
+            before = p.lam.copy()
             p.update_multipliers(u)
+            if extrapolate:
+                p.lam = _extrapolated(before, p.lam, steps, i, err <= last_err)
+        last_err = err
         report.last_active = None  # new multipliers: the active set must settle again
     else:
         raise ConvergenceError(f"the gap of the pressed points stayed at {err * 1e3:.3g} um after {max_al} "
@@ -211,6 +223,19 @@ def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, repo
     err.chatter = report.chatter[-5:]
     err.switched = report.switched  # per pair: slave facets whose contact status switched last
     raise err
+
+
+def _extrapolated(before: np.ndarray, plain: np.ndarray, steps: dict, key: int, improved: bool) -> np.ndarray:
+    """The multipliers after an update from ``before`` to ``plain``, stretched along the update
+    by 1 / (1 - rho), rho = (d . d_last) / |d_last|^2 in [0, 0.9], when the last update
+    ``steps[key]`` exists and ``improved`` (the gaps got smaller since); ``steps`` keeps d."""
+    d = plain - before
+    last = steps.get(key)
+    steps[key] = d
+    if last is None or not improved or not last.any():
+        return plain
+    rho = float(np.clip(d @ last / (last @ last), 0.0, 0.9))
+    return np.maximum(0.0, before + d / (1.0 - rho))
 
 
 def _equal(a: list, b: list) -> bool:

@@ -62,6 +62,39 @@ def test_multipliers_too_large_are_brought_down_to_the_contact_pressure():
     assert np.abs(u - u0).max() < 3 * TOL_MM
 
 
+def _patch():
+    m = mesh(stacked_blocks(2.0, 1.0, 1.0, 0.13, 0.21), ("lower", "upper")).mesh
+    e = ElementVector(ElementTriP2())
+    basis = Basis(m, e)
+    K = _two_body_stiffness(m, e, {"lower": Material(70_000.0, 0.33), "upper": Material(210_000.0, 0.3)})
+    f = asm(pressure, FacetBasis(m, e, facets=m.boundaries["upper_top"]), p=P)
+    fixed = np.concatenate([_dofs(basis, m.boundaries["lower_left"], "u^1"),
+                            _dofs(basis, m.boundaries["upper_left"], "u^1"),
+                            _dofs(basis, m.boundaries["lower_bottom"], "u^2")])
+    return m, basis, K, f, fixed
+
+
+def test_extrapolated_multiplier_updates_reach_the_same_state_in_fewer_updates():
+    # a penalty soft against the blocks (1e4 MPa/mm, against E / h of about 5e5 at the 0.13 mm
+    # master facets) and a tight gap (1 nm): the plain loop shrinks the gap slowly (measured: 13
+    # updates; 44 at 3e3, 134 at 1e3), like the gear's 1e7 MPa/mm on 2 um bands. Extrapolated:
+    # 4 updates (7, 17). Both end within the gap tolerance of touching, so both carry the patch's
+    # closed form (0.5 %) and their displacements differ by about the tolerance
+    m, basis, K, f, fixed = _patch()
+    runs = {}
+    for x in (False, True):
+        pair = ContactPair(FacetSet.of(basis, m.boundaries["upper_bottom"]),
+                           FacetSet.of(basis, m.boundaries["lower_top"]), 1e4)
+        u, rep = solve_contact(K, f, fixed, np.zeros(K.shape[0]), [pair], penetration_tol_mm=1e-6, max_al=60,
+                               extrapolate=x)
+        st = rep.states[0]
+        assert np.abs(st["row_gap"][st["row_active"]]).max() < 1e-6
+        np.testing.assert_allclose(facet_pressure(st), P, rtol=5e-3)
+        runs[x] = u, rep.al_updates
+    assert runs[True][1] <= runs[False][1] / 2
+    assert np.abs(runs[True][0] - runs[False][0]).max() < 3e-6
+
+
 def test_the_contact_energy_of_an_assembled_state_is_the_contact_energy():
     # the line search takes the merit of its full step from the terms it assembles there
     # (ContactPair.state_energy, no second projection): equal to ContactPair.energy, with the
