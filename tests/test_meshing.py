@@ -214,5 +214,5 @@ def test_cli_bad_mesh_input_leaves_nothing(tmp_path):
     assert r.returncode == 2
     assert r.stderr.strip() == "swg: error: mesh.quick.flank_size_um: must be positive (got -1.0)"
     assert not out.exists() and not list(tmp_path.glob(".out.tmp-*"))
-    r = _run("mesh", str(PAPER), "--out", str(out), "--preset", "fine", "--quiet")
-    assert r.returncode == 2 and "unknown preset 'fine'" in r.stderr
+    r = _run("mesh", str(PAPER), "--out", str(out), "--preset", "coarse", "--quiet")
+    assert r.returncode == 2 and "unknown preset 'coarse'" in r.stderr

@@ -113,7 +113,7 @@ def _case_with(tmp_path: Path, extra: str) -> Path:
 
 @pytest.mark.parametrize("argv, field", [
     (["--design", "helical"], "--design"),
-    (["--preset", "fine"], "--preset"),
+    (["--preset", "coarse"], "--preset"),
 ])
 def test_bad_arguments_are_one_line_exit_2(tmp_path, argv, field):
     code, _, err = _run(["run", str(SMALL), "--out", str(tmp_path / "o"), *argv])
