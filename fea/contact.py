@@ -186,8 +186,9 @@ class _SlaveContact:
             slip_row[on] = self._rows(st, slip)[on] / W[on]
         else:
             t = None
-        pt_active = found & (active[rix] & (rco != 0)).any(axis=-1)
-        st.update({"gap": g, "pressure": np.where(found, self._at_points(st, p_row), 0.0), "weight": wq,
+        found_w = found & (wq > 0)  # weightless points (padding) carry no pressure
+        pt_active = found_w & (active[rix] & (rco != 0)).any(axis=-1)
+        st.update({"gap": g, "pressure": np.where(found_w, self._at_points(st, p_row), 0.0), "weight": wq,
                    "points": x, "xi": xi, "normal": n, "active": pt_active, "slip": np.where(pt_active, slip, 0.0),
                    "row_gap": g_row, "row_weight": W, "row_pressure": p_row, "row_active": active,
                    "row_slip": slip_row, "_found": found, "_coef": coef, "_dofs": dofs, "_t": t})

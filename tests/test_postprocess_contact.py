@@ -56,6 +56,20 @@ def test_two_bands_on_one_flank_and_edge_flag():
         0.5 * (s[2, 0] + s[4, -1]), abs=1e-5)
 
 
+def test_weightless_points_neither_split_nor_make_a_band():
+    # segment rules pad each facet with weightless copies of its end point (fea.contact): inside
+    # a band they must not split it, alone they must not form one (their force would be 0 / 0)
+    F, Q = 10, 8
+    s = np.linspace(0, 1, F * Q).reshape(F, Q)
+    w = np.full((F, Q), 1.0 / (F * Q))
+    w[:, 6:] = 0.0
+    p = np.zeros((F, Q))
+    p[2:5, :6] = 100.0          # one band over three facets, its pads p = 0 between them
+    p[8, 6:] = 100.0            # pads only: no band
+    bl = bands(s, p, w, np.zeros(F, int), np.zeros(F, int), 100.0, thickness=1.0, lengths={0: 1.0})
+    assert len(bl) == 1 and bl[0].force_n == pytest.approx(100.0 * 18 / 80)
+
+
 def test_richardson_recovers_a_second_order_sequence():
     from postprocess.convergence import richardson
 
