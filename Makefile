@@ -24,7 +24,7 @@ $(STAMP): pyproject.toml
 	  $(BIN)/python -m postprocess.render || echo "sector renders will be left out of the report"; }
 	@touch $@
 
-## the main job: the paper comparison, both designs, quick preset (PRESET=paper for the paper's mesh)
+## the main job: the paper comparison, both designs, quick preset (PRESET=paper for the paper's mesh, PRESET=fine for its band-refined variant)
 PRESET ?= quick
 # both designs at once at the quick preset (about 3 GB each); one at a time at the paper preset (8.5 GB each)
 JOBS   ?= $(if $(filter quick,$(PRESET)),2,1)
