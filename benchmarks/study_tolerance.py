@@ -71,6 +71,7 @@ def main() -> None:
     ap.add_argument("--theta-urad", type=float, default=50.0)
     ap.add_argument("--weighting", default="point", choices=("point", "node"),
                     help="constraint rows: slave nodes (mortar) or Gauss points (fea.contact)")
+    ap.add_argument("--friction", type=float, default=0.0, help="Coulomb coefficient of the flanks (default 0)")
     ap.add_argument("--extrapolate", action="store_true", help="extrapolated multiplier updates (fea.solver)")
     ap.add_argument("--pairs", type=float, nargs="+", help="penalty tolerance ... (default: the table's)")
     ap.add_argument("--out", default=str(ROOT / "out" / "study_tolerance.json"))
@@ -85,7 +86,7 @@ def main() -> None:
             row = {"flank_size_um": h, "penalty_mpa_per_mm": eps, "tolerance_um": tol}
             try:
                 r = solve_swg(red, args.theta_urad * 1e-6, eps, penetration_tol_mm=tol * 1e-3, weighting=args.weighting,
-                              extrapolate=args.extrapolate)
+                              extrapolate=args.extrapolate, friction=args.friction)
                 row.update(peak_gauss_mpa=round(r["peak_gauss"], 2), peak_row_mpa=round(r["peak_row"], 2),
                            peak_facet_mpa=round(r["peak_facet"], 2),
                            torque_n_mm_per_mm=round(r["torque"], 3), penetration_um=round(r["penetration"] * 1e3, 5),

@@ -109,14 +109,17 @@ def build(data: MeshData, gear, teeth: int = 2, centre: int = 0) -> Reduced:
 
 
 def solve_swg(model: Reduced, theta: float, eps: float, material: Material = STEEL,
-              penetration_tol_mm: float = np.inf, weighting: str = "point", extrapolate: bool = False) -> dict:
+              penetration_tol_mm: float = np.inf, weighting: str = "point", extrapolate: bool = False,
+              friction: float = 0.0) -> dict:
     """swg's solution: reaction torque (N mm per mm of thickness), peak facet-averaged,
     Gauss-point and constraint-row pressures (MPa; the rows are the slave nodes with
     ``weighting="node"``, see :mod:`fea.contact`), the active slave facets and the largest
     penetration (mm); and the contact state, the pair and the skfem mesh.
 
     Pure penalty by default (as ccx); a finite ``penetration_tol_mm`` adds augmented-Lagrangian
-    updates until the penetration is below it (the mesh convergence study)."""
+    updates until the penetration is below it (the mesh convergence study). ``friction``: the
+    Coulomb coefficient of the flanks, slip counted from the unloaded state (frictionless by
+    default, as the mesh study)."""
     from skfem import Basis, ElementTriP2, ElementVector, asm
 
     from meshing.io import to_skfem
@@ -138,7 +141,9 @@ def solve_swg(model: Reduced, theta: float, eps: float, material: Material = STE
     u[rx], u[ry] = rotation_displacement(X, theta).T
     facets = lambda names: np.concatenate([m.boundaries[n] for n in names])
     pair = ContactPair(FacetSet.of(basis, facets(model.slave)), FacetSet.of(basis, facets(model.master)), eps,
-                       search_mm=0.03, weighting=weighting)
+                       search_mm=0.03, weighting=weighting, mu=friction)
+    if friction > 0:
+        pair.set_reference(np.zeros(basis.N))  # slip from the unloaded teeth: one step of sliding
     # points at the edge of the contact zone switch on and off near a relative residual of 1e-8
     u, rep = solve_contact(K, np.zeros(basis.N), fixed, u, [pair], tol=1e-7, max_iter=60,
                            penetration_tol_mm=penetration_tol_mm, max_al=60, extrapolate=extrapolate)
