@@ -261,7 +261,7 @@ def build_parser() -> argparse.ArgumentParser:
         sp = sub.add_parser(name, help=help_, description=description)
         if out is not None:
             sp.add_argument("--out", metavar="DIR", required=True, help=out)
-            sp.add_argument("--preset", default="quick", help="mesh preset of the case: quick (default), paper or fine (the converged-peak model)")
+            sp.add_argument("--preset", default="quick", help="mesh preset of the case: quick (default), paper or fine (the paper mesh with 2 um bands)")
         if case:
             sp.add_argument("case", metavar="CASE", help="TOML case file, e.g. cases/paper.toml")
         sp.add_argument("--json", action="store_true", help=json_help)

@@ -139,12 +139,13 @@ class _SlaveContact:
         x, wq = self.slave_points(u)
         return np.broadcast_to(self.xi, wq.shape), wq, x, self.master(u, x)
 
-    def _row_map(self, xi: np.ndarray):
-        """Rows and coefficients (F, Q, m) through which the points at ``xi`` feed the rows."""
+    def _row_map(self, N: np.ndarray):
+        """Rows and coefficients (F, Q, m) through which points with slave shape functions
+        ``N`` (F, Q, 3) feed the rows."""
+        F, Q, _ = N.shape
         if self.weighting == "node":
-            F, Q = xi.shape
-            return np.broadcast_to(self._facet_rows[:, None, :], (F, Q, 3)), _shape(xi)[0]
-        return self._facet_rows[..., None], np.ones(xi.shape + (1,))
+            return np.broadcast_to(self._facet_rows[:, None, :], (F, Q, 3)), N
+        return self._facet_rows[..., None], np.ones((F, Q, 1))
 
     def _rows(self, st: dict, values: np.ndarray) -> np.ndarray:
         """Row integrals sum_q c_Aq w_q values_q of a point field (F, Q)."""
@@ -164,7 +165,8 @@ class _SlaveContact:
     def _evaluate(self, u: np.ndarray) -> dict:
         """Points, their projections, the row gaps and pressures, and the slip at ``u``."""
         xi, wq, x, (g, n, cm, dm) = self._quadrature(u)
-        rix, rco = self._row_map(xi)
+        Ns = _shape(xi)[0]
+        rix, rco = self._row_map(Ns)
         found = np.isfinite(g)
         st = {"_rix": rix, "_rco": rco, "_wf": np.where(found, wq, 0.0)}  # points without a master do not count
         W = self._rows(st, np.ones_like(g))
@@ -177,7 +179,7 @@ class _SlaveContact:
         p_row = np.where(active, trial, 0.0)
         Fs, Q = g.shape
         # B: d(gap)/d(dofs): slave shape functions along n, master ones against it
-        coef = np.concatenate([_shape(xi)[0], -cm], axis=-1)
+        coef = np.concatenate([Ns, -cm], axis=-1)
         dofs = np.concatenate([np.broadcast_to(self.slave.dofs[:, None], (Fs, Q, 3, 2)), dm], axis=2)
         slip, slip_row = np.zeros_like(g), np.zeros(self.n_rows)
         if self.mu > 0 and self.u_ref is not None:
@@ -297,6 +299,10 @@ class ContactPair(_SlaveContact):
         Slave points farther than this from every master node are not projected (no contact).
     """
 
+    # node rows: facets this close (mm) to the master get segment-wise rules (_quadrature); a
+    # row can press only within lambda / eps of the master, far less than 2 um here
+    segment_reach_mm = 0.002
+
     def __init__(self, slave: FacetSet, master: FacetSet, eps: float, search_mm: float = 0.05, mu: float = 0.0,
                  weighting: str = "point"):
         super().__init__(slave, eps, mu, weighting=weighting)
@@ -306,9 +312,6 @@ class ContactPair(_SlaveContact):
         # torque turns the teeth by about 6 um). 20 um reserves 3.3 M entries on the paper-preset
         # model against 0.9 M at 10 um, for the same LU time (benchmarks/bench_reach.py)
         self.pattern_reach_mm = 0.02
-        # node rows: facets this close (mm) to the master get segment-wise rules (_quadrature);
-        # a row can press only within lambda / eps of the master, far less than 2 um here
-        self.segment_reach_mm = getattr(type(self), "segment_reach_mm", 0.002)
         self._pairs = np.zeros(0, dtype=np.int64)  # slave facet * M + master facet, reserved
 
     def set_reference(self, u: np.ndarray) -> None:
@@ -385,11 +388,12 @@ class ContactPair(_SlaveContact):
         pos, F = S.positions(u), len(S.facets)
         xs = np.r_[0.0, self.xi, 1.0]  # ends and Gauss points: where the master facet changes
         xp = np.einsum("sa,fak->fsk", _shape(xs)[0], pos)
-        g, n, mf, eta = self.closest(u, xp)
+        geometry = self._master_geometry(u)
+        g, n, mf, eta = self._closest(geometry, xp)
         fin = np.isfinite(g)
         near = (fin & (g < self.segment_reach_mm)).any(axis=1) | (self.lam[self._facet_rows] > 0).any(axis=1)
         fi, ki = np.nonzero(fin[:, :-1] & fin[:, 1:] & (mf[:, :-1] != mf[:, 1:]) & near[:, None])
-        cut = _kink(pos[fi], xs[ki], xs[ki + 1], ms.positions(u), ms.dofs[:, :2, 0], mf[fi, ki], mf[fi, ki + 1])
+        cut = _kink(pos[fi], xs[ki], xs[ki + 1], geometry[0], ms.dofs[:, :2, 0], mf[fi, ki], mf[fi, ki + 1])
         count = np.bincount(fi, minlength=F)
         n_seg = int(count.max(initial=0)) + 1
         Q = GAUSS * n_seg
@@ -409,7 +413,7 @@ class ContactPair(_SlaveContact):
             xi[split] = (b[:, :-1, None] + length[..., None] * self.xi).reshape(len(split), Q)
             wx[split] = (length[..., None] * self.w).reshape(len(split), Q)
             x[split] = np.einsum("fqa,fak->fqk", _shape(xi[split])[0], pos[split])
-            g[split], n[split], mf[split], eta[split] = self.closest(u, x[split])
+            g[split], n[split], mf[split], eta[split] = self._closest(geometry, x[split])
         jac = np.linalg.norm(np.einsum("fqa,fak->fqk", _shape(xi)[1], S.X), axis=-1)
         return xi, wx * jac, x, (g, n, _shape(eta)[0], ms.dofs[mf])
 
@@ -423,10 +427,19 @@ class ContactPair(_SlaveContact):
         """For points x (..., 2): gap, master normal, closest master facet (index into the
         master set) and its parameter eta in [0, 1]; gap inf (facet 0) where none is in reach.
         ``u = None``: the reference geometry."""
+        return self._closest(self._master_geometry(u), x)
+
+    def _master_geometry(self, u: np.ndarray | None):
+        """Current master facets (M, 3, 2) and a KD-tree over their nodes, for :meth:`_closest`."""
+        xm = self.master_set.X if u is None else self.master_set.positions(u)
+        return xm, cKDTree(xm.reshape(-1, 2))
+
+    def _closest(self, geometry, x: np.ndarray):
+        """:meth:`closest` on a :meth:`_master_geometry`."""
         ms = self.master_set
-        xm = ms.X if u is None else ms.positions(u)  # (M, 3, 2)
+        xm, tree = geometry
         flat = x.reshape(-1, 2)
-        dist, idx = cKDTree(xm.reshape(-1, 2)).query(flat, k=6, distance_upper_bound=self.search_mm)
+        dist, idx = tree.query(flat, k=6, distance_upper_bound=self.search_mm)
         n_pts = len(flat)
         best_g, best_abs = np.full(n_pts, np.inf), np.full(n_pts, np.inf)
         best_f, best_eta, best_n = np.zeros(n_pts, int), np.zeros(n_pts), np.zeros((n_pts, 2))

@@ -107,7 +107,7 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
         if err < penetration_tol_mm:
             break
         for i, p in enumerate(pairs):
-            before = p.lam.copy()
+            before = p.lam.copy() if extrapolate else None
             p.update_multipliers(u)
             if extrapolate:
                 p.lam = _extrapolated(before, p.lam, steps, i, err <= last_err)

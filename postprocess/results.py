@@ -155,7 +155,7 @@ def level_summary(model: GearModel, sol: GearSolution) -> dict:
 def write_contact_csv(model: GearModel, state: dict, c: dict, path: Path) -> None:
     """One row per contact point (slave Gauss point with positive pressure)."""
     p, g, x = state["pressure"], state["gap"], state["points"]
-    fi, qi = np.nonzero((p > 0) & (state["weight"] > 0))  # weightless points pad segment rules
+    fi, qi = np.nonzero(p > 0)
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["tooth", "side", "s_mm", "x_mm", "y_mm", "pressure_mpa", "gap_um"])
