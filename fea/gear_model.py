@@ -357,21 +357,19 @@ class GearModel:
             k = (t1_ - t0_) / (r1 - r0) if r1 != r0 else 0.0
             pred = 0.7 * (nxt * target - t1_) / k if k > 0 else 0.0  # contact stiffens: aim short
             guess = self.extrapolate(u, u0, r1 - r0, pred)
-            lam = self.flank_contact.lam
-            if t1_ > 0:
-                # the flank pressures grow about in proportion to the torque (the sweep's peaks:
-                # x1.9-2.0 per doubling): the multipliers start from the last pressures scaled so,
-                # and the penalty carries only the change of their distribution, not the whole
-                # increment (a multiplier too large shows as an open gap, see fea.solver)
-                self.flank_contact.update_multipliers(u)
-                self.flank_contact.lam = self.flank_contact.lam * (nxt * target / t1_)
+            # every level's flank multipliers start from zero: the penalty solution has the band's
+            # smooth (Hertz) shape, which the updates then only scale down. Multipliers carried from
+            # the last level keep its narrower band's edge as a kink that the updates at a soft
+            # penalty remove by 3-10 % each, so the answer depended on the path: on the sector,
+            # levels 12.5 / 25 / 50 urad with carried (scaled) multipliers gave a band peak 1.12x its
+            # Hertz figure, 0.994x from zero, as one step (docs/fea.md, "What the peak needs")
+            self.flank_contact.lam = np.zeros_like(self.flank_contact.lam)
             t0 = time.perf_counter()
             say(f"torque step: {nxt * s.torque_nm:.3f} N m ({100 * nxt:.0f} %)")
             self.flank_contact.set_reference(u)
             try:
                 u_try, rep_try = self._solve(self.bulk, nxt * target * c, self.cs_fixed, guess, self.pairs, progress)
             except ConvergenceError as e:
-                self.flank_contact.lam = lam
                 cut += 1
                 if cut > s.max_cutbacks:
                     raise ModelError(f"the torque step to {nxt * s.torque_nm:.3f} N m did not converge after "

@@ -1,22 +1,23 @@
-"""Augmented-Lagrangian multipliers that start too large, and the Newton loop's floor
-(fea/solver.py, fea/gear_model.py).
+"""Augmented-Lagrangian multipliers: where a load level starts them, multipliers that start too
+large, and the Newton loop's floor (fea/solver.py, fea/gear_model.py).
 
-A torque step starts its flank multipliers from the last pressures scaled by the torque ratio
-(``GearModel._apply_torque``), so a multiplier may exceed the pressure its point ends with. Such a
-point is pressed (p = lambda - eps g > 0) while it stands off the master (g > 0): a force at a
+Every torque level of the gear starts its flank multipliers from zero
+(``GearModel._apply_torque``). Until stop 14 it started them from the last level's pressures
+scaled by the torque ratio; the answer then depended on the load path, because the carried
+distribution keeps the last level's narrower band, whose edge the updates at a soft penalty
+remove only slowly, and the loop stops once the gaps are within the tolerance. Checked on the
+Hertz cylinder below, with the gear's ratio of penalty to contact stiffness.
+
+Multipliers may also start too large (a user's restart, or a pressure that falls): such a point
+is pressed (p = lambda - eps g > 0) while it stands off the master (g > 0), a force at a
 distance. The multiplier loop must therefore stop on the gap of every pressed point, not on the
 penetration alone. Checked on the contact patch (two blocks, non-matching meshes, uniform
 pressure p, whose exact contact pressure is p): from multipliers 1.8 times too large, the loop
 ends with every pressed point within the tolerance of its master and the pressure p again, as
 from zero multipliers. With the penetration as the only criterion it would stop at once with the
-blocks 0.8 p / eps = 0.08 um apart.
-
-Why 1.8: the gear's torque ratios between levels are 2 at most, and where a point's pressure
-grows with the torque (the sweep's peaks: x1.9-2.0 per doubling) its multiplier starts below
-twice its pressure. Beyond twice the pressure the first update, lambda <- lambda - eps g = p,
-opens the point at the standing-off state (lambda - eps g < 0); on the patch every point would
-open and the block, held by the contact alone, would be free. In the gear a point whose pressure
-falls opens while the others hold the teeth.
+blocks 0.8 p / eps = 0.08 um apart. Beyond twice the pressure the first update,
+lambda <- lambda - eps g = p, opens the point at the standing-off state (lambda - eps g < 0); on
+the patch every point would open and the block, held by the contact alone, would be free.
 
 Also here: the contact energy the line search reads off an assembled state (its full step's
 terms are the next iteration's) equals the contact energy of a fresh projection; and a residual
@@ -24,14 +25,17 @@ that a non-smooth detail keeps flat is accepted as a floor below the loose toler
 """
 
 import numpy as np
+import pytest
 from skfem import Basis, ElementTriP2, ElementVector, FacetBasis, asm
 
 from fea.contact import ContactPair, FacetSet, facet_pressure
 from fea.elasticity import pressure
 from fea.material import Material
-from fea.shapes import mesh, stacked_blocks
+from fea.shapes import cylinder_on_block, mesh, stacked_blocks
 from fea.solver import solve_contact
 from fea.verify import _dofs, _two_body_stiffness
+
+STEEL = Material(210_000.0, 0.3)
 
 P, EPS, TOL_MM = 10.0, 1e5, 1e-5
 
@@ -95,6 +99,55 @@ def test_extrapolated_multiplier_updates_reach_the_same_state_in_fewer_updates()
     assert np.abs(runs[True][0] - runs[False][0]).max() < 3e-6
 
 
+def _cylinder(h: float = 0.03):
+    """Steel cylinder R 10 mm pushed onto a steel block (fea.verify.hertz's quarter model) with
+    contact elements h: five across the half-width b = 0.16 mm, as the gear's 2 um facets across
+    its 10 um bands."""
+    m = mesh(cylinder_on_block(10.0, 6.4, 6.4, h, 0.256, 1.0), ("cylinder", "block")).mesh
+    e = ElementVector(ElementTriP2())
+    basis = Basis(m, e)
+    K = _two_body_stiffness(m, e, {"cylinder": STEEL, "block": STEEL})
+    top = _dofs(basis, m.boundaries["cyl_top"], "u^2")
+    fixed = np.concatenate([_dofs(basis, m.boundaries["cyl_axis"], "u^1"), _dofs(basis, m.boundaries["block_axis"], "u^1"),
+                            _dofs(basis, m.boundaries["block_bottom"], "u^2"), top])
+    return m, basis, K, top, fixed
+
+
+def test_a_load_level_from_zero_multipliers_ends_where_one_step_ends():
+    # The penalty (6e6 MPa/mm) is of the order of the contact's stiffness at the element scale,
+    # E* / h = 4e6 MPa/mm, and the gap tolerance (0.03 um) is 2 % of the Hertz separation at the
+    # band's edge (b^2 / 2R = 1.3 um). Three push levels (1/4, 1/2, 1), each level's multipliers
+    # from zero, end where one push ends (measured: the same peak to 1e-5), within the 1 % of
+    # fea.verify.hertz of the closed form (measured -0.17 %). Started from the last level's
+    # pressures scaled by the push ratio (the former rule) the same levels end 4.8 % high: the
+    # last level's band edge stays in the profile. With the gear's own ratios (penalty 0.18 of
+    # E* / h, tolerance 8 % of the edge separation: 7e5 MPa/mm, 0.1 um) the carried multipliers
+    # end 10 % above one push, as the gear's bands did (11 %), and one push 2 % below Hertz.
+    m, basis, K, top, fixed = _cylinder()
+    delta, tol = 6e-3, 3e-5
+
+    def push(levels, carry):
+        pair = ContactPair(FacetSet.of(basis, m.boundaries["cyl_arc"]), FacetSet.of(basis, m.boundaries["block_top"]),
+                           6e6, search_mm=0.256, weighting="node")
+        u = np.zeros(K.shape[0])
+        for k, d in enumerate(levels):
+            if k:
+                pair.update_multipliers(u)
+                pair.lam = pair.lam * d / levels[k - 1] if carry else np.zeros_like(pair.lam)
+            u[top] = -d
+            u, rep = solve_contact(K, np.zeros(K.shape[0]), fixed, u, [pair], penetration_tol_mm=tol, max_al=40)
+        line_load = -2.0 * float((K @ u)[top].sum())  # N/mm, both halves
+        return float(rep.states[0]["pressure"].max()), line_load
+
+    one, P = push([delta], False)
+    path, _ = push([delta / 4, delta / 2, delta], False)
+    carried, _ = push([delta / 4, delta / 2, delta], True)
+    p0 = np.sqrt(P * STEEL.contact_modulus(STEEL, "strain") / (np.pi * 10.0))
+    assert path == pytest.approx(one, rel=1e-4)
+    assert one == pytest.approx(p0, rel=1e-2)
+    assert carried > 1.02 * one  # what the test guards against: the path in the answer
+
+
 def test_the_contact_energy_of_an_assembled_state_is_the_contact_energy():
     # the line search takes the merit of its full step from the terms it assembles there
     # (ContactPair.state_energy, no second projection): equal to ContactPair.energy, with the
@@ -141,8 +194,6 @@ class _Kinked:
 
 
 def test_a_flat_residual_below_the_loose_tolerance_is_accepted_as_a_floor_and_reported():
-    import pytest
-
     from fea.solver import ConvergenceError
 
     f_ext, fixed = np.ones(3), np.zeros(0, dtype=int)
