@@ -283,13 +283,15 @@ class GearModel:
             raise ValueError("settings.torque_levels must contain 1.0, the requested torque")
         sol = GearSolution(u_mounted.copy(), u_mounted, [])
         theta0 = float(self.rotation @ u_mounted)
-        # (rotation, model torque, displacement) of the last two solved states: the predictor's
-        # secant (two displacement vectors, not one per step)
+        # (rotation, model torque, displacement) of the last two solved states, and of their
+        # penalty states (each level's first pass, from zero flank multipliers): the predictor's
+        # secant (two displacement vectors each, not one per step)
         history = [(0.0, 0.0, u_mounted)]
         u, done, torque, rep = self._engage(u_mounted, theta0, sol, history, progress)
+        penalty = list(history)  # the engagement is solved loosely: its states are penalty states
         level, result = torque / self._target, None
         for goal in self.settings.torque_levels:
-            u, rep = self._apply_torque(u, theta0, level, goal, history, sol, progress)
+            u, rep = self._apply_torque(u, theta0, level, goal, history, penalty, sol, progress)
             level = goal
             snap = GearSolution(u, u_mounted, rep.states, list(sol.steps), list(sol.history),
                                 float(self.rotation @ u) - theta0, rep.max_penetration_mm * 1e3,
@@ -342,21 +344,24 @@ class GearModel:
             d_theta *= 4.0 if torque <= 0 else min(4.0, max(1.3, s.engage_fraction * target / torque))
 
     def _apply_torque(self, u: np.ndarray, theta0: float, level: float, goal: float, history: list,
-                      sol: GearSolution, progress):
+                      penalty: list, sol: GearSolution, progress):
         """Torque control from ``level`` to ``goal`` (fractions of the requested torque), cut back
         when Newton fails; goal may lie below level (the engagement may have overshot a small
-        torque: this unloads to it). ``history`` keeps the last two (rotation, model torque, u).
-        Returns (u, report)."""
+        torque: this unloads to it). ``history`` keeps the last two (rotation, model torque, u),
+        ``penalty`` the same of their penalty states. Returns (u, report)."""
         say = progress or (lambda msg: None)
         s, c, target = self.settings, self.rotation, self._target
         pitch = 2 * np.pi / self.gear.z_f
         step, cut, rep = goal - level, 0, None
         while rep is None or abs(goal - level) > 1e-12:
             nxt = goal if abs(step) >= abs(goal - level) else level + step
-            (r0, t0_, u0), (r1, t1_, _) = history[-2:]
+            # the step's first pass is a penalty solve (below): it starts from the last penalty
+            # state, not from the converged one, whose teeth the zeroed multipliers would let go
+            # (a 50 % level of the fine preset took 23+ chattering Newton steps from there)
+            (r0, t0_, u0), (r1, t1_, u1) = penalty[-2:]
             k = (t1_ - t0_) / (r1 - r0) if r1 != r0 else 0.0
             pred = 0.7 * (nxt * target - t1_) / k if k > 0 else 0.0  # contact stiffens: aim short
-            guess = self.extrapolate(u, u0, r1 - r0, pred)
+            guess = self.extrapolate(u1, u0, r1 - r0, pred)
             # every level's flank multipliers start from zero: the penalty solution has the band's
             # smooth (Hertz) shape, which the updates then only scale down. Multipliers carried from
             # the last level keep its narrower band's edge as a kink that the updates at a soft
@@ -384,6 +389,7 @@ class GearModel:
                                  f"{nxt * s.torque_nm:.3f} N m: the torque exceeds what the teeth can carry")
             u, level, rep = u_try, nxt, rep_try
             history[:] = history[-1:] + [(rot, nxt * target, u)]
+            penalty[:] = penalty[-1:] + [(float(c @ rep.first_pass) - theta0, nxt * target, rep.first_pass)]
             sol.history += rep.history
             sol.steps.append(StepLog("torque_nm", nxt * s.torque_nm, rep.newton_iterations, rep.al_updates,
                                      time.perf_counter() - t0, nxt * s.torque_nm, rep.floor))

@@ -35,6 +35,7 @@ class SolveReport:
     last_active: list | None = None  # active sets of the last converged Newton loop
     switched: list = field(default_factory=list)  # per pair: slave facets that switched last
     floor: float = 0.0  # the largest residual accepted as a floor (flat, below the loose tolerance)
+    first_pass: np.ndarray | None = None  # u after the first pass, before any multiplier update
 
 
 def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pairs: list[ContactPair],
@@ -53,6 +54,8 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
     stays flat below ``loose_tol`` for four iterations (a floor, ``report.floor``); then
     augmented-Lagrangian multiplier updates until no pressed point penetrates or stands off by
     ``penetration_tol_mm``. Raises :class:`ConvergenceError` with the residual history otherwise.
+    ``report.first_pass`` is the state before the first update: from zero multipliers, the
+    penalty solution (the gear model's predictor of its next load level).
 
     ``constraint = (c, theta)`` adds the linear constraint c . u = theta (a driven mean rotation,
     :mod:`fea.constraints`); its reaction (the torque) is ``report.reaction``. The first step
@@ -99,6 +102,8 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
             if err >= penetration_tol_mm or target <= tol:
                 break
             target = tol
+        if al == 0:
+            report.first_pass = u.copy()
         report.states = states
         report.max_penetration_mm = pen
         report.al_updates = al

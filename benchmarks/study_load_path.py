@@ -1,0 +1,101 @@
+"""Does the load path enter the band peaks? Multipliers carried between load levels or not.
+
+The gear model applies its torque level by level (``[fea] torque_levels``). This study takes the
+sector of the mesh study (fea/reduced.py: five FS teeth and the CS teeth beside them, FS rim
+turned, plane strain, frictionless, node rows) and turns the rim to ``theta`` either in one step
+or over levels (theta / 4, theta / 2, theta and theta / 2, theta), starting each level's
+multipliers
+
+* from zero (what GearModel does since 2026-12-17),
+* from the last level's multipliers scaled by the ratio of the rotations (the former rule), or
+* from the last level's multipliers unscaled,
+
+and reports per final state the largest band's FE peak against its Hertz figure
+(benchmarks/study_tolerance.band_hertz), Newton steps and multiplier updates.
+
+Run: `.venv/bin/python benchmarks/study_load_path.py [--size 1.875] [--penalty 1e7] [--tol-um 0.005]`;
+figures quoted in docs/fea.md (the gear model's load path, and "What the peak needs").
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from convergence_sector import sector, synthesized  # noqa: E402
+from study_tolerance import band_hertz  # noqa: E402
+
+from fea.contact import ContactPair, FacetSet  # noqa: E402
+from fea.elasticity import stiffness  # noqa: E402
+from fea.material import STEEL  # noqa: E402
+from fea.reduced import rotation_displacement  # noqa: E402
+from fea.solver import solve_contact  # noqa: E402
+
+PATHS = [("one step", (1.0,), "zero"), ("levels, from zero", (0.5, 1.0), "zero"),
+         ("levels, from zero", (0.25, 0.5, 1.0), "zero"), ("levels, scaled", (0.5, 1.0), "scaled"),
+         ("levels, scaled", (0.25, 0.5, 1.0), "scaled"), ("levels, unscaled", (0.5, 1.0), "unscaled")]
+
+
+def main() -> None:
+    from skfem import Basis, ElementTriP2, ElementVector, asm
+
+    from meshing.io import to_skfem
+
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--case", default=str(ROOT / "cases" / "paper.toml"))
+    ap.add_argument("--design", default="traditional")
+    ap.add_argument("--size", type=float, default=1.875, help="flank element size (um)")
+    ap.add_argument("--theta-urad", type=float, default=50.0)
+    ap.add_argument("--penalty", type=float, default=1e7, help="MPa/mm")
+    ap.add_argument("--tol-um", type=float, default=0.005, help="gap tolerance (um)")
+    ap.add_argument("--plain", action="store_true", help="plain multiplier updates (default: extrapolated)")
+    ap.add_argument("--out", default=str(ROOT / "out" / "study_load_path.json"))
+    args = ap.parse_args()
+    case, res = synthesized(args.case, args.design)
+    red = sector(case, res, args.design, "quick", args.size)
+    m = to_skfem(red.data).mesh
+    basis = Basis(m, ElementVector(ElementTriP2()))
+    lam, mu = STEEL.lame("strain")
+    K = asm(stiffness, basis, lam=lam, mu=mu)
+    rd = basis.get_dofs(m.boundaries["fs_inner_rim"])
+    rx, ry = np.r_[rd.nodal["u^1"], rd.facet["u^1"]], np.r_[rd.nodal["u^2"], rd.facet["u^2"]]
+    fixed = np.r_[rx, ry, basis.get_dofs(m.boundaries["cs_outer_rim"]).all()]
+    X = basis.doflocs[:, rx].T
+    facets = lambda names: np.concatenate([m.boundaries[n] for n in names])
+    rows = []
+    for name, levels, start in PATHS:
+        pair = ContactPair(FacetSet.of(basis, facets(red.slave)), FacetSet.of(basis, facets(red.master)),
+                           args.penalty, search_mm=0.03, weighting="node")
+        u, newton, al, t0 = np.zeros(basis.N), 0, 0, time.perf_counter()
+        for k, f in enumerate(levels):
+            if k:
+                pair.update_multipliers(u)
+                pair.lam = {"zero": 0.0 * pair.lam, "scaled": pair.lam * f / levels[k - 1], "unscaled": pair.lam}[start]
+            u[rx], u[ry] = rotation_displacement(X, f * args.theta_urad * 1e-6).T
+            u, rep = solve_contact(K, np.zeros(basis.N), fixed, u, [pair], tol=1e-7, max_iter=60,
+                                   penetration_tol_mm=args.tol_um * 1e-3, max_al=80, extrapolate=not args.plain)
+            newton, al = newton + rep.newton_iterations, al + rep.al_updates
+        _, _, st = pair.assemble(u, basis.N)
+        h = band_hertz(red, {"state": st, "pair": pair, "mesh": m})
+        row = {"path": name, "levels": list(levels), "fe_peak_mpa": h["fe_peak_of_that_band_mpa"],
+               "hertz_peak_mpa": h["hertz_peak_mpa"], "band": h["hertz_band"],
+               "fe_over_hertz": round(h["fe_peak_of_that_band_mpa"] / h["hertz_peak_mpa"], 4),
+               "newton": newton, "al_updates": al, "seconds": round(time.perf_counter() - t0, 1)}
+        print(json.dumps(row), flush=True)
+        rows.append(row)
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.out).write_text(json.dumps({"design": args.design, "flank_size_um": args.size, "penalty_mpa_per_mm": args.penalty,
+                                          "tolerance_um": args.tol_um, "theta_urad": args.theta_urad, "rows": rows},
+                                         indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()
