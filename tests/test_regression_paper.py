@@ -14,8 +14,9 @@ What the bands rest on (docs/fea.md, the sector convergence study, Gauss-point p
 * At the paper preset (4 um) the peaks are converged within 0.3 %, and a remesh moves them by
   0.2 %; the recorded figures are checked to 1 %. Converged, that is, at the contact's gap
   tolerance of 0.05 um: tightening it to 0.005 um raises the sector's peaks by some 20 %, and
-  at 0.05 um the full model's answer depends on the solver's path (docs/fea.md, "The gap
-  tolerance decides the peaks"). The 1 % check guards the code's reproducibility, not the
+  at 0.05 um the full model's answer depended on the solver's path until each torque level
+  started its multipliers from zero (2026-12-17; docs/fea.md, "The gap tolerance decides the
+  peaks" and the gear model's load path). The 1 % check guards the code's reproducibility, not the
   physics.
 
 Where swg and the paper disagree (the paper preset's reduction is 10 % overall, 55 % away from
