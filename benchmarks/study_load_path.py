@@ -34,9 +34,7 @@ from convergence_sector import sector, synthesized  # noqa: E402
 from study_tolerance import band_hertz  # noqa: E402
 
 from fea.contact import ContactPair, FacetSet  # noqa: E402
-from fea.elasticity import stiffness  # noqa: E402
-from fea.material import STEEL  # noqa: E402
-from fea.reduced import rotation_displacement  # noqa: E402
+from fea.reduced import sector_system  # noqa: E402
 from fea.solver import solve_contact  # noqa: E402
 
 PATHS = [("one step", (1.0,), "zero"), ("levels, from zero", (0.5, 1.0), "zero"),
@@ -45,10 +43,6 @@ PATHS = [("one step", (1.0,), "zero"), ("levels, from zero", (0.5, 1.0), "zero")
 
 
 def main() -> None:
-    from skfem import Basis, ElementTriP2, ElementVector, asm
-
-    from meshing.io import to_skfem
-
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--case", default=str(ROOT / "cases" / "paper.toml"))
     ap.add_argument("--design", default="traditional")
@@ -61,26 +55,20 @@ def main() -> None:
     args = ap.parse_args()
     case, res = synthesized(args.case, args.design)
     red = sector(case, res, args.design, "quick", args.size)
-    m = to_skfem(red.data).mesh
-    basis = Basis(m, ElementVector(ElementTriP2()))
-    lam, mu = STEEL.lame("strain")
-    K = asm(stiffness, basis, lam=lam, mu=mu)
-    rd = basis.get_dofs(m.boundaries["fs_inner_rim"])
-    rx, ry = np.r_[rd.nodal["u^1"], rd.facet["u^1"]], np.r_[rd.nodal["u^2"], rd.facet["u^2"]]
-    fixed = np.r_[rx, ry, basis.get_dofs(m.boundaries["cs_outer_rim"]).all()]
-    X = basis.doflocs[:, rx].T
-    facets = lambda names: np.concatenate([m.boundaries[n] for n in names])
+    sy = sector_system(red)
+    m, basis = sy.mesh, sy.basis
     rows = []
     for name, levels, start in PATHS:
-        pair = ContactPair(FacetSet.of(basis, facets(red.slave)), FacetSet.of(basis, facets(red.master)),
+        pair = ContactPair(FacetSet.of(basis, sy.facets(red.slave)), FacetSet.of(basis, sy.facets(red.master)),
                            args.penalty, search_mm=0.03, weighting="node")
         u, newton, al, t0 = np.zeros(basis.N), 0, 0, time.perf_counter()
         for k, f in enumerate(levels):
             if k:
                 pair.update_multipliers(u)
                 pair.lam = {"zero": 0.0 * pair.lam, "scaled": pair.lam * f / levels[k - 1], "unscaled": pair.lam}[start]
-            u[rx], u[ry] = rotation_displacement(X, f * args.theta_urad * 1e-6).T
-            u, rep = solve_contact(K, np.zeros(basis.N), fixed, u, [pair], tol=1e-7, max_iter=60,
+            held = np.r_[sy.rim_x, sy.rim_y]  # the rim turns to the level; the rest starts where it was
+            u[held] = sy.turned(f * args.theta_urad * 1e-6)[held]
+            u, rep = solve_contact(sy.K, np.zeros(basis.N), sy.fixed, u, [pair], tol=1e-7, max_iter=60,
                                    penetration_tol_mm=args.tol_um * 1e-3, max_al=80, extrapolate=not args.plain)
             newton, al = newton + rep.newton_iterations, al + rep.al_updates
         _, _, st = pair.assemble(u, basis.N)

@@ -108,6 +108,47 @@ def build(data: MeshData, gear, teeth: int = 2, centre: int = 0) -> Reduced:
     return Reduced(sub, [n for n in slave if n in have], [n for n in master if n in have])
 
 
+@dataclass
+class SectorSystem:
+    """The sector's P2 plane-strain system: stiffness, the held dofs (FS rim, CS outer rim) and
+    the FS rim's nodes, shared by :func:`solve_swg` and the load-path study."""
+
+    mesh: object
+    basis: object
+    K: object
+    rim_x: np.ndarray   # the FS rim's x dofs, per node
+    rim_y: np.ndarray
+    fixed: np.ndarray
+    rim_points: np.ndarray  # (N, 2) mm
+
+    def facets(self, names: list[str]) -> np.ndarray:
+        return np.concatenate([self.mesh.boundaries[n] for n in names])
+
+    def turned(self, theta: float) -> np.ndarray:
+        """Displacements with the FS rim turned rigidly by theta (rad), zero elsewhere."""
+        u = np.zeros(self.basis.N)
+        u[self.rim_x], u[self.rim_y] = rotation_displacement(self.rim_points, theta).T
+        return u
+
+
+def sector_system(model: Reduced, material: Material = STEEL) -> SectorSystem:
+    """Assemble the sector of ``model`` (plane strain, per unit thickness)."""
+    from skfem import Basis, ElementTriP2, ElementVector, asm
+
+    from meshing.io import to_skfem
+
+    from .elasticity import stiffness
+
+    m = to_skfem(model.data).mesh
+    basis = Basis(m, ElementVector(ElementTriP2()))
+    lam, mu = material.lame("strain")
+    K = asm(stiffness, basis, lam=lam, mu=mu)
+    rd = basis.get_dofs(m.boundaries["fs_inner_rim"])
+    rx, ry = np.r_[rd.nodal["u^1"], rd.facet["u^1"]], np.r_[rd.nodal["u^2"], rd.facet["u^2"]]  # per node
+    fixed = np.r_[rx, ry, basis.get_dofs(m.boundaries["cs_outer_rim"]).all()]
+    return SectorSystem(m, basis, K, rx, ry, fixed, basis.doflocs[:, rx].T)
+
+
 def solve_swg(model: Reduced, theta: float, eps: float, material: Material = STEEL,
               penetration_tol_mm: float = np.inf, weighting: str = "point", extrapolate: bool = False,
               friction: float = 0.0) -> dict:
@@ -120,26 +161,14 @@ def solve_swg(model: Reduced, theta: float, eps: float, material: Material = STE
     updates until the penetration is below it (the mesh convergence study). ``friction``: the
     Coulomb coefficient of the flanks, slip counted from the unloaded state (frictionless by
     default, as the mesh study)."""
-    from skfem import Basis, ElementTriP2, ElementVector, asm
-
-    from meshing.io import to_skfem
-
     from .contact import ContactPair, FacetSet, facet_pressure
-    from .elasticity import stiffness
     from .solver import solve_contact
 
     t0 = time.perf_counter()
-    m = to_skfem(model.data).mesh
-    basis = Basis(m, ElementVector(ElementTriP2()))
-    lam, mu = material.lame("strain")
-    K = asm(stiffness, basis, lam=lam, mu=mu)
-    rd = basis.get_dofs(m.boundaries["fs_inner_rim"])
-    rx, ry = np.r_[rd.nodal["u^1"], rd.facet["u^1"]], np.r_[rd.nodal["u^2"], rd.facet["u^2"]]  # per node
-    fixed = np.r_[rx, ry, basis.get_dofs(m.boundaries["cs_outer_rim"]).all()]
-    X = basis.doflocs[:, rx].T  # the rim nodes (N, 2)
-    u = np.zeros(basis.N)
-    u[rx], u[ry] = rotation_displacement(X, theta).T
-    facets = lambda names: np.concatenate([m.boundaries[n] for n in names])
+    sy = sector_system(model, material)
+    m, basis, K, rx, ry, fixed, X = sy.mesh, sy.basis, sy.K, sy.rim_x, sy.rim_y, sy.fixed, sy.rim_points
+    u = sy.turned(theta)
+    facets = sy.facets
     pair = ContactPair(FacetSet.of(basis, facets(model.slave)), FacetSet.of(basis, facets(model.master)), eps,
                        search_mm=0.03, weighting=weighting, mu=friction)
     if friction > 0:
