@@ -283,15 +283,14 @@ class GearModel:
             raise ValueError("settings.torque_levels must contain 1.0, the requested torque")
         sol = GearSolution(u_mounted.copy(), u_mounted, [])
         theta0 = float(self.rotation @ u_mounted)
-        # (rotation, model torque, displacement) of the last two solved states, and of their
-        # penalty states (each level's first pass, from zero flank multipliers): the predictor's
-        # secant (two displacement vectors each, not one per step)
-        history = [(0.0, 0.0, u_mounted)]
-        u, done, torque, rep = self._engage(u_mounted, theta0, sol, history, progress)
-        penalty = list(history)  # the engagement is solved loosely: its states are penalty states
+        # (rotation, model torque, displacement) of the last two penalty states (the engagement's
+        # loosely solved states, each level's first pass from zero flank multipliers): the
+        # predictor's secant (two displacement vectors, not one per step)
+        penalty = [(0.0, 0.0, u_mounted)]
+        u, done, torque, rep = self._engage(u_mounted, theta0, sol, penalty, progress)
         level, result = torque / self._target, None
         for goal in self.settings.torque_levels:
-            u, rep = self._apply_torque(u, theta0, level, goal, history, penalty, sol, progress)
+            u, rep = self._apply_torque(u, theta0, level, goal, penalty, sol, progress)
             level = goal
             snap = GearSolution(u, u_mounted, rep.states, list(sol.steps), list(sol.history),
                                 float(self.rotation @ u) - theta0, rep.max_penetration_mm * 1e3,
@@ -307,9 +306,9 @@ class GearModel:
         """The requested torque in model units (N mm per unit thickness)."""
         return self.settings.torque_nm * 1e3 * self.scale
 
-    def _engage(self, u: np.ndarray, theta0: float, sol: GearSolution, history: list, progress):
+    def _engage(self, u: np.ndarray, theta0: float, sol: GearSolution, penalty: list, progress):
         """Driven rotation, growing until the teeth carry ``engage_fraction`` of the torque.
-        Each solved state becomes the last of ``history``. Returns (u, rotation from the mounted
+        Each solved state becomes the last of ``penalty``. Returns (u, rotation from the mounted
         state (rad), model torque, solve report)."""
         say = progress or (lambda msg: None)
         s, c, target = self.settings, self.rotation, self._target
@@ -337,18 +336,18 @@ class GearModel:
                                      time.perf_counter() - t0, torque / self.scale / 1e3, rep.floor))
             say(f"engagement: {d_theta * 1e6:.1f} urad -> torque {torque / self.scale / 1e3:.3f} N m")
             u, done = u_try, d_theta
-            history[:] = history[-1:] + [(done, torque, u)]  # the predictor reads the last two
+            penalty[:] = penalty[-1:] + [(done, torque, u)]  # the predictor reads the last two
             if torque >= s.engage_fraction * target:
                 return u, done, torque, rep
             # torque grows faster than linearly as teeth engage: aim at the fraction, at most x4
             d_theta *= 4.0 if torque <= 0 else min(4.0, max(1.3, s.engage_fraction * target / torque))
 
-    def _apply_torque(self, u: np.ndarray, theta0: float, level: float, goal: float, history: list,
-                      penalty: list, sol: GearSolution, progress):
+    def _apply_torque(self, u: np.ndarray, theta0: float, level: float, goal: float, penalty: list,
+                      sol: GearSolution, progress):
         """Torque control from ``level`` to ``goal`` (fractions of the requested torque), cut back
         when Newton fails; goal may lie below level (the engagement may have overshot a small
-        torque: this unloads to it). ``history`` keeps the last two (rotation, model torque, u),
-        ``penalty`` the same of their penalty states. Returns (u, report)."""
+        torque: this unloads to it). ``penalty`` keeps the last two penalty states (rotation, model
+        torque, u). Returns (u, report)."""
         say = progress or (lambda msg: None)
         s, c, target = self.settings, self.rotation, self._target
         pitch = 2 * np.pi / self.gear.z_f
@@ -357,7 +356,7 @@ class GearModel:
             nxt = goal if abs(step) >= abs(goal - level) else level + step
             # the step's first pass is a penalty solve (below): it starts from the last penalty
             # state, not from the converged one, whose teeth the zeroed multipliers would let go
-            # (a 50 % level of the fine preset took 23+ chattering Newton steps from there)
+            # (a 50 % level of the fine preset took 29+ chattering Newton steps from there)
             (r0, t0_, u0), (r1, t1_, u1) = penalty[-2:]
             k = (t1_ - t0_) / (r1 - r0) if r1 != r0 else 0.0
             pred = 0.7 * (nxt * target - t1_) / k if k > 0 else 0.0  # contact stiffens: aim short
@@ -367,7 +366,7 @@ class GearModel:
             # the last level keep its narrower band's edge as a kink that the updates at a soft
             # penalty remove by 3-10 % each, so the answer depended on the path: on the sector,
             # levels 12.5 / 25 / 50 urad with carried (scaled) multipliers gave a band peak 1.12x its
-            # Hertz figure, 0.994x from zero, as one step (docs/fea.md, "What the peak needs")
+            # Hertz figure, 0.994x from zero, as one step (docs/fea.md, the gear model's load path)
             self.flank_contact.lam = np.zeros_like(self.flank_contact.lam)
             t0 = time.perf_counter()
             say(f"torque step: {nxt * s.torque_nm:.3f} N m ({100 * nxt:.0f} %)")
@@ -388,7 +387,6 @@ class GearModel:
                 raise ModelError(f"the flexspline turned {np.degrees(rot):.3f} deg (over a quarter pitch) under "
                                  f"{nxt * s.torque_nm:.3f} N m: the torque exceeds what the teeth can carry")
             u, level, rep = u_try, nxt, rep_try
-            history[:] = history[-1:] + [(rot, nxt * target, u)]
             penalty[:] = penalty[-1:] + [(float(c @ rep.first_pass) - theta0, nxt * target, rep.first_pass)]
             sol.history += rep.history
             sol.steps.append(StepLog("torque_nm", nxt * s.torque_nm, rep.newton_iterations, rep.al_updates,
