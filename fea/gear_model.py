@@ -364,7 +364,7 @@ class GearModel:
             # every level's flank multipliers start from zero: the penalty solution has the band's
             # smooth (Hertz) shape, which the updates then only scale down. Multipliers carried from
             # the last level keep its narrower band's edge as a kink that the updates at a soft
-            # penalty remove by 3-10 % each, so the answer depended on the path: on the sector,
+            # penalty remove by a few percent each, so the answer depended on the path: on the sector,
             # levels 12.5 / 25 / 50 urad with carried (scaled) multipliers gave a band peak 1.12x its
             # Hertz figure, 0.994x from zero, as one step (docs/fea.md, the gear model's load path)
             self.flank_contact.lam = np.zeros_like(self.flank_contact.lam)
