@@ -187,24 +187,51 @@ def hertz_fit(state: dict) -> tuple[float, float]:
     return float(np.sqrt(c0)), float(np.sqrt(-c0 / c1))
 
 
+@dataclass
+class CylinderOnBlock:
+    """The quarter model of a cylinder on a block (symmetry on x = 0): mesh, basis, stiffness of
+    both bodies, the cylinder top's vertical dofs (pushed) and every held dof (symmetry, block
+    bottom, cylinder top)."""
+
+    mesh: object
+    basis: Basis
+    K: object
+    top: np.ndarray
+    fixed: np.ndarray
+
+    def pair(self, eps: float, search_mm: float, weighting: str = "point"):
+        """The contact of the cylinder's arc (slave) on the block's top (master)."""
+        from .contact import ContactPair, FacetSet
+
+        b = self.mesh.boundaries
+        return ContactPair(FacetSet.of(self.basis, b["cyl_arc"]), FacetSet.of(self.basis, b["block_top"]), eps,
+                           search_mm=search_mm, weighting=weighting)
+
+
+def cylinder_on_block_system(R: float, W: float, H: float, cyl: Material, block: Material, h_contact: float,
+                             zone: float, h_far: float) -> CylinderOnBlock:
+    """Mesh and linear system of the quarter model (sizes in mm: radius R, block W x H, elements
+    h_contact within ``zone`` of the contact, h_far elsewhere)."""
+    m = mesh(cylinder_on_block(R, W, H, h_contact, zone, h_far), ("cylinder", "block")).mesh
+    e = ElementVector(ElementTriP2())
+    basis = Basis(m, e)
+    K = _two_body_stiffness(m, e, {"cylinder": cyl, "block": block})
+    top = _dofs(basis, m.boundaries["cyl_top"], "u^2")
+    fixed = np.concatenate([_dofs(basis, m.boundaries["cyl_axis"], "u^1"), _dofs(basis, m.boundaries["block_axis"], "u^1"),
+                            _dofs(basis, m.boundaries["block_bottom"], "u^2"), top])
+    return CylinderOnBlock(m, basis, K, top, fixed)
+
+
 def _cylinder_on_block(R: float, W: float, H: float, cyl: Material, block: Material, eps: float,
                        h_contact: float, zone: float, h_far: float, delta: float, steps: int = 1,
                        progress=None, penetration_tol_mm: float = 1e-5):
     """Quarter model of a cylinder pushed by ``delta`` onto a block: (line load P, contact state)."""
-    from .contact import ContactPair, FacetSet
     from .solver import solve_contact
 
-    gm = mesh(cylinder_on_block(R, W, H, h_contact, zone, h_far), ("cylinder", "block"))
-    m = gm.mesh
-    e = ElementVector(ElementTriP2())
-    basis = Basis(m, e)
-    K = _two_body_stiffness(m, e, {"cylinder": cyl, "block": block})
+    model = cylinder_on_block_system(R, W, H, cyl, block, h_contact, zone, h_far)
+    K, top_y, fixed = model.K, model.top, model.fixed
     n = K.shape[0]
-    top_y = _dofs(basis, m.boundaries["cyl_top"], "u^2")
-    fixed = np.concatenate([_dofs(basis, m.boundaries["cyl_axis"], "u^1"), _dofs(basis, m.boundaries["block_axis"], "u^1"),
-                            _dofs(basis, m.boundaries["block_bottom"], "u^2"), top_y])
-    pair = ContactPair(FacetSet.of(basis, m.boundaries["cyl_arc"]), FacetSet.of(basis, m.boundaries["block_top"]),
-                       eps, search_mm=zone)
+    pair = model.pair(eps, zone)
 
     def load(d: float):
         u = np.zeros(n)

@@ -31,9 +31,9 @@ from skfem import Basis, ElementTriP2, ElementVector, FacetBasis, asm
 from fea.contact import ContactPair, FacetSet, facet_pressure
 from fea.elasticity import pressure
 from fea.material import Material
-from fea.shapes import cylinder_on_block, mesh, stacked_blocks
+from fea.shapes import mesh, stacked_blocks
 from fea.solver import solve_contact
-from fea.verify import _dofs, _two_body_stiffness
+from fea.verify import _dofs, _two_body_stiffness, cylinder_on_block_system
 
 STEEL = Material(210_000.0, 0.3)
 
@@ -103,14 +103,7 @@ def _cylinder(h: float = 0.03):
     """Steel cylinder R 10 mm pushed onto a steel block (fea.verify.hertz's quarter model) with
     contact elements h: five across the half-width b = 0.16 mm, as the gear's 2 um facets across
     its 10 um bands."""
-    m = mesh(cylinder_on_block(10.0, 6.4, 6.4, h, 0.256, 1.0), ("cylinder", "block")).mesh
-    e = ElementVector(ElementTriP2())
-    basis = Basis(m, e)
-    K = _two_body_stiffness(m, e, {"cylinder": STEEL, "block": STEEL})
-    top = _dofs(basis, m.boundaries["cyl_top"], "u^2")
-    fixed = np.concatenate([_dofs(basis, m.boundaries["cyl_axis"], "u^1"), _dofs(basis, m.boundaries["block_axis"], "u^1"),
-                            _dofs(basis, m.boundaries["block_bottom"], "u^2"), top])
-    return m, basis, K, top, fixed
+    return cylinder_on_block_system(10.0, 6.4, 6.4, STEEL, STEEL, h, 0.256, 1.0)
 
 
 def test_a_load_level_from_zero_multipliers_ends_where_one_step_ends():
@@ -123,12 +116,12 @@ def test_a_load_level_from_zero_multipliers_ends_where_one_step_ends():
     # last level's band edge stays in the profile. With the gear's own ratios (penalty 0.18 of
     # E* / h, tolerance 8 % of the edge separation: 7e5 MPa/mm, 0.1 um) the carried multipliers
     # end 10 % above one push, as the gear's bands did (11 %), and one push 2 % below Hertz.
-    m, basis, K, top, fixed = _cylinder()
+    model = _cylinder()
+    K, top, fixed = model.K, model.top, model.fixed
     delta, tol = 6e-3, 3e-5
 
     def push(levels, carry):
-        pair = ContactPair(FacetSet.of(basis, m.boundaries["cyl_arc"]), FacetSet.of(basis, m.boundaries["block_top"]),
-                           6e6, search_mm=0.256, weighting="node")
+        pair = model.pair(6e6, 0.256, weighting="node")
         u = np.zeros(K.shape[0])
         for k, d in enumerate(levels):
             if k:
