@@ -55,21 +55,22 @@ def band_peaks(pair, state: dict, points: np.ndarray, force_n_per_mm: np.ndarray
                ) -> tuple[np.ndarray, np.ndarray]:
     """Hertz p0 (MPa) and half-width b (mm) of bands of a :class:`fea.contact.ContactPair` state.
 
-    ``points`` (B, 3, 2): per band the (slave facet, Gauss point) of its peak and of its two ends;
-    ``force_n_per_mm`` (B,): its force per unit thickness. The relative curvature is taken at
-    each of the three points from the FS facet and the CS facet closest to it (reference
-    geometry: the mounting turns a tooth by about 0.03 rad and bends it little, the CS hardly
-    moves). nan where Hertz does not hold: the relative curvature changes by more than a quarter
-    across the band (a pitch blend's end), b exceeds R* / 20 (a band on the traditional design's
-    5.8 um pitch blend has b / R* near 0.1, and its figure jumped between torque levels), or
-    the flanks are conformal.
+    ``points`` (B, K, 2): per band the (slave facet, Gauss point) of its peak, then of the
+    points across the band where the curvature must hold (its two ends, and where the FE band is
+    narrower than the Hertz one, the Hertz edges: postprocess.results); ``force_n_per_mm`` (B,):
+    its force per unit thickness. The relative curvature is taken at each point from the FS
+    facet and the CS facet closest to it (reference geometry: the mounting turns a tooth by about
+    0.03 rad and bends it little, the CS hardly moves). nan where Hertz does not hold: the
+    relative curvature changes by more than a quarter across the band (a pitch blend's end), b
+    exceeds R* / 20 (a band on the traditional design's 5.8 um pitch blend has b / R* near 0.1,
+    and its figure jumped between torque levels), or the flanks are conformal.
     """
     S, M = pair.slave, pair.master_set
     n, x = state["normal"], state["points"]
     fq = np.asarray(points).reshape(-1, 2)
     _, nm, m, eta = pair.closest(None, x[fq[:, 0], fq[:, 1]])
     kappa = np.array([facet_curvature(S.X[f], float(state["xi"][f, q]), -n[f, q]) + facet_curvature(M.X[mi], float(e), nn)
-                      for (f, q), mi, e, nn in zip(fq, m, eta, nm)]).reshape(-1, 3)
+                      for (f, q), mi, e, nn in zip(fq, m, eta, nm)]).reshape(len(points), -1)
     p0, half = np.full(len(kappa), np.nan), np.full(len(kappa), np.nan)
     for i, ((k0, *ends), P) in enumerate(zip(kappa, force_n_per_mm)):
         a, b = line_contact(float(P), k0, estar_mpa)

@@ -93,9 +93,21 @@ def _hertz(model: GearModel, state: dict, s: np.ndarray, band_list: list, thickn
         todo.append((b, [np.unravel_index(np.argmax(np.where(inside, v, -np.inf)), p.shape) for v in (p, s, -s)]))
     if not todo:
         return
-    p0, half = band_peaks(model.flank_contact, state, np.array([pts for _, pts in todo]),
-                          np.array([b.force_n / thickness for b, _ in todo]),
-                          st.flexspline.contact_modulus(st.circular_spline, st.plane))
+    pair, estar = model.flank_contact, st.flexspline.contact_modulus(st.circular_spline, st.plane)
+    force = np.array([b.force_n / thickness for b, _ in todo])
+    p0, half = band_peaks(pair, state, np.array([pts for _, pts in todo]), force, estar)
+    # Hertz assumes the curvature over its own width 2b, which an unresolved FE band can be
+    # narrower than: a conjugate band 0.8 um long at 1e8 MPa/mm (b 0.76 um) passed the check at
+    # its ends where the same band, 1.6-2.5 um long at softer contact, failed it. So the
+    # curvature is also checked at the Gauss points nearest s_peak -+ b; a figure can only drop out
+    wide = []
+    for (b, pts), h in zip(todo, half):
+        flank = (model.slave_tooth == b.tooth) & (model.slave_side == SIDES.index(b.side))
+        s0 = s[pts[0]]
+        edges = [pts[1], pts[2]] if not np.isfinite(h) else \
+            [np.unravel_index(np.argmin(np.where(flank[:, None], np.abs(s - t), np.inf)), s.shape) for t in (s0 + h, s0 - h)]
+        wide.append(list(pts) + edges)
+    p0, half = band_peaks(pair, state, np.array(wide), force, estar)
     for (b, _), a, h in zip(todo, p0, half):
         end = lengths[int(b.tooth * len(SIDES) + SIDES.index(b.side))]
         if min(b.s_start_mm, end - b.s_end_mm) >= b.length_mm:
