@@ -34,13 +34,19 @@ def _upper_shifted(basis, m, dx_mm, dy_mm):
     return u
 
 
-def test_a_contact_that_closes_and_slides_within_the_reach_stays_in_the_reserved_pattern():
+def _blocks():
+    """Two stacked blocks (meshes 0.13 / 0.21 mm) and their contact pair, reach 50 um."""
     m = mesh(stacked_blocks(2.0, 1.0, 1.0, 0.13, 0.21), ("lower", "upper")).mesh
     basis = Basis(m, ElementVector(ElementTriP2()))
-    n = basis.N
     pair = ContactPair(FacetSet.of(basis, m.boundaries["upper_bottom"]),
                        FacetSet.of(basis, m.boundaries["lower_top"]), eps=1e5)
     pair.pattern_reach_mm = 0.05
+    return m, basis, pair
+
+
+def test_a_contact_that_closes_and_slides_within_the_reach_stays_in_the_reserved_pattern():
+    m, basis, pair = _blocks()
+    n = basis.N
     start = _upper_shifted(basis, m, 0.0, -1e-4)  # touching: the step's start
     pair.set_reference(start)
     K0 = pair.assemble(start, n)[1]
@@ -77,12 +83,8 @@ def test_couplings_reserved_along_a_predicted_path_cover_every_state_on_it():
     # at the start and at rigid moves by a half and the whole of the predicted motion cover the
     # contact anywhere along it, so the levels' own reservations (a quarter of the reach) add
     # nothing; the start's reservation alone misses the far end (the check can fail)
-    m = mesh(stacked_blocks(2.0, 1.0, 1.0, 0.13, 0.21), ("lower", "upper")).mesh
-    basis = Basis(m, ElementVector(ElementTriP2()))
+    m, basis, pair = _blocks()
     n = basis.N
-    pair = ContactPair(FacetSet.of(basis, m.boundaries["upper_bottom"]),
-                       FacetSet.of(basis, m.boundaries["lower_top"]), eps=1e5)
-    pair.pattern_reach_mm = 0.05
     slide = 0.15  # three reaches
     start = _upper_shifted(basis, m, 0.0, -1e-4)
     pair.set_reference(start)
