@@ -36,8 +36,8 @@ BAD_CASES = [
     ("not TOML", lambda t: t + "\n[gear\n", "CASE"),
     ("unknown design", lambda t: t.replace('designs = ["traditional", "conjugate"]', 'designs = ["involute"]'), "designs"),
     ("wrong type", lambda t: t.replace("w0 = 1.0", 'w0 = "one"'), "gear.w0"),
-    ("unknown preset FE key", lambda t: t + "\n[fea.paper]\nflank_size_um = 2.0\n", "fea.paper.flank_size_um"),
-    ("bad preset FE value", lambda t: t + "\n[fea.paper]\npenetration_tol_um = 2.0\n", "fea.paper.penetration_tol_um"),
+    ("unknown preset FE key", lambda t: t + "\n[fea.quick]\nflank_size_um = 2.0\n", "fea.quick.flank_size_um"),
+    ("bad preset FE value", lambda t: t + "\n[fea.quick]\npenetration_tol_um = 2.0\n", "fea.quick.penetration_tol_um"),
 ]
 
 
