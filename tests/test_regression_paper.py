@@ -19,9 +19,9 @@ What the bands rest on (docs/fea.md, the sector convergence study, Gauss-point p
   peaks" and the gear model's load path). The 1 % check guards the code's reproducibility, not the
   physics.
 
-Where swg and the paper disagree (the paper preset's reduction is 10 % overall, 55 % away from
-the singular tip-edge contacts, against the paper's 24.36 %; the FE teeth in contact do not
-grow) the tests assert swg's own figures and docs/results.md says why; they do not pretend.
+Where swg and the paper disagree (the paper preset's reduction is 4 % overall, 66 % away from
+the singular tip-edge contacts and 3 % on the smooth bands by Hertz, against the paper's
+24.36 %; the FE teeth in contact do not grow) the tests assert swg's own figures and docs/results.md says why; they do not pretend.
 """
 
 from __future__ import annotations
