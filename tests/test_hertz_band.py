@@ -66,3 +66,15 @@ def test_the_band_estimate_of_the_hertz_verification_problem_is_its_closed_form(
     p0, b = line_contact(band, k_cyl + k_blk, Es)
     p0_h, b_h = line_contact(P, 1 / R, Es)  # the closed form of swg verify hertz
     assert p0 == pytest.approx(p0_h, rel=1e-2) and b == pytest.approx(b_h, rel=2e-2)
+    # postprocess.results also checks the curvature at the Gauss points nearest the peak -+ b
+    # (an unresolved FE band can be narrower than Hertz's 2b): on a band where Hertz holds the
+    # extra points change nothing
+    from postprocess.hertz import band_peaks
+
+    x = st["points"][..., 0]  # the quarter model's band runs along x from the symmetry axis
+    inside = p > 0
+    ends = [np.unravel_index(np.argmax(np.where(inside, v, -np.inf)), p.shape) for v in (x, -x)]
+    edges = [np.unravel_index(np.argmin(np.abs(x - t)), x.shape) for t in (x[f, q] + b, x[f, q] - b)]
+    at_ends = band_peaks(pair, st, np.array([[(f, q), *ends]]), np.array([band]), Es)
+    wide = band_peaks(pair, st, np.array([[(f, q), *ends, *edges]]), np.array([band]), Es)
+    assert np.isfinite(wide[0][0]) and wide[0][0] == at_ends[0][0] == pytest.approx(p0, rel=1e-12)
