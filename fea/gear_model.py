@@ -345,8 +345,8 @@ class GearModel:
             d_theta *= 4.0 if torque <= 0 else min(4.0, max(1.3, s.engage_fraction * target / torque))
 
     def _reserve_path(self, u: np.ndarray, rotated: float, torque: float, top: float, progress=None) -> None:
-        """Reserve the flank couplings of the whole load path at once: those of ``u`` turned
-        rigidly by a half and the whole of the rotation still to come up to the model torque
+        """Reserve the flank couplings of the whole load path at once: those of ``u`` and of ``u``
+        turned rigidly by a half and the whole of the rotation still to come up to the model torque
         ``top``, predicted from the engaged state's secant (``rotated`` rad from the mounted
         state carried ``torque``; the contact stiffens, so the prediction is long). Each level's
         first step otherwise finds new couplings and grows the system's pattern: a new symbolic
