@@ -314,20 +314,18 @@ class ContactPair(_SlaveContact):
         self.pattern_reach_mm = 0.02
         self._pairs = np.zeros(0, dtype=np.int64)  # slave facet * M + master facet, reserved
 
-    def set_reference(self, u: np.ndarray, reach_mm: float | None = None) -> None:
-        """Measure friction slip from ``u`` and :meth:`reserve` the couplings the step may need
-        (within ``reach_mm``, by default :attr:`pattern_reach_mm`)."""
+    def set_reference(self, u: np.ndarray) -> None:
+        """Measure friction slip from ``u`` and :meth:`reserve` the couplings the step may need."""
         super().set_reference(u)
-        self.reserve(u, len(u), reach_mm)
+        self.reserve(u, len(u))
 
     def forget_reserved(self) -> None:
         """Drop the reserved couplings: the next :meth:`reserve` starts from none."""
         self.reserved, self._pairs = None, np.zeros(0, dtype=np.int64)
 
-    def reserve(self, u: np.ndarray, ndofs: int, reach_mm: float | None = None):
+    def reserve(self, u: np.ndarray, ndofs: int):
         """Add to :attr:`reserved` (a sparse pattern, ndofs x ndofs) the couplings of every
-        (slave facet, master facet) pair within ``reach_mm`` (by default ``pattern_reach_mm``)
-        of each other at ``u``.
+        (slave facet, master facet) pair within ``pattern_reach_mm`` of each other at ``u``.
 
         The Newton system puts them into its pattern once (:meth:`fea.system.SystemMatrix.reserve`),
         so a contact zone that spreads or slides during the step finds its entries in place: each
@@ -335,10 +333,9 @@ class ContactPair(_SlaveContact):
         closest facets of the open points, a set that changed with every assembly, grew the
         pattern in most Newton steps.
         """
-        r = self.pattern_reach_mm if reach_mm is None else reach_mm
-        if r <= 0:
+        if self.pattern_reach_mm <= 0:
             return self.reserved
-        ms = self.master_set
+        ms, r = self.master_set, self.pattern_reach_mm
         x, _ = self.slave_points(u)
         g, _, _, dm = self.master(u, x)
         fi, qi = np.nonzero(np.isfinite(g) & (g < r))

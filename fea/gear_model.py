@@ -154,7 +154,6 @@ class GearModel:
         self.pairs = [self.generator_contact, self.flank_contact]
         self.scale = 1.0 / settings.face_width_mm if settings.plane == "stress" else 1.0
         self._system: SystemMatrix | None = None
-        self._level_reach: float | None = None  # the torque levels' reservation reach (_reserve_path)
 
     @property
     def bulk(self):
@@ -289,7 +288,6 @@ class GearModel:
         # predictor's secant (two displacement vectors, not one per step)
         penalty = [(0.0, 0.0, u_mounted)]
         u, done, torque, rep = self._engage(u_mounted, theta0, sol, penalty, progress)
-        self._reserve_path(u, done, torque, max(self.settings.torque_levels) * self._target, progress)
         level, result = torque / self._target, None
         for goal in self.settings.torque_levels:
             u, rep = self._apply_torque(u, theta0, level, goal, penalty, sol, progress)
@@ -344,24 +342,6 @@ class GearModel:
             # torque grows faster than linearly as teeth engage: aim at the fraction, at most x4
             d_theta *= 4.0 if torque <= 0 else min(4.0, max(1.3, s.engage_fraction * target / torque))
 
-    def _reserve_path(self, u: np.ndarray, rotated: float, torque: float, top: float, progress=None) -> None:
-        """Reserve the flank couplings of the whole load path at once: those of ``u`` and of ``u``
-        turned rigidly by a half and the whole of the rotation still to come up to the model torque
-        ``top``, predicted from the engaged state's secant (``rotated`` rad from the mounted
-        state carried ``torque``; the contact stiffens, so the prediction is long). Each level's
-        first step otherwise finds new couplings and grows the system's pattern: a new symbolic
-        analysis and an insertion, 15-20 s a level at the paper preset. The levels then reserve only
-        within a quarter of the reach (points about to touch): the couplings of points 20 um
-        away at a level's start that the rigid turns missed are never needed."""
-        if rotated <= 0 or torque <= 0 or self.flank_contact.pattern_reach_mm <= 0:
-            return
-        ahead = min((top - torque) * rotated / torque, np.pi / (8 * self.gear.z_f))  # a bound on the fill
-        for f in (0.0, 0.5, 1.0):
-            self.flank_contact.reserve(self.turn(u, f * ahead), self.dofs)
-        self._level_reach = self.flank_contact.pattern_reach_mm / 4
-        if progress is not None:
-            progress(f"reserved the flank couplings of the load path: the teeth turned up to {ahead * 1e6:.0f} urad more")
-
     def _apply_torque(self, u: np.ndarray, theta0: float, level: float, goal: float, penalty: list,
                       sol: GearSolution, progress):
         """Torque control from ``level`` to ``goal`` (fractions of the requested torque), cut back
@@ -390,7 +370,7 @@ class GearModel:
             self.flank_contact.lam = np.zeros_like(self.flank_contact.lam)
             t0 = time.perf_counter()
             say(f"torque step: {nxt * s.torque_nm:.3f} N m ({100 * nxt:.0f} %)")
-            self.flank_contact.set_reference(u, self._level_reach)
+            self.flank_contact.set_reference(u)
             try:
                 u_try, rep_try = self._solve(self.bulk, nxt * target * c, self.cs_fixed, guess, self.pairs, progress)
             except ConvergenceError as e:

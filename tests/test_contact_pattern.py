@@ -34,19 +34,13 @@ def _upper_shifted(basis, m, dx_mm, dy_mm):
     return u
 
 
-def _blocks():
-    """Two stacked blocks (meshes 0.13 / 0.21 mm) and their contact pair, reach 50 um."""
+def test_a_contact_that_closes_and_slides_within_the_reach_stays_in_the_reserved_pattern():
     m = mesh(stacked_blocks(2.0, 1.0, 1.0, 0.13, 0.21), ("lower", "upper")).mesh
     basis = Basis(m, ElementVector(ElementTriP2()))
+    n = basis.N
     pair = ContactPair(FacetSet.of(basis, m.boundaries["upper_bottom"]),
                        FacetSet.of(basis, m.boundaries["lower_top"]), eps=1e5)
     pair.pattern_reach_mm = 0.05
-    return m, basis, pair
-
-
-def test_a_contact_that_closes_and_slides_within_the_reach_stays_in_the_reserved_pattern():
-    m, basis, pair = _blocks()
-    n = basis.N
     start = _upper_shifted(basis, m, 0.0, -1e-4)  # touching: the step's start
     pair.set_reference(start)
     K0 = pair.assemble(start, n)[1]
@@ -76,28 +70,3 @@ def test_a_contact_that_closes_and_slides_within_the_reach_stays_in_the_reserved
     late.reserve(pair.reserved)
     late.assemble([K])
     assert late.growths == 2
-
-
-def test_couplings_reserved_along_a_predicted_path_cover_every_state_on_it():
-    # the gear model's path reservation (fea.gear_model.GearModel._reserve_path): the couplings
-    # at the start and at rigid moves by a half and the whole of the predicted motion cover the
-    # contact anywhere along it, so the levels' own reservations (a quarter of the reach) add
-    # nothing; the start's reservation alone misses the far end (the check can fail)
-    m, basis, pair = _blocks()
-    n = basis.N
-    slide = 0.15  # three reaches
-    start = _upper_shifted(basis, m, 0.0, -1e-4)
-    pair.set_reference(start)
-    at_start = _pattern(pair.reserved)
-    for f in (0.0, 0.5, 1.0):
-        pair.reserve(_upper_shifted(basis, m, f * slide, 0.0), n)
-    path = pair.reserved
-    far = _pattern(pair.assemble(_upper_shifted(basis, m, slide, -2e-4), n)[1], nonzero_only=True)
-    assert not far <= at_start
-    for s in (0.02, 0.05, 0.08, 0.11, 0.15):
-        here = _upper_shifted(basis, m, s, -2e-4)
-        _, K, state = pair.assemble(here, n)
-        assert state["active"].mean() > 0.9  # in contact (a corner point may stand off)
-        assert _pattern(K, nonzero_only=True) <= _pattern(path), s
-        pair.set_reference(here, pair.pattern_reach_mm / 4)
-        assert pair.reserved is path, s  # nothing new: the system does not grow
