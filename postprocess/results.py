@@ -84,31 +84,31 @@ def _hertz(model: GearModel, state: dict, s: np.ndarray, band_list: list, thickn
     paper preset such bands, 6 um from the FS tip corner, ran 23 % above their Hertz figure)."""
     st = model.settings
     p = state["pressure"]
-    todo = []  # (band, [(f, q) of its peak, far end, near end])
+    todo = []  # (band, [(f, q) of its peak, far end, near end], its flank's facets)
     for b in band_list:
         if b.side == "tip" or b.edge:
             continue
         flank = (model.slave_tooth == b.tooth) & (model.slave_side == SIDES.index(b.side))
         inside = flank[:, None] & (s >= b.s_start_mm - 1e-12) & (s <= b.s_end_mm + 1e-12) & (p > 0)
-        todo.append((b, [np.unravel_index(np.argmax(np.where(inside, v, -np.inf)), p.shape) for v in (p, s, -s)]))
+        todo.append((b, [np.unravel_index(np.argmax(np.where(inside, v, -np.inf)), p.shape) for v in (p, s, -s)],
+                     flank))
     if not todo:
         return
     pair, estar = model.flank_contact, st.flexspline.contact_modulus(st.circular_spline, st.plane)
-    force = np.array([b.force_n / thickness for b, _ in todo])
-    p0, half = band_peaks(pair, state, np.array([pts for _, pts in todo]), force, estar)
+    force = np.array([b.force_n / thickness for b, _, _ in todo])
+    p0, half = band_peaks(pair, state, np.array([pts for _, pts, _ in todo]), force, estar)
     # Hertz assumes the curvature over its own width 2b, which an unresolved FE band can be
     # narrower than: a conjugate band 0.8 um long at 1e8 MPa/mm (b 0.76 um) passed the check at
     # its ends where the same band, 1.6-2.5 um long at softer contact, failed it. So the
     # curvature is also checked at the Gauss points nearest s_peak -+ b; a figure can only drop out
     wide = []
-    for (b, pts), h in zip(todo, half):
-        flank = (model.slave_tooth == b.tooth) & (model.slave_side == SIDES.index(b.side))
+    for (b, pts, flank), h in zip(todo, half):
         s0 = s[pts[0]]
         edges = [pts[1], pts[2]] if not np.isfinite(h) else \
             [np.unravel_index(np.argmin(np.where(flank[:, None], np.abs(s - t), np.inf)), s.shape) for t in (s0 + h, s0 - h)]
         wide.append(list(pts) + edges)
     p0, half = band_peaks(pair, state, np.array(wide), force, estar)
-    for (b, _), a, h in zip(todo, p0, half):
+    for (b, _, _), a, h in zip(todo, p0, half):
         end = lengths[int(b.tooth * len(SIDES) + SIDES.index(b.side))]
         if min(b.s_start_mm, end - b.s_end_mm) >= b.length_mm:
             b.hertz_p0_mpa, b.hertz_half_width_um = float(a), 1e3 * float(h)
