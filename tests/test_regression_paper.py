@@ -1,7 +1,7 @@
 """Regression cases for the paper's comparison (cases/paper.toml), both designs.
 
 `-m regression` (CI, 3-8 min): `swg run` at the quick preset. `-m paper` (opt-in, about
-20 min and 8.6 GB): the paper preset, checked against the figures recorded in
+21 min and 7.3 GB): the paper preset, checked against the figures recorded in
 docs/results_paper_preset.json (benchmarks/record_results.py; the designs recorded there).
 
 What the bands rest on (docs/fea.md, the sector convergence study, Gauss-point peaks):
@@ -41,7 +41,7 @@ QUICK_BAND = 34.0  # percentage points: the quick preset's mesh error of the red
 
 def _run(tmp_path_factory, preset: str) -> dict:
     out = tmp_path_factory.mktemp(f"paper_{preset}")
-    jobs = "2" if preset == "quick" else "1"  # memory: about 3 GB per design at quick, 8.5 GB at paper
+    jobs = "2" if preset == "quick" else "1"  # memory: about 3 GB per design at quick, 7.3 GB at paper
     code, text, err = run_cli(["run", str(PAPER), "--preset", preset, "--out", str(out), "--json", "--quiet",
                                "--jobs", jobs])
     assert code == 0, err[-3000:]
