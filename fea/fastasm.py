@@ -56,7 +56,7 @@ class SVKAssembler:
         self._K = np.empty((nel, 12, 12))  # reused: fresh pages of 300 MB per step cost time too
 
     def _block(self, u: np.ndarray, e: slice, tangent: bool = True):
-        """Element force (12, ne), tangent (12, 12, ne) and energy of the elements e."""
+        """Element force (12, ne), tangent (ne, 12, 12) and energy of the elements e."""
         dN, w = self.dN[:, :, e], self.dx[e]  # (6, 2, ne, nq), (ne, nq)
         ue = u[self.dofs[:, e]]
         # deformation gradient F_cl = delta_cl + sum_i u_ic dN_i/dx_l, shape (2, 2, ne, nq)
@@ -82,21 +82,20 @@ class SVKAssembler:
         f = np.einsum("akeq,aeq->ke", B, Sw)
         if not tangent:
             return f, None, energy
-        K = np.zeros((12, 12, w.shape[0]))
-        G = np.zeros((6, 6, w.shape[0]))
-        for q in range(w.shape[1]):
-            Bq = np.ascontiguousarray(B[..., q])  # (3, 12, ne)
-            DB = np.tensordot(self.D, Bq, axes=(1, 0)) * w[:, q]
-            for a in range(3):
-                K += Bq[a][:, None] * DB[a][None]
-            # geometric stiffness dN_i . S dN_j
-            SdN = np.einsum("lme,jme->lje", S[..., q] * w[:, q], dN[..., q])  # (2, 6, ne)
-            for m in (0, 1):
-                G += dN[:, m, :, q][:, None] * SdN[m][None]
-        K = K.reshape(6, 2, 6, 2, -1)
-        K[:, 0, :, 0] += G
-        K[:, 1, :, 1] += G
-        return f, K.reshape(12, 12, -1), energy
+        # K_e = sum_q w B_q^T D B_q (material) + w dN_i . S dN_j (geometric, on both
+        # components): batched matrix products with the element as the batch index, the (strain
+        # component, point) pairs stacked as rows, so BLAS does the sums in one call per block
+        ne, nq = w.shape
+        Bm = B.transpose(2, 0, 3, 1).reshape(ne, 3 * nq, 12)  # (e, (a, q), k)
+        DB = np.einsum("ab,bkeq,eq->eaqk", self.D, B, w).reshape(ne, 3 * nq, 12)
+        K = np.matmul(Bm.transpose(0, 2, 1), DB)  # (e, 12, 12)
+        dNm = dN.transpose(2, 0, 1, 3).reshape(ne, 6, 2 * nq)  # (e, i, (m, q))
+        SdN = np.einsum("mneq,jneq,eq->emqj", S, dN, w).reshape(ne, 2 * nq, 6)
+        G = np.matmul(dNm, SdN)  # (e, 6, 6)
+        Kv = K.reshape(ne, 6, 2, 6, 2)
+        Kv[:, :, 0, :, 0] += G
+        Kv[:, :, 1, :, 1] += G
+        return f, K, energy
 
     def element_terms(self, u: np.ndarray) -> tuple[np.ndarray, "ElementMatrices"]:
         """(internal force vector, tangent as element matrices) at the displacement u. The
@@ -110,7 +109,7 @@ class SVKAssembler:
         for s in range(0, nel, BLOCK):
             e = slice(s, min(nel, s + BLOCK))
             fb, Kb, eb = self._block(u, e)
-            f[e], K[e] = fb.T, Kb.transpose(2, 0, 1)
+            f[e], K[e] = fb.T, Kb
             energy += eb
         fint = np.bincount(self._rows, weights=f.ravel(), minlength=self.vb.N)
         return fint, ElementMatrices(K.reshape(-1), self.slot, self.indices, self.indptr, self.vb.N), energy
