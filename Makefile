@@ -26,7 +26,7 @@ $(STAMP): pyproject.toml
 
 ## the main job: the paper comparison, both designs, quick preset (PRESET=paper for the paper's mesh, PRESET=fine for its band-refined variant)
 PRESET ?= quick
-# both designs at once at the quick preset (about 3 GB each); one at a time at the paper preset (7.3 GB each)
+# both designs at once at the quick preset (about 3 GB each); one at a time at the paper preset (6.2 GB each)
 JOBS   ?= $(if $(filter quick,$(PRESET)),2,1)
 run: $(STAMP)
 	$(BIN)/swg run cases/paper.toml --preset $(PRESET) --jobs $(JOBS) --out $(OUT)

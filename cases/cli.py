@@ -294,7 +294,7 @@ def build_parser() -> argparse.ArgumentParser:
                 out="write DIR/report.html and DIR/<design>/ here")
     sub.choices["run"].add_argument("--jobs", type=int, default=1, metavar="N",
                                     help="solve N designs at once, one process each (quick preset: 2 on two cores, "
-                                         "about 3 GB each; the paper preset needs 7.3 GB per design)")
+                                         "about 3 GB each; the paper preset needs 6.2 GB per design)")
     ex = command("export", cmd_export, "write the gear model as a CalculiX/Abaqus input deck",
                  "Mesh each design (or reuse DIR/<design>/mesh.npz) and write DIR/<design>/gear.inp: both rings, "
                  "the wave generator as a driven ring of elements, all flank contact pairs with the case's penalty "

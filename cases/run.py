@@ -178,7 +178,7 @@ def run_case(case, preset: str, out: Path, say, case_path: Path | None = None, j
     """Synthesis, mesh and solve of every design of ``case`` (each reused when its inputs are
     unchanged), then the comparison: plots, sector renders and DIR/report.html. Returns the
     ``swg run --json`` object. ``jobs`` > 1 solves that many designs at once (one process each,
-    from ``case_path``; about 3 GB each at the quick preset, 7.3 GB at the paper preset)."""
+    from ``case_path``; about 3 GB each at the quick preset, 6.2 GB at the paper preset)."""
     from synthesis.pipeline import synthesize
     from meshing.pipeline import check_profile, check_settings
 

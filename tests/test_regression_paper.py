@@ -41,7 +41,7 @@ QUICK_BAND = 34.0  # percentage points: the quick preset's mesh error of the red
 
 def _run(tmp_path_factory, preset: str) -> dict:
     out = tmp_path_factory.mktemp(f"paper_{preset}")
-    jobs = "2" if preset == "quick" else "1"  # memory: about 3 GB per design at quick, 7.3 GB at paper
+    jobs = "2" if preset == "quick" else "1"  # memory: about 3 GB per design at quick, 6.2 GB at paper
     code, text, err = run_cli(["run", str(PAPER), "--preset", preset, "--out", str(out), "--json", "--quiet",
                                "--jobs", jobs])
     assert code == 0, err[-3000:]
