@@ -63,14 +63,24 @@ class _Pardiso:
             self._set_matching(False)
 
     def _set_matching(self, on: bool) -> None:
-        """MKL's defaults for an unsymmetric matrix with or without its weighted matching and
-        scaling (iparm 11, 13), which are meant for saddle-point systems; this tangent is a
-        stiffness with a strong diagonal and small unsymmetric friction terms. On the paper-preset
-        model (2.3 M dofs) without them the factorisation took 3.0 s against 5.9 s and the solve
-        0.9-1.7 s against 11.7 s, to the same residual (1.5e-7 against 1.0e-7, with the held dofs
-        as unit rows; 1e-12 loaded, at the stiffness scale, in a later run). A solve that
-        misses the residual tolerance anyway is redone with them (:meth:`solve`)."""
-        for i, v in ((1, 1), (2, 2), (10, 13), (11, int(on)), (13, int(on))):
+        """MKL's settings for an unsymmetric matrix (pypardiso numbers iparm from 1, as MKL's
+        Fortran documentation does) with or without its weighted matching and scaling (iparm 11,
+        13), which are meant for saddle-point systems; this tangent is a stiffness with a strong
+        diagonal and small unsymmetric friction terms. On the paper-preset model (2.3 M dofs)
+        without them the factorisation took 3.0 s against 5.9 s and the solve 0.9-1.7 s against
+        11.7 s, to the same residual (1.5e-7 against 1.0e-7, with the held dofs as unit rows;
+        1e-12 loaded, at the stiffness scale, in a later run). A solve that misses the residual
+        tolerance anyway is redone with them (:meth:`solve`).
+
+        Without matching, the ordering is METIS's parallel nested dissection (iparm 2 = 3) and
+        the factorisation MKL's improved two-level algorithm (iparm 24 = 10). On the loaded
+        paper-preset matrix (1.14 M dofs, 27.7 M entries, two threads; docs/fea.md) the analysis
+        took 5.3-6.0 s against 7.4-8.3 s and the LU 1.17-1.28 s against 1.55-1.62 s, to the same
+        fill (129 M entries) and residual. The two-level algorithm needs a nested-dissection
+        ordering: with minimum degree or a permutation handed in it returned garbage (measured,
+        and MKL's documentation allows only iparm 2 = 2 or 3), and it excludes matching, so the
+        matching fallback turns it off."""
+        for i, v in ((1, 1), (2, 3), (10, 13), (11, int(on)), (13, int(on)), (24, 0 if on else 10)):
             self.handle.set_iparm(i, v)
         self.matching = on
 
