@@ -72,15 +72,13 @@ class _Pardiso:
         1e-12 loaded, at the stiffness scale, in a later run). A solve that misses the residual
         tolerance anyway is redone with them (:meth:`solve`).
 
-        Without matching, the ordering is METIS's parallel nested dissection (iparm 2 = 3) and
-        the factorisation MKL's improved two-level algorithm (iparm 24 = 10). On the loaded
-        paper-preset matrix (1.14 M dofs, 27.7 M entries, two threads; docs/fea.md) the analysis
-        took 5.3-6.0 s against 7.4-8.3 s and the LU 1.17-1.28 s against 1.55-1.62 s, to the same
-        fill (129 M entries) and residual. The two-level algorithm needs a nested-dissection
-        ordering: with minimum degree or a permutation handed in it returned garbage (measured,
-        and MKL's documentation allows only iparm 2 = 2 or 3), and it excludes matching, so the
-        matching fallback turns it off."""
-        for i, v in ((1, 1), (2, 3), (10, 13), (11, int(on)), (13, int(on)), (24, 0 if on else 10)):
+        The ordering is METIS's parallel nested dissection (iparm 2 = 3): on the loaded
+        paper-preset matrix (1.14 M dofs, 27.7 M entries, two threads; docs/fea.md) its analysis
+        took 5.3-5.7 s against 7.4-8.3 s for the serial one, to the same fill (129 M entries), LU
+        time and residual. (MKL's improved two-level factorisation, iparm 24 = 10, cut that LU
+        from 1.6 s to 1.2 s, but it crashed the process twice in nine quick-preset solves with a
+        general protection fault inside MKL, at varying addresses: not used.)"""
+        for i, v in ((1, 1), (2, 3), (10, 13), (11, int(on)), (13, int(on))):
             self.handle.set_iparm(i, v)
         self.matching = on
 
