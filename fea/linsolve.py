@@ -61,6 +61,14 @@ class _Pardiso:
         self.matching = mtype != 11
         if mtype == 11:
             self._set_matching(False)
+        elif mtype == -2:
+            # MKL's values for a symmetric indefinite matrix (Bunch-Kaufman pivots, perturbation
+            # 1e-8, no scaling or matching) with the parallel nested dissection, set explicitly:
+            # with iparm 1 = 0 (all defaults) every substitution ran two refinement steps. On the
+            # symmetrised loaded paper-preset matrix: substitution 0.14-0.16 s against 0.67-0.71 s,
+            # analysis 4.5 s against 4.7 s, the same fill and LU time, residual 1.4e-7 against 1.2e-7
+            for i, v in ((1, 1), (2, 3), (10, 8), (21, 1)):
+                self.handle.set_iparm(i, v)
 
     def _set_matching(self, on: bool) -> None:
         """MKL's settings for an unsymmetric matrix (pypardiso numbers iparm from 1, as MKL's
