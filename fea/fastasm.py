@@ -54,6 +54,7 @@ class SVKAssembler:
         self._rows = dT.ravel()  # (e, k): the force's scatter
         self._f = np.empty((nel, 12))
         self._K = np.empty((nel, 12, 12))  # reused: fresh pages of 300 MB per step cost time too
+        self._last = None  # (u, internal force, element matrices, energy) of the last element_state
 
     def _block(self, u: np.ndarray, e: slice, tangent: bool = True):
         """Element force (12, ne), tangent (ne, 12, 12) and energy of the elements e."""
@@ -103,7 +104,14 @@ class SVKAssembler:
         return self.element_state(u)[:2]
 
     def element_state(self, u: np.ndarray) -> tuple[np.ndarray, "ElementMatrices", float]:
-        """:meth:`element_terms` and the stored energy (N mm per unit thickness), in one pass."""
+        """:meth:`element_terms` and the stored energy (N mm per unit thickness), in one pass.
+
+        A call at the displacement of the last one returns its result without a new pass: every
+        Newton loop of :func:`fea.solver.solve_contact` after a multiplier update or before the
+        tight tolerance starts where the last one ended (0.5 s a pass at the paper preset's FS)."""
+        last = self._last
+        if last is not None and np.array_equal(last[0], u):
+            return last[1].copy(), last[2], last[3]
         nel = self.dofs.shape[1]
         f, K, energy = self._f, self._K, 0.0
         for s in range(0, nel, BLOCK):
@@ -112,7 +120,9 @@ class SVKAssembler:
             f[e], K[e] = fb.T, Kb
             energy += eb
         fint = np.bincount(self._rows, weights=f.ravel(), minlength=self.vb.N)
-        return fint, ElementMatrices(K.reshape(-1), self.slot, self.indices, self.indptr, self.vb.N), energy
+        K = ElementMatrices(K.reshape(-1), self.slot, self.indices, self.indptr, self.vb.N)
+        self._last = (u.copy(), fint.copy(), K, energy)
+        return fint, K, energy
 
     def assemble(self, u: np.ndarray):
         """(internal force vector, tangent matrix) at the displacement u."""

@@ -89,6 +89,29 @@ def test_vectorised_assembly_matches_the_forms():
     assert es == e and np.array_equal(fs, f) and abs(Ks.tocsr() - K).max() == 0.0
 
 
+def test_element_state_repeated_at_the_same_displacement():
+    # a Newton loop that starts where the last one ended asks for the state at the same u again:
+    # it is handed back unchanged, and a caller writing into the force it got cannot alter it;
+    # at another u (also one changed in place) the state is computed afresh
+    from fea.fastasm import SVKAssembler
+
+    b = _basis()
+    rng = np.random.default_rng(3)
+    u, v = 1e-2 * rng.standard_normal((2, b.N))
+    a = SVKAssembler(b, None, LAM, MU)
+    f, K, e = a.element_state(u)
+    K = K.tocsr()
+    f[:] = 0.0
+    f2, K2, e2 = a.element_state(u.copy())
+    f0, K0, e0 = SVKAssembler(b, None, LAM, MU).element_state(u)
+    assert e2 == e0 and np.array_equal(f2, f0) and abs(K2.tocsr() - K0.tocsr()).max() == 0.0
+    u[:] = v  # the same array, new values
+    f3, K3, e3 = a.element_state(u)
+    fv, Kv, ev = SVKAssembler(b, None, LAM, MU).element_state(v)
+    assert e3 == ev and np.array_equal(f3, fv) and abs(K3.tocsr() - Kv.tocsr()).max() == 0.0
+    assert abs(K3.tocsr() - K).max() > 0.0
+
+
 def test_vectorised_small_strain_stiffness_matches_the_form():
     # fea.fastasm.small_strain_stiffness (the CS bulk of the gear model) is the SVK tangent at
     # rest: equal to scikit-fem's small-strain form to roundoff, on a body of some elements only
