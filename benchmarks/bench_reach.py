@@ -3,7 +3,11 @@
 Builds the gear model of one design from a mesh, mounts the FS, turns FS-CS contact on at the
 mounted state and reserves the flank couplings at each reach (``ContactPair.pattern_reach_mm``),
 then times PARDISO's analysis, LU factorisation (best of two) and substitution of the loaded tangent, with
-PARDISO's own memory report. This is also the time of one factorisation of the stiffness to set
+PARDISO's own memory report and the entries of its factors. ``--iparm K=V`` sets PARDISO
+parameters on top of swg's (numbered from 1, as pypardiso and MKL's Fortran documentation do;
+e.g. ``2=2`` for the serial METIS ordering, ``2=0`` for minimum degree), ``--symmetric`` times
+the symmetric-indefinite factorisation of the symmetrised tangent instead (docs/fea.md, PARDISO's
+settings). This is also the time of one factorisation of the stiffness to set
 against a whole solve. Run: `.venv/bin/python benchmarks/bench_reach.py MESH.npz [--reach 10 20 30]`
 (MESH.npz from `swg mesh` or a run's <design>/mesh.npz; the paper preset needs about 5 GB and
 5 min); figures quoted in docs/fea.md.
@@ -18,6 +22,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from scipy.sparse import triu
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -34,7 +39,13 @@ def main() -> None:
     ap.add_argument("mesh")
     ap.add_argument("--case", default=str(ROOT / "cases" / "paper.toml"))
     ap.add_argument("--reach", type=float, nargs="+", default=[10.0, 20.0, 30.0], help="um")
+    ap.add_argument("--iparm", nargs="*", default=[], metavar="K=V", help="PARDISO iparm(K) = V (1-based)")
+    ap.add_argument("--symmetric", action="store_true", help="the symmetrised tangent, mtype -2")
     args = ap.parse_args()
+    try:
+        iparm = [tuple(int(x) for x in kv.split("=")) for kv in args.iparm]
+    except ValueError:
+        sys.exit("bench_reach: --iparm takes K=V pairs of integers, e.g. --iparm 2=0")
     if linsolve.BACKEND != "pardiso" or not linsolve._DIRECT:
         sys.exit("bench_reach: needs pypardiso with its phase interface")
     case = load_case(args.case)
@@ -54,19 +65,27 @@ def main() -> None:
         system = SystemMatrix(model.dofs, model.cs_fixed)
         system.reserve(P)
         A = system.assemble(bulk + contact)
-        h = linsolve._Pardiso(11)
-        h.handle._check_A(A)
-        rhs = h.handle._check_b(A, b)
+        M = A
+        if args.symmetric:
+            A = ((A + A.T) * 0.5).tocsr()
+            M = triu(A, format="csr")
+        h = linsolve._Pardiso(-2 if args.symmetric else 11)
+        for k, v in iparm:
+            h.handle.set_iparm(k, v)
+        h.handle.iparm[17] = -1  # report the factors' entries
+        h.handle._check_A(M)
+        rhs = h.handle._check_b(M, b)
         times = {}
         # the factorisation twice: the first after an analysis also allocates (best of the two)
         for phase, name in ((11, "analysis"), (22, "factorisation"), (22, "factorisation"), (33, "substitution")):
             t = time.perf_counter()
-            x = h._phase(phase, A, rhs)
+            x = h._phase(phase, M, rhs)
             times[name] = round(min(time.perf_counter() - t, times.get(name, np.inf)), 2)
         ip = h.handle.iparm
         print(json.dumps({"reach_um": reach, "reserved_entries": int(P.nnz), "matrix_entries": int(A.nnz),
                           "reserve_s": round(t_reserve, 2), **{f"{k}_s": v for k, v in times.items()},
                           "pardiso_peak_mb": round(max(ip[14], ip[15] + ip[16]) / 1024),
+                          "factor_entries_m": round(ip[17] / 1e6, 2), "iparm": args.iparm,
                           "residual": float(linsolve._residual(A, x, b))}), flush=True)
         h.handle.free_memory(everything=True)
 
