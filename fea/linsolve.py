@@ -65,8 +65,9 @@ class _Pardiso:
             # MKL's values for a symmetric indefinite matrix (Bunch-Kaufman pivots, perturbation
             # 1e-8, no scaling or matching) with the parallel nested dissection, set explicitly:
             # with iparm 1 = 0 (all defaults) every substitution ran two refinement steps. On the
-            # symmetrised loaded paper-preset matrix: substitution 0.14-0.16 s against 0.67-0.71 s,
-            # analysis 4.5 s against 4.7 s, the same fill and LU time, residual 1.4e-7 against 1.2e-7
+            # symmetrised loaded paper-preset matrix: substitution 0.14-0.16 s against 0.60-0.71 s,
+            # analysis 4.5 s against 4.5-4.7 s, factorisation 0.94-1.05 s against 0.83-0.87 s, the
+            # same fill, residual 1.4e-7 against 1.2e-7 (docs/fea.md, PARDISO's settings)
             for i, v in ((1, 1), (2, 3), (10, 8), (21, 1)):
                 self.handle.set_iparm(i, v)
 
