@@ -81,13 +81,17 @@ class _Pardiso:
         1e-12 loaded, at the stiffness scale, in a later run). A solve that misses the residual
         tolerance anyway is redone with them (:meth:`solve`).
 
-        The ordering is METIS's parallel nested dissection (iparm 2 = 3): on the loaded
-        paper-preset matrix (1.14 M dofs, 27.7 M entries, two threads; docs/fea.md) its analysis
-        took 5.3-5.7 s against 7.4-8.3 s for the serial one, to the same fill (129 M entries), LU
-        time and residual. (MKL's improved two-level factorisation, iparm 24 = 10, cut that LU
-        from 1.6 s to 1.2 s, but it crashed the process twice in nine quick-preset solves with a
-        general protection fault inside MKL, at varying addresses: not used.)"""
-        for i, v in ((1, 1), (2, 3), (10, 13), (11, int(on)), (13, int(on))):
+        The ordering is minimum degree (iparm 2 = 0). On the loaded paper-preset matrix (1.14 M
+        dofs, 27.7 M entries, two threads; docs/fea.md) its analysis took 2.9-3.3 s against
+        7.4-8.3 s for METIS's nested dissection (5.3-5.7 s in parallel), with 9 % fewer factor
+        entries (117.5 M against 128.9 M), the same LU time and residual, and a substitution 0.08
+        s longer. A whole traditional paper-preset solve spent 194 s in its linear solves against
+        226 s with the parallel METIS (the runs one after the other, every figure the same to the
+        digit). (MKL's improved two-level factorisation, iparm 24 = 10, cut the LU from 1.6 s to
+        1.2 s, but it needs nested dissection and it crashed the process twice in nine
+        quick-preset solves with a general protection fault inside MKL, at varying addresses:
+        not used.)"""
+        for i, v in ((1, 1), (2, 0), (10, 13), (11, int(on)), (13, int(on))):
             self.handle.set_iparm(i, v)
         self.matching = on
 
