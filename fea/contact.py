@@ -312,6 +312,13 @@ class ContactPair(_SlaveContact):
         # torque turns the teeth by about 6 um). 20 um reserves 3.3 M entries on the paper-preset
         # model against 0.9 M at 10 um, for the same LU time (benchmarks/bench_reach.py)
         self.pattern_reach_mm = 0.02
+        # a later step adds to the reservation only where a pair this close (mm) is missing: the
+        # pairs the last reservation left out that drift into the reach without coming near
+        # grew the pattern at the start of every torque level (7 s each at the paper preset,
+        # for couplings no level used; docs/fea.md). 5 um is more than the largest torque level
+        # closes (the 200 % level turns the teeth by 4.7 um at the pitch radius); a pair that
+        # does close from farther still enters the pattern, as one growth of the Newton system
+        self.pattern_need_mm = 0.005
         self._pairs = np.zeros(0, dtype=np.int64)  # slave facet * M + master facet, reserved
 
     def set_reference(self, u: np.ndarray) -> None:
@@ -331,7 +338,8 @@ class ContactPair(_SlaveContact):
         so a contact zone that spreads or slides during the step finds its entries in place: each
         new coupling costs PARDISO a new symbolic analysis (10-15 s at the paper preset), and the
         closest facets of the open points, a set that changed with every assembly, grew the
-        pattern in most Newton steps.
+        pattern in most Newton steps. Once a reservation is made, a later one adds to it only
+        when a pair within ``pattern_need_mm`` is missing.
         """
         if self.pattern_reach_mm <= 0:
             return self.reserved
@@ -346,11 +354,22 @@ class ContactPair(_SlaveContact):
         closest = order[np.searchsorted(mid, dm[fi, qi, 2, 0], sorter=order)]
         # master facets with a node within the reach of the point (the closest one included:
         # its nodes may lie farther on a coarse mesh)
-        nodes = cKDTree(ms.positions(u).reshape(-1, 2)).query_ball_point(x[fi, qi], r)
+        nodes_x = ms.positions(u).reshape(-1, 2)
+        nodes = cKDTree(nodes_x).query_ball_point(x[fi, qi], r)
         hits = np.repeat(np.arange(len(fi)), [len(h) for h in nodes])
-        facets = np.concatenate([np.concatenate(nodes).astype(np.int64) // 3, closest])
+        node = np.concatenate(nodes).astype(np.int64)
+        facets = np.concatenate([node // 3, closest])
         slaves = np.concatenate([fi[hits], fi]).astype(np.int64)
-        pair = np.unique(np.r_[slaves * len(mid) + facets, self._pairs])
+        found = slaves * len(mid) + facets
+        if self.reserved is not None:
+            # every pair within pattern_need_mm already reserved: the step cannot close the
+            # others, and adding them would cost a growth (a new analysis) for couplings it
+            # does not use
+            near = np.r_[np.linalg.norm(nodes_x[node] - x[fi[hits], qi[hits]], axis=1),
+                         g[fi, qi]] < self.pattern_need_mm
+            if np.isin(found[near], self._pairs).all():
+                return self.reserved
+        pair = np.unique(np.r_[found, self._pairs])
         if self.reserved is not None and np.array_equal(pair, self._pairs):
             return self.reserved
         s, m = pair // len(mid), pair % len(mid)

@@ -179,9 +179,13 @@ def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, repo
             return u, states
         # all dofs in one system, diagonal at the fixed ones (their right-hand side is zero);
         # with the couplings the contact expects in this load step already in its pattern
+        grown, size = system.growths, len(system.indices) if system.indices is not None else 0
         for p in pairs:
             system.reserve(getattr(p, "reserved", None))
         A = system.assemble(K + Kc)
+        # a growth costs the linear solver a new analysis: the progress line says so
+        grew = (f", pattern grown by {len(system.indices) - size} entries" if system.growths > grown and size
+                else "")
         t1 = time.perf_counter()
         g = 0.0
         sym = all(getattr(p, "mu", 0.0) == 0.0 for p in pairs)  # friction makes the tangent unsymmetric
@@ -227,7 +231,7 @@ def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, repo
                         alpha, at = 1.0, full  # the backtracking left its element buffer alone
                     break
         u = u + alpha * du
-        last = (f"  (step {it}: assembly {t1 - t0:.1f} s, linear solve {t2 - t1:.1f} s, "
+        last = (f"  (step {it}: assembly {t1 - t0:.1f} s{grew}, linear solve {t2 - t1:.1f} s, "
                 f"line search and the next terms {time.perf_counter() - t2:.1f} s)")
         report.newton_iterations += 1
         if prev_active is not None:

@@ -8,7 +8,8 @@ master facet within that reach, and the system puts them into its pattern once. 
 checked: a contact that closes and slides by less than the reach during the step has all its
 nonzero couplings inside that pattern, while the couplings of the contact at the step's start
 alone would miss some (so the check can fail); and a system that took the reservation does not
-grow for them. Exact: a pattern is a set of (row, column) pairs.
+grow for them; and a later step's reservation grows only where a pair within
+``pattern_need_mm`` is missing. Exact: a pattern is a set of (row, column) pairs.
 """
 
 import numpy as np
@@ -70,3 +71,26 @@ def test_a_contact_that_closes_and_slides_within_the_reach_stays_in_the_reserved
     late.reserve(pair.reserved)
     late.assemble([K])
     assert late.growths == 2
+
+
+def test_a_later_reservation_grows_only_for_pairs_within_the_need_distance():
+    """A step that starts where every pair within ``pattern_need_mm`` is already reserved keeps
+    the reservation (no growth for pairs that merely drifted into the reach); one that slid
+    beyond the reach gets the new pairs. Exact: patterns are sets."""
+    m = mesh(stacked_blocks(2.0, 1.0, 1.0, 0.13, 0.21), ("lower", "upper")).mesh
+    basis = Basis(m, ElementVector(ElementTriP2()))
+    n = basis.N
+    pair = ContactPair(FacetSet.of(basis, m.boundaries["upper_bottom"]),
+                       FacetSet.of(basis, m.boundaries["lower_top"]), eps=1e5)
+    pair.pattern_reach_mm, pair.pattern_need_mm = 0.05, 0.01
+    first = pair.reserve(_upper_shifted(basis, m, 0.0, -1e-4), n)
+    # slid by 30 um: pairs within 10 um of each other now were within 40 um at the start
+    assert pair.reserve(_upper_shifted(basis, m, 0.03, -1e-4), n) is first
+    # slid by 300 um, beyond the reach: the contact's pairs are new, and reserved
+    far = _upper_shifted(basis, m, 0.3, -2e-4)
+    grown = pair.reserve(far, n)
+    assert grown is not first
+    assert _pattern(first) < _pattern(grown)
+    _, K, state = pair.assemble(far, n)
+    assert state["active"].any()
+    assert _pattern(K, nonzero_only=True) <= _pattern(grown)
