@@ -46,7 +46,7 @@ class SVKAssembler:
         # bincount of the paper-preset FS took 3.5 s, a pass over the whole matrix per (k, l))
         dT = self.dofs.T.astype(np.int64)
         keys = (dT[:, :, None] * n + dT[:, None, :]).ravel()
-        unique, slot = np.unique(keys, return_inverse=True)
+        unique, slot = _unique_inverse(keys)
         self.slot = slot.astype(np.int32) if len(unique) < 2 ** 31 else slot  # half the memory
         self.indices = (unique % n).astype(np.int32)
         self.indptr = np.zeros(n + 1, dtype=np.int32)
@@ -163,6 +163,21 @@ class ElementMatrices:
         K.has_sorted_indices = True  # and no duplicates: nothing may rewrite the shared pattern
         K.has_canonical_format = True
         return K
+
+
+def _unique_inverse(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``np.unique(keys, return_inverse=True)`` by one stable argsort, which runs fast on keys
+    that come element by element in runs: the same arrays for the paper-preset FS / CS (19.0 M /
+    19.8 M keys) in 1.9 / 1.5 s against 2.5 / 2.2 s (2.0 / 1.6 against 3.3 / 2.7 s in a slower
+    hour). On random keys it gains nothing."""
+    order = np.argsort(keys, kind="stable")
+    ordered = keys[order]
+    first = np.empty(len(keys), bool)
+    first[:1] = True
+    np.not_equal(ordered[1:], ordered[:-1], out=first[1:])
+    inverse = np.empty(len(keys), np.int64)
+    inverse[order] = np.cumsum(first) - 1
+    return ordered[first], inverse
 
 
 def small_strain_stiffness(vector, lam: float, mu: float) -> csr_matrix:

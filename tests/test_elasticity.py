@@ -123,3 +123,18 @@ def test_vectorised_small_strain_stiffness_matches_the_form():
     K = small_strain_stiffness(b, LAM, MU)
     Ks = asm(stiffness, b, lam=LAM, mu=MU)
     assert abs(K - Ks).max() < 1e-12 * abs(Ks).max()
+
+
+def test_entry_slots_are_numpys_unique_and_inverse():
+    """The assembler's sort of its entry keys (fea.fastasm._unique_inverse) gives exactly
+    np.unique's values and inverse, on element-ordered keys with repeats, one key and none."""
+    from fea.fastasm import _unique_inverse
+
+    rng = np.random.default_rng(1)
+    dofs = np.sort(rng.integers(0, 400, (300, 12)), axis=1)
+    keys = (dofs[:, :, None] * 400 + dofs[:, None, :]).ravel()
+    for k in (keys, keys[:1], keys[:0]):
+        values, inverse = _unique_inverse(k)
+        expected, expected_inverse = np.unique(k, return_inverse=True)
+        assert np.array_equal(values, expected)
+        assert np.array_equal(inverse, expected_inverse.ravel())
