@@ -160,7 +160,12 @@ def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, repo
         report.history.append(float(res))
         same = prev_active is not None and _equal(act, prev_active)
         seen.append(res)
-        say(f"  Newton {it:2d}: residual {res:.3e}{last}")
+        note = ""
+        if prev_active is not None:  # the contact rows the last step switched (the chatter)
+            report.chatter.append(sum(int(np.count_nonzero(a != b)) for a, b in zip(act, prev_active)))
+            report.switched = [p.row_facets(a != b) for p, a, b in zip(pairs, act, prev_active)]
+            note = f", {report.chatter[-1]} contact rows switched" if report.chatter[-1] else ""
+        say(f"  Newton {it:2d}: residual {res:.3e}{note}{last}")
         if res < tol and same:
             report.last_active = act
             return u, states
@@ -234,9 +239,6 @@ def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, repo
         last = (f"  (step {it}: assembly {t1 - t0:.1f} s{grew}, linear solve {t2 - t1:.1f} s, "
                 f"line search and the next terms {time.perf_counter() - t2:.1f} s)")
         report.newton_iterations += 1
-        if prev_active is not None:
-            report.chatter.append(sum(int(np.count_nonzero(a != b)) for a, b in zip(act, prev_active)))
-            report.switched = [p.row_facets(a != b) for p, a, b in zip(pairs, act, prev_active)]
         prev_active = act
     err = ConvergenceError(f"Newton did not converge in {max_iter} iterations", report.history)
     err.chatter = report.chatter[-5:]
