@@ -237,7 +237,8 @@ def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, repo
                     break
         u = u + alpha * du
         last = (f"  (step {it}: assembly {t1 - t0:.1f} s{grew}, linear solve {t2 - t1:.1f} s, "
-                f"line search and the next terms {time.perf_counter() - t2:.1f} s)")
+                f"line search and the next terms {time.perf_counter() - t2:.1f} s"
+                + (f", step length {alpha:.4g})" if alpha < 1 else ")"))
         report.newton_iterations += 1
         prev_active = act
     err = ConvergenceError(f"Newton did not converge in {max_iter} iterations", report.history)
