@@ -9,7 +9,8 @@ Gauss point) are updated between solves until the penetration is below a toleran
 
 Units: mm, N (per unit thickness), MPa; ``eps`` in MPa/mm (pressure per unit penetration).
 The tangent is the penalty term ``eps B^T B`` with the normal and projection frozen within a
-Newton step (their variation is of order p / eps and curvature, small against it here).
+Newton step; ``ContactPair.geometric_tangent`` adds their variation (exact, but measured slower
+on the gear: the active set settles later).
 
 Friction (``mu > 0``): regularised Coulomb, ``tau = -mu p phi(g_T)`` with
 ``phi(g) = g / sqrt(g^2 + delta^2)``, where g_T is the relative tangential displacement of the
@@ -243,8 +244,17 @@ class _SlaveContact:
             T = self._row_matrix(t, st, act, ndofs)
             # K = sum_A [eps/W G G^T - mu phi eps/W T G^T + mu p phi'/W T T^T]  (not symmetric)
             K = K + T.T @ diags(-self.mu * self.eps * phi / W) @ G + T.T @ diags(self.mu * pa * dphi / W) @ T
+        geometric = self._geometric(st, u, ndofs)
+        if geometric is not None:
+            K = K + geometric
         state = {key: v for key, v in st.items() if not key.startswith("_")}
         return f, K.tocsr(), state
+
+    def _geometric(self, st: dict, u: np.ndarray, ndofs: int):
+        """The tangent's terms from the variation of the normal and of the projection
+        (``- sum_q w_q p_q d2g_q / du2``), or None where the master is rigid and flat enough
+        to leave them out."""
+        return None
 
     def energy(self, u: np.ndarray) -> float:
         """Contact potential sum_A W_A <lambda_A - eps g_A>^2 / (2 eps): its gradient is -f_c.
@@ -319,12 +329,75 @@ class ContactPair(_SlaveContact):
         # closes (the 200 % level turns the teeth by 4.7 um at the pitch radius); a pair that
         # does close from farther still enters the pattern, as one growth of the Newton system
         self.pattern_need_mm = 0.005
+        # the gap's second derivative in the tangent (_geometric): off, because it made the gear
+        # solves slower. It makes the tangent exact (the quick model's Newton direction missed
+        # the force's change by 11 % without it, 0.01 % with it) and the last steps of a pass
+        # quadratic, but the active set then took longer to settle: quick preset, traditional,
+        # 25 % level 41 Newton steps against 23 (frictionless) and the 200 % level cut back
+        # after 40 (friction 0.1); conjugate, the same 48 steps (docs/fea.md)
+        self.geometric_tangent = False
         self._pairs = np.zeros(0, dtype=np.int64)  # slave facet * M + master facet, reserved
 
     def set_reference(self, u: np.ndarray) -> None:
         """Measure friction slip from ``u`` and :meth:`reserve` the couplings the step may need."""
         super().set_reference(u)
         self.reserve(u, len(u))
+
+    def _geometric(self, st: dict, u: np.ndarray, ndofs: int):
+        """``- sum_q w_q p_q H_q``, H_q the Hessian of the gap of pressed point q in the dofs of
+        its slave facet and master facet: the normal turns and the closest point slides with
+        them. With d = x_s - x_m(xi), L^2 = |x_m,xi|^2, kappa = n . x_m,xi,xi, A = L^2 - g kappa,
+        a = x_m,xi . dd and b = n . dx_m,xi (linear in the dofs), the closest point moves by
+        dxi = (a + g b) / A, and
+
+            H = -(A / L^2) (dxi b^T + b dxi^T + kappa dxi dxi^T) + (g / L^2) b b^T.
+
+        Without them the tangent's error is of the order p / eps against the penalty, but not
+        against the stiffness of the soft modes (the gear's rotation under torque): there
+        Newton converged linearly, halving the residual per step once the active set held
+        (docs/fea.md). Points clamped to a facet end (eta 0 or 1) keep the frozen tangent; the
+        friction traction's turning tangent vector is left out (mu times smaller). Only with
+        ``geometric_tangent``, which is off (see there)."""
+        if not self.geometric_tangent:
+            return None
+        p, w = st["pressure"], st["_wf"]
+        f, q = np.nonzero(st["_found"] & (p > 0) & (w > 0))
+        coef, dofs = st["_coef"][f, q], st["_dofs"][f, q]  # (P, 6), (P, 6, 2)
+        Nm = -coef[:, 3:]
+        eta = Nm[:, 1] + 0.5 * Nm[:, 2]  # P2 shape functions reproduce the parameter
+        inner = (eta > 1e-9) & (eta < 1.0 - 1e-9)
+        f, q, coef, dofs, eta = f[inner], q[inner], coef[inner], dofs[inner], eta[inner]
+        if len(f) == 0:
+            return None
+        ref = self._dof_reference(ndofs)
+        xm = ref[dofs[:, 3:]] + u[dofs[:, 3:]]  # (P, 3, 2) master nodes now
+        dN = _shape(eta)[1]
+        t = np.einsum("pa,pak->pk", dN, xm)
+        tt = 4.0 * (xm[:, 0] + xm[:, 1] - 2.0 * xm[:, 2])
+        n, g = st["normal"][f, q], st["gap"][f, q]
+        L2 = np.einsum("pk,pk->p", t, t)
+        kappa = np.einsum("pk,pk->p", n, tt)
+        A = L2 - g * kappa
+        a = coef[:, :, None] * t[:, None, :]  # (P, 6, 2)
+        b = np.zeros_like(a)
+        b[:, 3:] = dN[:, :, None] * n[:, None, :]
+        a, b = a.reshape(-1, 12), b.reshape(-1, 12)
+        dxi = (a + g[:, None] * b) / A[:, None]
+        outer = lambda x, y: x[:, :, None] * y[:, None, :]  # noqa: E731
+        H = -(A / L2)[:, None, None] * (outer(dxi, b) + outer(b, dxi) + kappa[:, None, None] * outer(dxi, dxi)) \
+            + (g / L2)[:, None, None] * outer(b, b)
+        val = -(w[f, q] * p[f, q])[:, None, None] * H
+        d = dofs.reshape(-1, 12)
+        rows, cols = np.repeat(d, 12, axis=1), np.tile(d, (1, 12))
+        return coo_matrix((val.ravel(), (rows.ravel(), cols.ravel())), shape=(ndofs, ndofs)).tocsr()
+
+    def _dof_reference(self, ndofs: int) -> np.ndarray:
+        """Reference coordinate of every master dof (its x or y), indexed by dof."""
+        ref = getattr(self, "_ref", None)
+        if ref is None or len(ref) != ndofs:
+            ref = self._ref = np.zeros(ndofs)
+            ref[self.master_set.dofs] = self.master_set.X
+        return ref
 
     def forget_reserved(self) -> None:
         """Drop the reserved couplings: the next :meth:`reserve` starts from none."""

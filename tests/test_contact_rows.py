@@ -127,3 +127,24 @@ def test_node_rows_split_the_slave_facets_where_the_master_facet_changes(blocks)
     facet = pair.closest(u, st["points"])[2].reshape(len(xi), -1, 6)
     seg = w.reshape(len(xi), -1, 6) > 0
     assert all(len(set(facet[f, k][seg[f, k]])) == 1 for f in range(len(xi)) for k in range(seg.shape[1]) if seg[f, k].any())
+
+
+@pytest.mark.parametrize("weighting", ["node", "point"])
+def test_the_tangent_is_the_derivative_of_the_force_on_a_deformable_master(blocks, weighting):
+    """Between two deformable blocks, pressed, slid and roughened: the normal turns and the
+    closest points slide with the dofs, so the tangent must carry the gap's second derivative
+    (``ContactPair._geometric``); without it 86 of the 1920 entries miss the tolerance, some
+    by more than their own size. Frictionless, so the only error is the difference's
+    (h = 1e-8 mm against 1e-4 mm states; the tolerances as above)."""
+    m, basis = blocks
+    rng = np.random.default_rng(7)
+    pair = ContactPair(FacetSet.of(basis, m.boundaries["upper_bottom"]),
+                       FacetSet.of(basis, m.boundaries["lower_top"]), EPS, weighting=weighting)
+    pair.geometric_tangent = True
+    u = _pressed(basis, m, rng)
+    f, K, st = pair.assemble(u, basis.N)
+    assert st["row_active"].all()
+    v = rng.standard_normal(basis.N)
+    h = 1e-8
+    df = (pair.assemble(u + h * v, basis.N)[0] - pair.assemble(u - h * v, basis.N)[0]) / (2 * h)
+    np.testing.assert_allclose(K @ v, -df, rtol=1e-5, atol=1e-5 * np.abs(df).max())
