@@ -326,8 +326,8 @@ class ContactPair(_SlaveContact):
         # pairs the last reservation left out that drift into the reach without coming near
         # grew the pattern at the start of every torque level (7 s each at the paper preset,
         # for couplings no level used; docs/fea.md). 5 um is more than the largest torque level
-        # closes (the traditional 200 % level turns the teeth by 4.5 um: 211 urad at 21.5 mm); a pair that
-        # does close from farther still enters the pattern, as one growth of the Newton system
+        # closes (the traditional 200 % level turns the teeth by 4.5 um: 211 urad at 21.5 mm);
+        # a pair that does close from farther still enters the pattern, as one growth
         self.pattern_need_mm = 0.005
         # the gap's second derivative in the tangent (_geometric): off, because it made the gear
         # solves slower. It makes the tangent exact (the quick model's Newton direction missed
