@@ -76,11 +76,15 @@ def test_the_tangent_is_the_derivative_of_the_contact_force(blocks, mu, weightin
     pair = RigidContact(slave, _flat(1.0), EPS, weighting=weighting)
     pair.mu = mu
     pair.set_reference(np.zeros(basis.N))
-    u = _pressed(basis, m, rng)
+    _assert_tangent_is_the_derivative(pair, basis, _pressed(basis, m, rng), rng, h=1e-7)
+
+
+def _assert_tangent_is_the_derivative(pair, basis, u, rng, h):
+    """K v against minus the central difference of the force along a random v, every row
+    pressed."""
     f, K, st = pair.assemble(u, basis.N)
     assert st["row_active"].all()
     v = rng.standard_normal(basis.N)
-    h = 1e-7
     df = (pair.assemble(u + h * v, basis.N)[0] - pair.assemble(u - h * v, basis.N)[0]) / (2 * h)
     np.testing.assert_allclose(K @ v, -df, rtol=1e-5, atol=1e-5 * np.abs(df).max())
 
@@ -141,10 +145,4 @@ def test_the_tangent_is_the_derivative_of_the_force_on_a_deformable_master(block
     pair = ContactPair(FacetSet.of(basis, m.boundaries["upper_bottom"]),
                        FacetSet.of(basis, m.boundaries["lower_top"]), EPS, weighting=weighting)
     pair.geometric_tangent = True
-    u = _pressed(basis, m, rng)
-    f, K, st = pair.assemble(u, basis.N)
-    assert st["row_active"].all()
-    v = rng.standard_normal(basis.N)
-    h = 1e-8
-    df = (pair.assemble(u + h * v, basis.N)[0] - pair.assemble(u - h * v, basis.N)[0]) / (2 * h)
-    np.testing.assert_allclose(K @ v, -df, rtol=1e-5, atol=1e-5 * np.abs(df).max())
+    _assert_tangent_is_the_derivative(pair, basis, _pressed(basis, m, rng), rng, h=1e-8)
