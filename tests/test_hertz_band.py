@@ -9,6 +9,9 @@
   cylinder's and block's curvatures from their facets at the peak give the closed-form p0 within
   1 % (the facet curvature of a R = 10 mm arc, and the FE band force, which is the applied load
   within the solver tolerance).
+- The refusals: a band whose relative curvature changes by more than a quarter across it (a
+  point on an arc of half the curvature, as the check at s_peak -+ b passes it), or whose
+  half-width exceeds R* / 20, gets no figure (exact: nan or the closed form to roundoff).
 """
 
 import numpy as np
@@ -78,3 +81,41 @@ def test_the_band_estimate_of_the_hertz_verification_problem_is_its_closed_form(
     at_ends = band_peaks(pair, st, np.array([[(f, q), *ends]]), np.array([band]), Es)
     wide = band_peaks(pair, st, np.array([[(f, q), *ends, *edges]]), np.array([band]), Es)
     assert np.isfinite(wide[0][0]) and wide[0][0] == at_ends[0][0] == pytest.approx(p0, rel=1e-12)
+
+
+def test_a_band_whose_curvature_changes_across_it_gets_no_hertz_figure():
+    """band_peaks refuses (nan) a band whose relative curvature at any of its points differs by
+    more than a quarter from the peak's, and a band wider than R* / 20; otherwise it is the
+    closed form. A slave of two arcs (R 1 mm under the peak, R 2 mm beside it, curvature half)
+    above a flat master: the peak and its ends on the first arc give line_contact exactly; a
+    point on the second arc (postprocess.results' Gauss point at s_peak + b) refuses it."""
+    from types import SimpleNamespace
+
+    from postprocess.hertz import band_peaks
+
+    def arc(R, t0, t1):  # nodes (end 0, end 1, middle) on a circle touching y = 0 at x = 0
+        t = np.array([t0, t1, 0.5 * (t0 + t1)])
+        return np.stack([R * np.sin(t), R * (1 - np.cos(t))], axis=1)
+
+    slave = np.array([arc(1.0, -0.01, 0.01), arc(2.0, 0.005, 0.01)])
+    xi = np.array([[0.5, 0.3], [0.5, 0.3]])
+    N = lambda e: np.stack([(1 - e) * (1 - 2 * e), e * (2 * e - 1), 4 * e * (1 - e)], axis=-1)  # noqa: E731
+    points = np.einsum("fqa,fak->fqk", N(xi), slave)
+    master = np.array([[[-1.0, -1e-3], [1.0, -1e-3], [0.0, -1e-3]]])  # flat: curvature 0
+
+    def closest(u, x):
+        x = np.asarray(x)
+        return x[:, 1] + 1e-3, np.tile([0.0, 1.0], (len(x), 1)), np.zeros(len(x), int), (x[:, 0] + 1.0) / 2.0
+
+    pair = SimpleNamespace(slave=SimpleNamespace(X=slave), master_set=SimpleNamespace(X=master), closest=closest)
+    state = {"normal": np.tile([0.0, 1.0], (2, 2, 1)), "points": points, "xi": xi}
+    Es = Material(206_000.0, 0.3).contact_modulus(Material(206_000.0, 0.3), "strain")
+    peak, ends, beside = (0, 0), [(0, 1), (0, 1)], (1, 0)
+    p0, b = band_peaks(pair, state, np.array([[peak, *ends]]), np.array([1.0]), Es)
+    exact = line_contact(1.0, facet_curvature(slave[0], 0.5, np.array([0.0, -1.0])), Es)
+    assert p0[0] == pytest.approx(exact[0], rel=1e-12) and b[0] == pytest.approx(exact[1], rel=1e-12)
+    assert facet_curvature(slave[0], 0.5, np.array([0.0, -1.0])) == pytest.approx(1.0, rel=1e-4)
+    p0, b = band_peaks(pair, state, np.array([[peak, *ends, beside]]), np.array([1.0]), Es)
+    assert np.isnan(p0[0]) and np.isnan(b[0])
+    # a band so loaded that b > R* / 20 (b = sqrt(4 P R / (pi E*)): P = 2000 N/mm gives 0.15 mm)
+    assert np.isnan(band_peaks(pair, state, np.array([[peak, *ends]]), np.array([2000.0]), Es)[0][0])
