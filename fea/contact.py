@@ -252,8 +252,9 @@ class _SlaveContact:
 
     def _geometric(self, st: dict, u: np.ndarray, ndofs: int):
         """The tangent's terms from the variation of the normal and of the projection
-        (``- sum_q w_q p_q d2g_q / du2``), or None where the master is rigid and flat enough
-        to leave them out."""
+        (``- sum_q w_q p_q d2g_q / du2``), or None where they are left out: the rigid
+        generator's (of order p / R, by an estimate 1e-5 of its penalty) and, unless asked
+        for, the flanks' (ContactPair)."""
         return None
 
     def energy(self, u: np.ndarray) -> float:
@@ -324,7 +325,7 @@ class ContactPair(_SlaveContact):
         self.pattern_reach_mm = 0.02
         # a later step adds to the reservation only where a pair this close (mm) is missing: the
         # pairs the last reservation left out that drift into the reach without coming near
-        # grew the pattern at the start of every torque level (7 s each at the paper preset,
+        # grew the pattern at the start of every torque level (5-6 s each at the paper preset,
         # for couplings no level used; docs/fea.md). 5 um is more than the largest torque level
         # closes (the traditional 200 % level turns the teeth by 4.5 um: 211 urad at 21.5 mm);
         # a pair that does close from farther still enters the pattern, as one growth
@@ -337,6 +338,7 @@ class ContactPair(_SlaveContact):
         # after 40 (friction 0.1); conjugate, the same 48 steps (docs/fea.md)
         self.geometric_tangent = False
         self._pairs = np.zeros(0, dtype=np.int64)  # slave facet * M + master facet, reserved
+        self._ref = None  # reference coordinate of every master dof (_dof_reference)
 
     def set_reference(self, u: np.ndarray) -> None:
         """Measure friction slip from ``u`` and :meth:`reserve` the couplings the step may need."""
@@ -393,7 +395,7 @@ class ContactPair(_SlaveContact):
 
     def _dof_reference(self, ndofs: int) -> np.ndarray:
         """Reference coordinate of every master dof (its x or y), indexed by dof."""
-        ref = getattr(self, "_ref", None)
+        ref = self._ref
         if ref is None or len(ref) != ndofs:
             ref = self._ref = np.zeros(ndofs)
             ref[self.master_set.dofs] = self.master_set.X
