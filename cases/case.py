@@ -240,6 +240,7 @@ _FEA_KEYS = {  # TOML key: (FEASettings field, type, default, check)
     "penetration_tol_um": ("penetration_tol_um", float, 0.05, "positive"),
     "contact_weighting": ("contact_weighting", str, "point", ("point", "node")),
     "extrapolate_multipliers": ("extrapolate_multipliers", bool, False, None),
+    "krylov_directions": ("krylov_directions", bool, True, None),
     "contact_search_um": ("search_um", float, 30.0, "positive"),
     "newton_tol": ("tol", float, 1e-7, "positive"),
     "max_newton_iterations": ("max_iter", int, 40, "positive"),

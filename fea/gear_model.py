@@ -70,6 +70,7 @@ class FEASettings:
     penetration_tol_um: float = 0.05
     contact_weighting: str = "point"     # constraint rows: "point" or "node" (mortar), fea.contact
     extrapolate_multipliers: bool = False  # fea.solver.solve_contact(extrapolate=...)
+    krylov_directions: bool = True       # fea.solver.solve_contact(krylov=...): Newton directions from an older LU
     search_um: float = 30.0
     tol: float = 1e-7                    # relative residual (roundoff stalls near 3e-9)
     max_iter: int = 40
@@ -215,7 +216,7 @@ class GearModel:
             system = self._system = self._system or SystemMatrix(self.dofs, fixed)
         return solve_contact(bulk, f_ext, fixed, u, pairs, tol=s.tol, max_iter=s.max_iter,
                              penetration_tol_mm=s.penetration_tol_um * 1e-3, progress=progress, system=system,
-                             extrapolate=s.extrapolate_multipliers)
+                             extrapolate=s.extrapolate_multipliers, krylov=s.krylov_directions)
 
     def mount(self, progress=None) -> tuple[np.ndarray, SolveReport]:
         """Push the FS onto the generator (FS-CS contact off). Returns (u, report)."""

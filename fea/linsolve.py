@@ -14,6 +14,10 @@ It depends only on the sparsity pattern, and a Newton step changes the pattern o
 contact points switch (DESIGN-NOTES section 8). So every matrix is embedded in the union of the
 patterns analysed so far (:class:`_Pardiso`): the analysis is redone only when a new coupling
 appears, and otherwise a Newton step costs one numerical factorisation and one substitution.
+
+Most loaded Newton steps need not even that: a solve asked for with ``rtol`` first tries a few
+iterations of :func:`fea.krylov.fgmres` with the LU PARDISO holds (of an earlier matrix on the
+same pattern) as the preconditioner, and factorises only when they do not reach ``rtol``.
 """
 
 from __future__ import annotations
@@ -23,6 +27,8 @@ import ctypes
 import numpy as np
 from scipy.sparse import csr_matrix, triu
 from scipy.sparse.linalg import spsolve
+
+from .krylov import fgmres
 
 try:  # pragma: no cover - depends on the installation
     import pypardiso
@@ -46,6 +52,14 @@ _TINY = 1e-300
 # scale (fea.system) 1e-12; a Newton step accurate to 1e-6 still converges (its error is 1e-6 of
 # a residual that is itself shrinking)
 _REFINE_TOL = 1e-6
+# Krylov iterations on the held LU before a new factorisation: at the paper preset one costs
+# 0.35 s (a substitution 0.22 s, the product with the matrix and the orthogonalisation 0.13 s),
+# an LU and its substitution 1.9 s; and they give up once the residual after iteration j is
+# above KRYLOV_PACE ** j. Measured beside every loaded solve of the quick traditional model
+# (docs/fea.md, "Newton directions from the last LU"): a first iteration above 0.45 never
+# reached 1e-2 within five.
+KRYLOV_MAXITER = 5
+KRYLOV_PACE = 0.45
 
 
 class _Pardiso:
@@ -58,6 +72,7 @@ class _Pardiso:
         self.analyses = 0
         self.residuals: list[float] = []  # relative residual of every solve (a diagnosis)
         self._one_based = None  # (indices, indptr, ia, ja) of the last pattern called
+        self.factored = False  # whether PARDISO holds an LU on the analysed pattern
         self.matching = mtype != 11
         if mtype == 11:
             self._set_matching(False)
@@ -133,6 +148,24 @@ class _Pardiso:
         return M.shape[0] + 1 == len(indptr) and M.nnz == len(indices) and np.array_equal(M.indptr, indptr) \
             and np.array_equal(M.indices, indices)
 
+    def near(self, M, b: np.ndarray, A, rtol: float, info: dict) -> np.ndarray | None:
+        """x with ||A x - b|| <= rtol ||b|| from Krylov iterations on the held LU, or None when
+        there is none on M's pattern or they do not reach ``rtol`` (:data:`KRYLOV_MAXITER`,
+        :data:`KRYLOV_PACE`). ``info["krylov"]`` counts the iterations spent."""
+        if not (_PHASED and self.factored and self._on_pattern(M)):
+            return None
+        self.handle._check_A(M)
+        cols = b.reshape(len(b), -1)
+        x = np.empty_like(cols)
+        for k in range(cols.shape[1]):
+            res = fgmres(A.__matmul__, lambda v: self._phase(33, M, np.ascontiguousarray(v)),
+                         np.ascontiguousarray(cols[:, k]), rtol, KRYLOV_MAXITER, KRYLOV_PACE)
+            info["krylov"] = info.get("krylov", 0) + res.iterations
+            if res.x is None:
+                return None
+            x[:, k] = res.x
+        return x.reshape(b.shape)
+
     def solve(self, M, b: np.ndarray, A=None) -> np.ndarray:
         """x with A x = b, where M is what PARDISO takes (A, or its upper triangle when symmetric)."""
         if not _PHASED:  # a pypardiso without its phase interface: analyse every time
@@ -176,9 +209,11 @@ class _Pardiso:
 
     def _factor_solve(self, E, b):
         self._phase(22, E, b)
+        self.factored = True
         return self._phase(33, E, b)
 
     def _analyse(self, E) -> None:
+        self.factored = False
         self.pattern = (E.indptr, E.indices)  # E is never written to afterwards
         self._phase(11, E, np.zeros((E.shape[0], 1)))
         self.analyses += 1
@@ -200,9 +235,17 @@ def _residual(M, x: np.ndarray, b: np.ndarray) -> float:
     return float(np.linalg.norm(r) / max(np.linalg.norm(b), 1e-300))
 
 
-def solve(A, b: np.ndarray, backend: str | None = None, symmetric: bool = False, upper=None) -> np.ndarray:
+def solve(A, b: np.ndarray, backend: str | None = None, symmetric: bool = False, upper=None,
+          rtol: float | None = None, info: dict | None = None) -> np.ndarray:
     """Solve A x = b (b of shape (n,) or (n, k)) for a sparse A; ``symmetric`` promises A = A^T,
-    ``upper`` may hand over its upper triangle (:meth:`fea.system.SystemMatrix.upper`)."""
+    ``upper`` may hand over its upper triangle (:meth:`fea.system.SystemMatrix.upper`).
+
+    With ``rtol`` (PARDISO only) an approximate x, ``||A x - b|| <= rtol ||b||``, may come from
+    Krylov iterations on the LU of an earlier matrix on A's pattern (:meth:`_Pardiso.near`);
+    otherwise A is factorised. ``info`` (a dict) receives ``krylov``, the iterations spent, and
+    ``factorised``, whether A was factorised."""
+    info = {} if info is None else info
+    info.update(krylov=0, factorised=True)
     backend = backend or BACKEND
     b = np.asarray(b, dtype=float)
     if backend == "pardiso" and pypardiso is not None:
@@ -214,5 +257,10 @@ def solve(A, b: np.ndarray, backend: str | None = None, symmetric: bool = False,
             M = upper if upper is not None else triu(A, format="csr")
         else:  # a CSR matrix as it is: a new wrapper would lose its fea.system pattern version
             M = A if getattr(A, "format", None) == "csr" else csr_matrix(A)
+        if rtol is not None:
+            x = solver.near(M, b, A, rtol, info)
+            if x is not None:
+                info["factorised"] = False
+                return x
         return solver.solve(M, b, A)
     return spsolve(A.tocsc(), b)

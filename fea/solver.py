@@ -23,6 +23,12 @@ from .system import SystemMatrix
 # from the mounted state).
 FRICTION_FULL_STEP = 1e-3
 
+# The largest relative error of a Newton direction from Krylov iterations on an older LU
+# (``krylov=True``, fea.linsolve): a step then lowers the linearised residual at least a
+# hundredfold, while the loops' tails lower the true one by 2-10x a step. Each direction is also
+# asked for a third of the residual it is expected to leave (:func:`_forcing`).
+KRYLOV_ETA = 1e-2
+
 
 class ConvergenceError(RuntimeError):
     """Newton did not converge; ``history`` holds the residual norms."""
@@ -52,7 +58,7 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
                   tol: float = 1e-9, max_iter: int = 40, penetration_tol_mm: float = 1e-5,
                   max_al: int = 20, progress=None, constraint: tuple | None = None,
                   loose_tol: float = 1e-5, system: SystemMatrix | None = None,
-                  extrapolate: bool = False) -> tuple[np.ndarray, SolveReport]:
+                  extrapolate: bool = False, krylov: bool = False) -> tuple[np.ndarray, SolveReport]:
     """Solve f_int(u) = f_ext + f_contact(u) for u with ``u[fixed]`` held at its given values.
 
     ``bulk`` is a sparse stiffness K (small strain) or an object with ``internal(u) -> (f_int,
@@ -81,6 +87,11 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
     the contact (the gear's 2 um bands at 1e7 MPa/mm: the gap shrinks by 3-5 % per plain update)
     this replaces tens of updates by a few; the fixed point is the same (d = 0), and an update
     that made the gaps worse is followed by a plain one.
+
+    ``krylov``: Newton directions may come from Krylov iterations on the LU of an earlier step
+    (:func:`fea.linsolve.solve` with ``rtol``, the forcing term of :func:`_forcing`) instead of a
+    new factorisation. The converged state is the same (the residual and the active set decide
+    convergence, not the direction); a direction the line search rejects is recomputed exactly.
     """
     say = progress or (lambda msg: None)
     if not hasattr(bulk, "internal"):
@@ -105,7 +116,7 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
         target = loose
         while True:
             u, states = _newton(bulk, f_ext, free, u, pairs, system, target, max_iter, constraint, report, say,
-                                potential, floor=loose)
+                                potential, floor=loose, krylov=krylov)
             # the (weighted) gaps of the pressed constraint rows: a pressed row must touch, neither
             # penetrate nor, with a multiplier larger than its pressure (a predicted one), stand off
             pen = max((float(np.max(-st["row_gap"][st["row_active"]], initial=0.0)) for st in states), default=0.0)
@@ -136,7 +147,8 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
     return u, report
 
 
-def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, report, say, potential, floor=0.0):
+def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, report, say, potential, floor=0.0,
+            krylov=False):
     """Newton iterations with a stable active set and backtracking; returns (u, states)."""
     prev_active = report.last_active  # a converged earlier call counts as a stable active set
     scale = report.scale
@@ -194,15 +206,28 @@ def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, repo
         t1 = time.perf_counter()
         g = 0.0
         sym = all(getattr(p, "mu", 0.0) == 0.0 for p in pairs)  # friction makes the tangent unsymmetric
-        lin = lambda M, b: solve(M, b, symmetric=sym, upper=system.upper(M) if sym else None)  # noqa: E731
+        info, spent = {}, 0
+        eta = _forcing(res, seen[-2] if len(seen) > 1 else None, tol) if krylov else None
+
+        def lin(M, b):
+            nonlocal spent
+            x = solve(M, b, symmetric=sym, upper=system.upper(M) if sym else None, rtol=eta, info=info)
+            spent += info["krylov"]
+            return x
+
         rhs = np.where(held, 0.0, r)
-        if constraint is None:
-            du = lin(A, rhs)
-        else:
+        T0 = report.reaction
+
+        def direction():
+            if constraint is None:
+                return lin(A, rhs), 0.0, 0.0
             c, theta = constraint
             g = theta - float(c @ u)
             du, dT = solve_bordered(lin, A, rhs, np.where(held, 0.0, c), g)
-            report.reaction += dT
+            return du, dT, g
+
+        du, dT, g = direction()
+        report.reaction = T0 + dT
         # backtracking on the total potential (the residual is its negative gradient), less
         # the constraint's work: the active set cannot cycle when every step lowers it. A step
         # that still has to meet the constraint (g != 0) is taken whole.
@@ -222,6 +247,15 @@ def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, repo
             # cannot judge Newton's step: it is taken whole below FRICTION_FULL_STEP
             if trial <= pi0 + 1e-4 * slope or (not sym and res < FRICTION_FULL_STEP):
                 at = full
+            elif not info["factorised"]:
+                # an approximate direction the merit rejects: the exact one decides the step
+                eta = None
+                du, dT, g = direction()
+                report.reaction = T0 + dT
+                pi0, slope = pot - work(u), -float(r @ du)
+                full = _terms(bulk, pairs, u + du, n, f_ext)
+                if full[5] - work(u + du) <= pi0 + 1e-4 * slope:
+                    at = full
             while at is None:
                 alpha *= 0.5
                 trial = potential(u + alpha * du) - work(u + alpha * du)
@@ -236,7 +270,9 @@ def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, repo
                         alpha, at = 1.0, full  # the backtracking left its element buffer alone
                     break
         u = u + alpha * du
-        last = (f"  (step {it}: assembly {t1 - t0:.1f} s{grew}, linear solve {t2 - t1:.1f} s, "
+        how = ("" if not spent else f" by {spent} Krylov iterations on an older LU" if not info["factorised"]
+               else f" after {spent} Krylov iterations")
+        last = (f"  (step {it}: assembly {t1 - t0:.1f} s{grew}, linear solve {t2 - t1:.1f} s{how}, "
                 f"line search and the next terms {time.perf_counter() - t2:.1f} s"
                 + (f", step length {alpha:.4g})" if alpha < 1 else ")"))
         report.newton_iterations += 1
@@ -245,6 +281,15 @@ def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, repo
     err.chatter = report.chatter[-5:]
     err.switched = report.switched  # per pair: slave facets whose contact status switched last
     raise err
+
+
+def _forcing(res: float, previous: float | None, target: float) -> float:
+    """The relative accuracy asked of a Newton direction at residual ``res`` (the last one
+    ``previous``) towards ``target``: a third of the residual the step is expected to leave, the
+    larger of ``target`` and ``res`` times the last contraction, at most :data:`KRYLOV_ETA`
+    (Eisenstat and Walker's idea: no more accuracy than the nonlinear error leaves useful)."""
+    q = 1.0 if previous is None or previous <= 0 else min(1.0, res / previous)
+    return float(min(KRYLOV_ETA, 0.3 * max(target / res, q)))
 
 
 def _extrapolated(before: np.ndarray, plain: np.ndarray, steps: dict, key: int, improved: bool) -> np.ndarray:
