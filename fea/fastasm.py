@@ -10,6 +10,8 @@ of :mod:`fea.elasticity` to roundoff (tests/test_elasticity.py).
 
 from __future__ import annotations
 
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -20,6 +22,21 @@ from scipy.sparse import csr_matrix
 # the paper-preset FS, 274k elements: 1.2 s per tangent with blocks of 1024 against 15 s with
 # all elements at once, where every temporary is hundreds of MB)
 BLOCK = 1024
+# threads over the blocks: numpy's einsum, matmul and ufunc loops release the GIL, and nothing
+# else runs while the elements are evaluated (PARDISO's threads are idle then)
+THREADS = min(2, os.cpu_count() or 1)
+_POOL: ThreadPoolExecutor | None = None
+
+
+def _map_blocks(fn, nel: int) -> list:
+    """[fn(slice) for each block of BLOCK elements], on THREADS threads, in block order."""
+    global _POOL
+    blocks = [slice(s, min(nel, s + BLOCK)) for s in range(0, nel, BLOCK)]
+    if THREADS < 2 or len(blocks) < 4:
+        return [fn(e) for e in blocks]
+    if _POOL is None:
+        _POOL = ThreadPoolExecutor(THREADS)
+    return list(_POOL.map(fn, blocks))
 
 
 class SVKAssembler:
@@ -112,13 +129,14 @@ class SVKAssembler:
         last = self._last
         if last is not None and np.array_equal(last[0], u):
             return last[1].copy(), last[2], last[3]
-        nel = self.dofs.shape[1]
-        f, K, energy = self._f, self._K, 0.0
-        for s in range(0, nel, BLOCK):
-            e = slice(s, min(nel, s + BLOCK))
+        f, K = self._f, self._K
+
+        def block(e: slice) -> float:
             fb, Kb, eb = self._block(u, e)
-            f[e], K[e] = fb.T, Kb
-            energy += eb
+            f[e], K[e] = fb.T, Kb  # disjoint rows: the threads never write the same entry
+            return eb
+
+        energy = sum(_map_blocks(block, self.dofs.shape[1]), 0.0)  # summed in block order
         fint = np.bincount(self._rows, weights=f.ravel(), minlength=self.vb.N)
         K = ElementMatrices(K.reshape(-1), self.slot, self.indices, self.indptr, self.vb.N)
         self._last = (u.copy(), fint.copy(), K, energy)
@@ -131,8 +149,7 @@ class SVKAssembler:
 
     def energy(self, u: np.ndarray) -> float:
         """Stored energy (St Venant-Kirchhoff) at the displacement u (N mm per unit thickness)."""
-        nel = self.dofs.shape[1]
-        return sum(self._block(u, slice(s, min(nel, s + BLOCK)), tangent=False)[2] for s in range(0, nel, BLOCK))
+        return sum(_map_blocks(lambda e: self._block(u, e, tangent=False)[2], self.dofs.shape[1]), 0.0)
 
 
 @dataclass

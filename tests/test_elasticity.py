@@ -112,6 +112,26 @@ def test_element_state_repeated_at_the_same_displacement():
     assert abs(K3.tocsr() - K).max() > 0.0
 
 
+def test_the_threaded_element_pass_is_bitwise_the_serial_one(monkeypatch):
+    # fea.fastasm evaluates its element blocks on two threads: each block writes its own rows
+    # and the energies are summed in block order, so the state is the serial one bit for bit
+    # (blocks of 8 elements put this small mesh on the threaded path)
+    import fea.fastasm as fa
+
+    b = _basis()
+    u = 1e-2 * np.random.default_rng(4).standard_normal(b.N)
+    monkeypatch.setattr(fa, "BLOCK", 8)
+    out = {}
+    for threads in (1, 2):
+        monkeypatch.setattr(fa, "THREADS", threads)
+        a = fa.SVKAssembler(b, None, LAM, MU)
+        f, K, e = a.element_state(u)
+        out[threads] = f, K.values.copy(), e, a.energy(u)
+    assert b.mesh.t.shape[1] >= 4 * 8  # enough blocks for the threads
+    (f1, K1, e1, E1), (f2, K2, e2, E2) = out[1], out[2]
+    assert np.array_equal(f1, f2) and np.array_equal(K1, K2) and e1 == e2 and E1 == E2
+
+
 def test_vectorised_small_strain_stiffness_matches_the_form():
     # fea.fastasm.small_strain_stiffness (the CS bulk of the gear model) is the SVK tangent at
     # rest: equal to scikit-fem's small-strain form to roundoff, on a body of some elements only
