@@ -28,6 +28,12 @@ FRICTION_FULL_STEP = 1e-3
 # hundredfold, while the loops' tails lower the true one by 2-10x a step. Each direction is also
 # asked for a third of the residual it is expected to leave (:func:`_forcing`).
 KRYLOV_ETA = 1e-2
+# When the Krylov iterations are tried: after a step that switched at most this many contact rows,
+# after a step whose direction they gave, and at the start of a loop that resumes an earlier one
+# of the same load (a multiplier update, the tight pass). Not at a new load's first step, nor in
+# the active-set phase: on the paper preset's traditional model they failed there in 39 of 64
+# tries, each failure costing a substitution and a product with the matrix (0.35-0.5 s).
+KRYLOV_ROWS = 25
 
 
 class ConvergenceError(RuntimeError):
@@ -52,6 +58,7 @@ class SolveReport:
     switched: list = field(default_factory=list)  # per pair: slave facets that switched last
     floor: float = 0.0  # the largest residual accepted as a floor (flat, below the loose tolerance)
     first_pass: np.ndarray | None = None  # u after the first pass, before any multiplier update
+    krylov_steps: int = 0  # Newton directions from Krylov iterations on an older LU (no new factorisation)
 
 
 def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pairs: list[ContactPair],
@@ -67,9 +74,10 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
 
     Newton iterations until the relative residual is below ``tol`` and the active set is
     stable, or until it stays flat below ``loose_tol`` for four iterations (a floor,
-    ``report.floor``); then
+    ``report.floor``), with
     augmented-Lagrangian multiplier updates until no pressed point penetrates or stands off by
-    ``penetration_tol_mm``. Raises :class:`ConvergenceError` with the residual history otherwise.
+    ``penetration_tol_mm``: the passes before an update stop at ``loose_tol``, whether or not
+    their active set has settled. Raises :class:`ConvergenceError` with the residual history otherwise.
     ``report.first_pass`` is the state before the first update: from zero multipliers, the
     penalty solution (the gear model's predictor of its next load level).
 
@@ -107,16 +115,20 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
     def potential(v: np.ndarray) -> float:
         return bulk.energy(v) - float(f_ext @ v) + sum(p.energy(v) for p in pairs)
 
-    # Augmented-Lagrangian passes solve only to a loose tolerance; the tight one is asked for
-    # once the penetration is within bounds (exact solves of multipliers about to change are
-    # wasted: they halve the Newton iterations of a gear step).
+    # Augmented-Lagrangian passes solve only to a loose tolerance, and need not wait for their
+    # active set to settle; the tight one, which must settle, is asked for once the penetration
+    # is within bounds (exact solves of multipliers about to change are wasted: they halve the
+    # Newton iterations of a gear step).
     loose = max(tol, loose_tol)
     steps, last_err = {}, np.inf  # per pair: the last multiplier update (extrapolate)
+    resumed = False  # whether a Newton loop of this load has run (its LU is of nearly this matrix)
     for al in range(max_al + 1):
         target = loose
         while True:
             u, states = _newton(bulk, f_ext, free, u, pairs, system, target, max_iter, constraint, report, say,
-                                potential, floor=loose, krylov=krylov)
+                                potential, floor=loose, krylov=tol if krylov else None, settle=target <= tol,
+                                resumed=resumed)
+            resumed = True
             # the (weighted) gaps of the pressed constraint rows: a pressed row must touch, neither
             # penetrate nor, with a multiplier larger than its pressure (a predicted one), stand off
             pen = max((float(np.max(-st["row_gap"][st["row_active"]], initial=0.0)) for st in states), default=0.0)
@@ -148,8 +160,11 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
 
 
 def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, report, say, potential, floor=0.0,
-            krylov=False):
-    """Newton iterations with a stable active set and backtracking; returns (u, states)."""
+            krylov=None, settle=True, resumed=False):
+    """Newton iterations with backtracking until the residual is below ``tol`` (and, with
+    ``settle``, the active set stable: a step switched no contact row); returns (u, states).
+    ``krylov``, the solve's final tolerance, lets directions come from Krylov iterations on the
+    held LU (``KRYLOV_ROWS``; ``resumed``: this loop continues an earlier one of the same load)."""
     prev_active = report.last_active  # a converged earlier call counts as a stable active set
     scale = report.scale
     n, held = system.n, system.fixed
@@ -178,7 +193,7 @@ def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, repo
             report.switched = [p.row_facets(a != b) for p, a, b in zip(pairs, act, prev_active)]
             note = f", {report.chatter[-1]} contact rows switched" if report.chatter[-1] else ""
         say(f"  Newton {it:2d}: residual {res:.3e}{note}{last}")
-        if res < tol and same:
+        if res < tol and (same or not settle):
             report.last_active = act
             return u, states
         # a floor: the residual below ``floor`` (the loose tolerance every multiplier pass
@@ -207,7 +222,8 @@ def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, repo
         g = 0.0
         sym = all(getattr(p, "mu", 0.0) == 0.0 for p in pairs)  # friction makes the tangent unsymmetric
         info, spent = {}, 0
-        eta = _forcing(res, seen[-2] if len(seen) > 1 else None, tol) if krylov else None
+        near = resumed if it == 0 else ok or (report.chatter[-1] if report.chatter else 0) <= KRYLOV_ROWS
+        eta = _forcing(res, seen[-2] if len(seen) > 1 else None, krylov) if krylov and near else None
 
         def lin(M, b):
             nonlocal spent
@@ -270,6 +286,8 @@ def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, repo
                         alpha, at = 1.0, full  # the backtracking left its element buffer alone
                     break
         u = u + alpha * du
+        ok = not info["factorised"]
+        report.krylov_steps += ok
         how = ("" if not spent else f" by {spent} Krylov iterations on an older LU" if not info["factorised"]
                else f" after {spent} Krylov iterations")
         last = (f"  (step {it}: assembly {t1 - t0:.1f} s{grew}, linear solve {t2 - t1:.1f} s{how}, "

@@ -96,3 +96,34 @@ def test_a_solve_with_rtol_uses_the_held_lu_until_it_is_too_far_off(symmetric):
     assert np.linalg.norm(far @ x - b) <= 1e-10 * np.linalg.norm(b)
     x = linsolve.solve(on_pattern(A0), b, symmetric=symmetric, info=info)  # no rtol: always an LU
     assert info["factorised"] and info["krylov"] == 0
+
+
+def test_newton_directions_from_the_held_lu_end_in_the_same_state():
+    # The cylinder pushed onto the block in three levels, each with its multiplier updates
+    # (fea.verify.hertz's quarter model, coarse): with Krylov directions on the held LU and with
+    # an LU in every step. Both stop on the true residual with a settled active set, and the
+    # multiplier updates are taken from states solved to the loose tolerance (a relative residual
+    # of 1e-5, fea.solver), so the two paths end in the same state to that: the displacement to
+    # 1e-5 of its largest value, the peak pressure to 1e-5 (measured 3e-8 and 5e-8).
+    from fea.solver import solve_contact
+    from fea.verify import cylinder_on_block_system
+    from fea.material import Material
+
+    steel = Material(210_000.0, 0.3)
+    model = cylinder_on_block_system(10.0, 6.4, 6.4, steel, steel, 0.03, 0.256, 1.0)
+    n = model.K.shape[0]
+    runs = {}
+    for krylov in (False, True):
+        linsolve._SOLVERS.clear()
+        pair = model.pair(1e7, 0.256)
+        u, used = np.zeros(n), 0
+        for d in (1.5e-3, 3e-3, 6e-3):
+            u[model.top] = -d
+            u, rep = solve_contact(model.K, np.zeros(n), model.fixed, u, [pair], penetration_tol_mm=1e-5,
+                                   krylov=krylov)
+            used += rep.krylov_steps
+        runs[krylov] = u, float(rep.states[0]["pressure"].max()), used
+    (u0, p0, none), (u1, p1, used) = runs[False], runs[True]
+    assert none == 0 and used >= 3
+    assert np.abs(u1 - u0).max() <= 1e-5 * np.abs(u0).max()
+    assert p1 == pytest.approx(p0, rel=1e-5)
