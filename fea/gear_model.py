@@ -92,6 +92,7 @@ class StepLog:
     seconds: float
     reaction_nm: float
     residual_floor: float = 0.0  # a flat residual accepted below the loose tolerance (fea.solver)
+    krylov_steps: int = 0  # Newton directions from Krylov iterations on an older LU (no factorisation)
 
 
 @dataclass
@@ -380,7 +381,7 @@ class GearModel:
             penalty[:] = penalty[-1:] + [(float(c @ rep.first_pass) - theta0, nxt * target, rep.first_pass)]
             sol.history += rep.history
             sol.steps.append(StepLog("torque_nm", nxt * s.torque_nm, rep.newton_iterations, rep.al_updates,
-                                     time.perf_counter() - t0, nxt * s.torque_nm, rep.floor))
+                                     time.perf_counter() - t0, nxt * s.torque_nm, rep.floor, rep.krylov_steps))
         return u, rep
 
     def reactions(self, u: np.ndarray) -> dict[str, float]:

@@ -74,10 +74,9 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
 
     Newton iterations until the relative residual is below ``tol`` and the active set is
     stable, or until it stays flat below ``loose_tol`` for four iterations (a floor,
-    ``report.floor``), with
+    ``report.floor``); then
     augmented-Lagrangian multiplier updates until no pressed point penetrates or stands off by
-    ``penetration_tol_mm``: the passes before an update stop at ``loose_tol``, whether or not
-    their active set has settled. Raises :class:`ConvergenceError` with the residual history otherwise.
+    ``penetration_tol_mm``. Raises :class:`ConvergenceError` with the residual history otherwise.
     ``report.first_pass`` is the state before the first update: from zero multipliers, the
     penalty solution (the gear model's predictor of its next load level).
 
@@ -115,10 +114,12 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
     def potential(v: np.ndarray) -> float:
         return bulk.energy(v) - float(f_ext @ v) + sum(p.energy(v) for p in pairs)
 
-    # Augmented-Lagrangian passes solve only to a loose tolerance, and need not wait for their
-    # active set to settle; the tight one, which must settle, is asked for once the penetration
-    # is within bounds (exact solves of multipliers about to change are wasted: they halve the
-    # Newton iterations of a gear step).
+    # Augmented-Lagrangian passes solve only to a loose tolerance; the tight one is asked for
+    # once the penetration is within bounds (exact solves of multipliers about to change are
+    # wasted: they halve the Newton iterations of a gear step). Each pass waits for its active
+    # set to settle: passes stopped unsettled at the loose tolerance saved the gear's 200 % level
+    # a few steps but left the NAFEMS roller's multiplier loop stalled at 0.125 um (tolerance
+    # 0.05 um) after its 20 updates.
     loose = max(tol, loose_tol)
     steps, last_err = {}, np.inf  # per pair: the last multiplier update (extrapolate)
     resumed = False  # whether a Newton loop of this load has run (its LU is of nearly this matrix)
@@ -126,8 +127,7 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
         target = loose
         while True:
             u, states = _newton(bulk, f_ext, free, u, pairs, system, target, max_iter, constraint, report, say,
-                                potential, floor=loose, krylov=tol if krylov else None, settle=target <= tol,
-                                resumed=resumed)
+                                potential, floor=loose, krylov=tol if krylov else None, resumed=resumed)
             resumed = True
             # the (weighted) gaps of the pressed constraint rows: a pressed row must touch, neither
             # penetrate nor, with a multiplier larger than its pressure (a predicted one), stand off
@@ -160,9 +160,9 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
 
 
 def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, report, say, potential, floor=0.0,
-            krylov=None, settle=True, resumed=False):
-    """Newton iterations with backtracking until the residual is below ``tol`` (and, with
-    ``settle``, the active set stable: a step switched no contact row); returns (u, states).
+            krylov=None, resumed=False):
+    """Newton iterations with backtracking until the residual is below ``tol`` and the active set
+    is stable (a step switched no contact row); returns (u, states).
     ``krylov``, the solve's final tolerance, lets directions come from Krylov iterations on the
     held LU (``KRYLOV_ROWS``; ``resumed``: this loop continues an earlier one of the same load)."""
     prev_active = report.last_active  # a converged earlier call counts as a stable active set
@@ -193,7 +193,7 @@ def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, repo
             report.switched = [p.row_facets(a != b) for p, a, b in zip(pairs, act, prev_active)]
             note = f", {report.chatter[-1]} contact rows switched" if report.chatter[-1] else ""
         say(f"  Newton {it:2d}: residual {res:.3e}{note}{last}")
-        if res < tol and (same or not settle):
+        if res < tol and same:
             report.last_active = act
             return u, states
         # a floor: the residual below ``floor`` (the loose tolerance every multiplier pass

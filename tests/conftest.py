@@ -26,6 +26,18 @@ def gear(paper_inputs):
     return paper_inputs.gear
 
 
+@pytest.fixture(params=[False, True], ids=["unsymmetric", "symmetric"])
+def pardiso_symmetric(request) -> bool:
+    """Whether the matrix is symmetric (PARDISO mtype -2, else 11), with that PARDISO handle
+    started afresh (no analysis or LU held from earlier tests); skipped without PARDISO's phases."""
+    from fea import linsolve
+
+    if linsolve.BACKEND != "pardiso" or not linsolve._PHASED:
+        pytest.skip("PARDISO phases not available")
+    linsolve._SOLVERS.pop(-2 if request.param else 11, None)
+    return request.param
+
+
 def run_cli(argv: list[str]) -> tuple[int, str, str]:
     """``swg ARGV`` in this process: (exit status, stdout, stderr)."""
     import contextlib

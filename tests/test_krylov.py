@@ -64,11 +64,8 @@ def test_gmres_gives_up_when_it_loses_the_pace_or_runs_out_of_iterations():
     assert short.x is None and short.iterations == 3 and short.residual > 1e-8
 
 
-@pytest.mark.skipif(linsolve.BACKEND != "pardiso" or not linsolve._PHASED, reason="PARDISO phases not available")
-@pytest.mark.parametrize("symmetric", [False, True])
-def test_a_solve_with_rtol_uses_the_held_lu_until_it_is_too_far_off(symmetric):
-    mtype = -2 if symmetric else 11
-    linsolve._SOLVERS.pop(mtype, None)
+def test_a_solve_with_rtol_uses_the_held_lu_until_it_is_too_far_off(pardiso_symmetric):
+    symmetric = pardiso_symmetric
     n = 400
     A0 = _stiffness(n, 4)
     A0 = ((A0 + A0.T) / 2).tocsr() if symmetric else A0

@@ -27,11 +27,9 @@ def _matrix(n: int, extra: list[tuple[int, int]], seed: int, symmetric: bool) ->
     return A.tocsr()
 
 
-@pytest.mark.skipif(linsolve.BACKEND != "pardiso" or not linsolve._PHASED, reason="PARDISO phases not available")
-@pytest.mark.parametrize("symmetric", [False, True])
-def test_analysis_is_reused_until_a_new_coupling_appears(symmetric):
+def test_analysis_is_reused_until_a_new_coupling_appears(pardiso_symmetric):
+    symmetric = pardiso_symmetric
     mtype = -2 if symmetric else 11
-    linsolve._SOLVERS.pop(mtype, None)
     n = 400
     b = np.random.default_rng(9).standard_normal((n, 2))
     steps = [([], 1), ([], 1),                 # same pattern, new values: no new analysis
