@@ -55,9 +55,10 @@ _REFINE_TOL = 1e-6
 # Krylov iterations on the held LU before a new factorisation: at the paper preset one costs
 # 0.35 s (a substitution 0.22 s, the product with the matrix and the orthogonalisation 0.13 s),
 # an LU and its substitution 1.9 s; and they give up once the residual after iteration j is
-# above KRYLOV_PACE ** j. Measured beside every loaded solve of the quick traditional model
-# (docs/fea.md, "Newton directions from the last LU"): a first iteration above 0.45 never
-# reached 1e-2 within five.
+# above KRYLOV_PACE ** j. Measured beside every loaded solve of both quick models (133 histories,
+# docs/fea.md, "Newton directions from the last LU"): the pace stopped 56 of them, 12 of which
+# would have reached 1e-2 within five iterations, 10 of those at four or five (about the
+# break-even), so it saves more than it loses.
 KRYLOV_MAXITER = 5
 KRYLOV_PACE = 0.45
 

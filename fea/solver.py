@@ -31,8 +31,8 @@ KRYLOV_ETA = 1e-2
 # When the Krylov iterations are tried: after a step that switched at most this many contact rows,
 # after a step whose direction they gave, and at the start of a loop that resumes an earlier one
 # of the same load (a multiplier update, the tight pass). Not at a new load's first step, nor in
-# the active-set phase: on the paper preset's traditional model they failed there in 39 of 64
-# tries, each failure costing a substitution and a product with the matrix (0.35-0.5 s).
+# the active-set phase: tried in every step of the paper preset's traditional solve, 42 of 72
+# tries failed, each failure costing a substitution and a product with the matrix (0.35-0.5 s).
 KRYLOV_ROWS = 25
 
 
@@ -307,7 +307,7 @@ def _forcing(res: float, previous: float | None, target: float) -> float:
     larger of ``target`` and ``res`` times the last contraction, at most :data:`KRYLOV_ETA`
     (Eisenstat and Walker's idea: no more accuracy than the nonlinear error leaves useful)."""
     q = 1.0 if previous is None or previous <= 0 else min(1.0, res / previous)
-    return float(min(KRYLOV_ETA, 0.3 * max(target / res, q)))
+    return float(min(KRYLOV_ETA, 0.3 * max(target / max(res, 1e-300), q)))
 
 
 def _extrapolated(before: np.ndarray, plain: np.ndarray, steps: dict, key: int, improved: bool) -> np.ndarray:
