@@ -124,3 +124,16 @@ def test_newton_directions_from_the_held_lu_end_in_the_same_state():
     assert none == 0 and used >= 3
     assert np.abs(u1 - u0).max() <= 1e-5 * np.abs(u0).max()
     assert p1 == pytest.approx(p0, rel=1e-5)
+
+
+def test_the_forcing_term_asks_for_a_third_of_what_the_step_should_leave():
+    # eta r <= 0.3 max(tol, q r): the direction's error stays below a third of the residual the
+    # step is expected to leave (q the last contraction), or of the target once that is near
+    from fea.solver import KRYLOV_ETA, _forcing
+
+    assert KRYLOV_ETA == 1e-2
+    assert _forcing(1e-3, None, 1e-7) == KRYLOV_ETA           # a loop's first step: the cap
+    assert _forcing(1e-3, 2e-3, 1e-7) == KRYLOV_ETA           # q = 0.5: 0.15, capped
+    assert _forcing(1e-4, 1e-2, 1e-7) == pytest.approx(3e-3)  # q = 1e-2 over tol / r = 1e-3
+    assert _forcing(1e-5, 1e-2, 1e-7) == pytest.approx(3e-3)  # tol / r = 1e-2 over q = 1e-3
+    assert _forcing(0.0, 1e-3, 1e-7) == KRYLOV_ETA             # a zero residual divides nothing
