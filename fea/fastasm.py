@@ -23,8 +23,17 @@ from scipy.sparse import csr_matrix
 # all elements at once, where every temporary is hundreds of MB)
 BLOCK = 1024
 # threads over the blocks: numpy's einsum, matmul and ufunc loops release the GIL, and nothing
-# else runs while the elements are evaluated (PARDISO's threads are idle then)
-THREADS = min(2, os.cpu_count() or 1)
+# else runs while the elements are evaluated (PARDISO's threads are idle then). OMP_NUM_THREADS
+# caps them as it caps MKL's (cases.run gives each of its side-by-side solves one thread).
+def _thread_cap() -> int:
+    """OMP_NUM_THREADS's first level (it may list nested ones, "4,2"), 2 when unset or unreadable."""
+    try:
+        return int(os.environ.get("OMP_NUM_THREADS", "2").split(",")[0])
+    except ValueError:
+        return 2
+
+
+THREADS = max(1, min(2, os.cpu_count() or 1, _thread_cap()))
 _POOL: ThreadPoolExecutor | None = None
 
 
