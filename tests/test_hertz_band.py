@@ -12,6 +12,10 @@
 - The refusals: a band whose relative curvature changes by more than a quarter across it (a
   point on an arc of half the curvature, as the check at s_peak -+ b passes it), or whose
   half-width exceeds R* / 20, gets no figure (exact: nan or the closed form to roundoff).
+- postprocess.results' choice of those points on a gear flank: an FE band narrower than its
+  Hertz width, on a flank whose curvature halves between the band's end and s_peak + b, gets no
+  figure; with one curvature along the flank it gets the closed form (the mutation that drops
+  the -+ b points fails it, checked).
 """
 
 import numpy as np
@@ -83,31 +87,43 @@ def test_the_band_estimate_of_the_hertz_verification_problem_is_its_closed_form(
     assert np.isfinite(wide[0][0]) and wide[0][0] == at_ends[0][0] == pytest.approx(p0, rel=1e-12)
 
 
+def _arc(R: float, t0: float, t1: float) -> np.ndarray:
+    """P2 facet nodes (end 0, end 1, middle) on a circle of radius R touching y = 0 at x = 0 from
+    above (convex towards -y), between the angles t0 and t1 (rad)."""
+    t = np.array([t0, t1, 0.5 * (t0 + t1)])
+    return np.stack([R * np.sin(t), R * (1 - np.cos(t))], axis=1)
+
+
+def _above_a_flat_master(slave: np.ndarray):
+    """A stand-in for fea.contact.ContactPair with these slave facets above a flat master at
+    y = -1e-3 (curvature 0): what band_peaks reads of a pair."""
+    from types import SimpleNamespace
+
+    master = np.array([[[-1.0, -1e-3], [1.0, -1e-3], [0.0, -1e-3]]])
+
+    def closest(u, x):
+        x = np.asarray(x)
+        return x[:, 1] + 1e-3, np.tile([0.0, 1.0], (len(x), 1)), np.zeros(len(x), int), (x[:, 0] + 1.0) / 2.0
+
+    return SimpleNamespace(slave=SimpleNamespace(X=slave), master_set=SimpleNamespace(X=master), closest=closest)
+
+
+def _p2(xi: np.ndarray) -> np.ndarray:
+    return np.stack([(1 - xi) * (1 - 2 * xi), xi * (2 * xi - 1), 4 * xi * (1 - xi)], axis=-1)
+
+
 def test_a_band_whose_curvature_changes_across_it_gets_no_hertz_figure():
     """band_peaks refuses (nan) a band whose relative curvature at any of its points differs by
     more than a quarter from the peak's, and a band wider than R* / 20; otherwise it is the
     closed form. A slave of two arcs (R 1 mm under the peak, R 2 mm beside it, curvature half)
     above a flat master: the peak and its ends on the first arc give line_contact exactly; a
     point on the second arc (postprocess.results' Gauss point at s_peak + b) refuses it."""
-    from types import SimpleNamespace
-
     from postprocess.hertz import band_peaks
 
-    def arc(R, t0, t1):  # nodes (end 0, end 1, middle) on a circle touching y = 0 at x = 0
-        t = np.array([t0, t1, 0.5 * (t0 + t1)])
-        return np.stack([R * np.sin(t), R * (1 - np.cos(t))], axis=1)
-
-    slave = np.array([arc(1.0, -0.01, 0.01), arc(2.0, 0.005, 0.01)])
+    slave = np.array([_arc(1.0, -0.01, 0.01), _arc(2.0, 0.005, 0.01)])
     xi = np.array([[0.5, 0.3], [0.5, 0.3]])
-    N = lambda e: np.stack([(1 - e) * (1 - 2 * e), e * (2 * e - 1), 4 * e * (1 - e)], axis=-1)  # noqa: E731
-    points = np.einsum("fqa,fak->fqk", N(xi), slave)
-    master = np.array([[[-1.0, -1e-3], [1.0, -1e-3], [0.0, -1e-3]]])  # flat: curvature 0
-
-    def closest(u, x):
-        x = np.asarray(x)
-        return x[:, 1] + 1e-3, np.tile([0.0, 1.0], (len(x), 1)), np.zeros(len(x), int), (x[:, 0] + 1.0) / 2.0
-
-    pair = SimpleNamespace(slave=SimpleNamespace(X=slave), master_set=SimpleNamespace(X=master), closest=closest)
+    points = np.einsum("fqa,fak->fqk", _p2(xi), slave)
+    pair = _above_a_flat_master(slave)
     state = {"normal": np.tile([0.0, 1.0], (2, 2, 1)), "points": points, "xi": xi}
     Es = Material(206_000.0, 0.3).contact_modulus(Material(206_000.0, 0.3), "strain")
     peak, ends, beside = (0, 0), [(0, 1), (0, 1)], (1, 0)
@@ -119,3 +135,41 @@ def test_a_band_whose_curvature_changes_across_it_gets_no_hertz_figure():
     assert np.isnan(p0[0]) and np.isnan(b[0])
     # a band so loaded that b > R* / 20 (b = sqrt(4 P R / (pi E*)): P = 2000 N/mm gives 0.15 mm)
     assert np.isnan(band_peaks(pair, state, np.array([[peak, *ends]]), np.array([2000.0]), Es)[0][0])
+
+
+@pytest.mark.parametrize("beside", [1.0, 2.0])
+def test_the_gear_band_estimate_checks_the_curvature_at_the_hertz_edges(beside):
+    """postprocess.results._hertz: an FE band narrower than its Hertz width 2b (6 um against
+    20 um) on a flank whose radius doubles 6 um beyond the band's end, before s_peak + b: the
+    curvature at the Gauss point nearest s_peak + b refuses the figure (nan), where the band's own
+    points would pass it. With one radius along the flank the figure is the closed form of the
+    band's force and the peak facet's curvature, to roundoff."""
+    from types import SimpleNamespace
+
+    from postprocess.contact import Band
+    from postprocess.results import _hertz
+
+    h, F = 1e-3, 60  # one flank of 60 facets of 1 um (mm), two Gauss points each
+    xi = np.tile([0.25, 0.75], (F, 1))
+    s = (np.arange(F)[:, None] + xi) * h
+    R = np.where(np.arange(F) >= 36, beside, 1.0)  # the flank's radius (mm) from s = 36 um on
+    slave = np.array([_arc(r, -h / (2 * r), h / (2 * r)) for r in R])
+    p = np.where((s > 0.027) & (s < 0.033), 1000.0 - 1e5 * np.abs(s - 0.030), 0.0)  # peak at s 29.75 um
+    state = {"pressure": p, "xi": xi, "normal": np.tile([0.0, 1.0], (F, 2, 1)),
+             "points": np.einsum("fqa,fak->fqk", _p2(xi), slave)}
+    steel = Material(206_000.0, 0.3)
+    model = SimpleNamespace(settings=SimpleNamespace(flexspline=steel, circular_spline=steel, plane="strain"),
+                            slave_tooth=np.zeros(F, int), slave_side=np.zeros(F, int),
+                            flank_contact=_above_a_flat_master(slave))
+    Es = steel.contact_modulus(steel, "strain")
+    P = (0.010**2) * np.pi * Es / 4.0  # N/mm: b = 10 um on R 1 mm (b / R = 0.01)
+    band = Band(0, "right", 0.027, 0.033, 1000.0, 500.0, P)
+    _hertz(model, state, s, [band], 1.0, {0: F * h})
+    if beside == 1.0:
+        f, q = np.unravel_index(np.argmax(p), p.shape)
+        exact = line_contact(P, facet_curvature(slave[f], float(xi[f, q]), np.array([0.0, -1.0])), Es)
+        assert band.hertz_p0_mpa == pytest.approx(exact[0], rel=1e-12)
+        assert band.hertz_half_width_um == pytest.approx(1e3 * exact[1], rel=1e-12)
+        assert band.hertz_half_width_um == pytest.approx(10.0, rel=1e-3)
+    else:
+        assert np.isnan(band.hertz_p0_mpa) and np.isnan(band.hertz_half_width_um)
