@@ -27,6 +27,7 @@ from scipy.sparse import triu
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from benchmarks.machine import describe  # noqa: E402
 from cases.case import load_case  # noqa: E402
 from fea import linsolve  # noqa: E402
 from fea.gear_model import GearModel  # noqa: E402
@@ -42,6 +43,7 @@ def main() -> None:
     ap.add_argument("--iparm", nargs="*", default=[], metavar="K=V", help="PARDISO iparm(K) = V (1-based)")
     ap.add_argument("--symmetric", action="store_true", help="the symmetrised tangent, mtype -2")
     args = ap.parse_args()
+    print(json.dumps({"machine": describe()}), flush=True)
     try:
         iparm = [tuple(int(x) for x in kv.split("=")) for kv in args.iparm]
     except ValueError:

@@ -19,6 +19,9 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from benchmarks.machine import describe  # noqa: E402
 
 
 def solve(case: Path, preset: str, design: str, out: Path) -> dict:
@@ -45,6 +48,7 @@ def main() -> None:
     ap.add_argument("--design", nargs="+", default=["traditional", "conjugate"])
     ap.add_argument("--out", default=str(ROOT / "out" / "bench_solve"))
     args = ap.parse_args()
+    print(json.dumps({"machine": describe()}), flush=True)
     rows = []
     for preset in args.preset:
         for design in args.design:

@@ -1,7 +1,7 @@
 """Regression cases for the paper's comparison (cases/paper.toml), both designs.
 
 `-m regression` (CI, 3-8 min): `swg run` at the quick preset. `-m paper` (opt-in, about
-21 min and 7.3 GB): the paper preset, checked against the figures recorded in
+17 min and 7.0 GB: 17:18 on 2026-12-21): the paper preset, checked against the figures recorded in
 docs/results_paper_preset.json (benchmarks/record_results.py; the designs recorded there).
 
 What the bands rest on (docs/fea.md, the sector convergence study, Gauss-point peaks):
