@@ -170,8 +170,12 @@ def generate(gmsh, design: Design, analysis: MeshingAnalysis, settings: MeshSett
         n = _band_size(gmsh, design, settings)
         say(f"{design.name}: {settings.band_size_um:g} um elements around {n} band spots")
     gmsh.option.setNumber("Mesh.Algorithm", 6)  # Frontal-Delaunay
-    gmsh.option.setNumber("General.NumThreads", 2)
-    gmsh.option.setNumber("Mesh.MaxNumThreads2D", 2)
+    # one thread: with two, meshes of the same inputs came out a few dozen triangles apart (107 103
+    # / 107 123, quick traditional) and the quick preset's edge-contact peaks moved by up to 16 %
+    # between them; one thread gives the same mesh bitwise (tests/test_meshing.py), for 5 s more
+    # at the quick preset (20 s against 15 s for the traditional design)
+    gmsh.option.setNumber("General.NumThreads", 1)
+    gmsh.option.setNumber("Mesh.MaxNumThreads2D", 1)
     say(f"{design.name}: meshing ({len(engaged)} engaging flanks per body)")
     gmsh.model.mesh.generate(2)
     if settings.order > 1:

@@ -88,6 +88,27 @@ def test_mesh_figures(meshes, paper_result, quick, design):
     assert s["engaging_flanks"] > 80
 
 
+def test_a_remesh_of_the_same_inputs_is_the_same_mesh(meshes, paper_result, quick):
+    """The 2D meshing runs on one thread (meshing/mesh.py): with two, gmsh's threads gave meshes
+    of the same inputs a few dozen elements apart (107 103 / 107 123 triangles, quick traditional),
+    and the quick preset's peak contact pressures moved by up to 16 % between them (edge
+    contacts), so `make run` and the regression figures were not repeatable. A second mesh in a
+    fresh gmsh session must equal the first one bitwise."""
+    import gmsh
+
+    gmsh.initialize(["-noenv"], readConfigFiles=False)
+    gmsh.option.setNumber("General.Terminal", 0)
+    try:
+        again = mesh_design(gmsh, paper_result.designs["traditional"], paper_result.analyses["traditional"],
+                            quick, "quick").data
+    finally:
+        gmsh.finalize()
+    first = meshes["traditional"][0].data
+    for name in ("points", "triangles", "body", "lines", "line_group"):
+        assert np.array_equal(getattr(first, name), getattr(again, name)), name
+    assert first.group_names == again.group_names
+
+
 def test_every_tooth_is_tagged(meshes, paper_result):
     res, _ = meshes["conjugate"]
     data = res.data
