@@ -21,6 +21,7 @@
 import numpy as np
 import pytest
 
+from fea.contact import _shape
 from fea.material import Material
 from postprocess.hertz import facet_curvature, line_contact
 
@@ -108,10 +109,6 @@ def _above_a_flat_master(slave: np.ndarray):
     return SimpleNamespace(slave=SimpleNamespace(X=slave), master_set=SimpleNamespace(X=master), closest=closest)
 
 
-def _p2(xi: np.ndarray) -> np.ndarray:
-    return np.stack([(1 - xi) * (1 - 2 * xi), xi * (2 * xi - 1), 4 * xi * (1 - xi)], axis=-1)
-
-
 def test_a_band_whose_curvature_changes_across_it_gets_no_hertz_figure():
     """band_peaks refuses (nan) a band whose relative curvature at any of its points differs by
     more than a quarter from the peak's, and a band wider than R* / 20; otherwise it is the
@@ -122,7 +119,7 @@ def test_a_band_whose_curvature_changes_across_it_gets_no_hertz_figure():
 
     slave = np.array([_arc(1.0, -0.01, 0.01), _arc(2.0, 0.005, 0.01)])
     xi = np.array([[0.5, 0.3], [0.5, 0.3]])
-    points = np.einsum("fqa,fak->fqk", _p2(xi), slave)
+    points = np.einsum("fqa,fak->fqk", _shape(xi)[0], slave)
     pair = _above_a_flat_master(slave)
     state = {"normal": np.tile([0.0, 1.0], (2, 2, 1)), "points": points, "xi": xi}
     Es = Material(206_000.0, 0.3).contact_modulus(Material(206_000.0, 0.3), "strain")
@@ -156,7 +153,7 @@ def test_the_gear_band_estimate_checks_the_curvature_at_the_hertz_edges(beside):
     slave = np.array([_arc(r, -h / (2 * r), h / (2 * r)) for r in R])
     p = np.where((s > 0.027) & (s < 0.033), 1000.0 - 1e5 * np.abs(s - 0.030), 0.0)  # peak at s 29.75 um
     state = {"pressure": p, "xi": xi, "normal": np.tile([0.0, 1.0], (F, 2, 1)),
-             "points": np.einsum("fqa,fak->fqk", _p2(xi), slave)}
+             "points": np.einsum("fqa,fak->fqk", _shape(xi)[0], slave)}
     steel = Material(206_000.0, 0.3)
     model = SimpleNamespace(settings=SimpleNamespace(flexspline=steel, circular_spline=steel, plane="strain"),
                             slave_tooth=np.zeros(F, int), slave_side=np.zeros(F, int),

@@ -18,7 +18,7 @@ from cases.case import load_case
 from meshing.checks import GROUP
 from meshing.geometry import fit_piece, side_splines
 from meshing.io import MeshData, from_meshio, to_skfem
-from meshing.pipeline import MeshError, check_profile, check_settings, mesh_design, write_outputs
+from meshing.pipeline import MeshError, check_profile, check_settings, mesh_alone, mesh_design, write_outputs
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "cases" / "paper.toml"
@@ -94,15 +94,8 @@ def test_a_remesh_of_the_same_inputs_is_the_same_mesh(meshes, paper_result, quic
     and the quick preset's peak contact pressures moved by up to 16 % between them (edge
     contacts), so `make run` and the regression figures were not repeatable. A second mesh in a
     fresh gmsh session must equal the first one bitwise."""
-    import gmsh
-
-    gmsh.initialize(["-noenv"], readConfigFiles=False)
-    gmsh.option.setNumber("General.Terminal", 0)
-    try:
-        again = mesh_design(gmsh, paper_result.designs["traditional"], paper_result.analyses["traditional"],
-                            quick, "quick").data
-    finally:
-        gmsh.finalize()
+    again = mesh_alone(paper_result.designs["traditional"], paper_result.analyses["traditional"], quick,
+                       "quick").data
     first = meshes["traditional"][0].data
     for name in ("points", "triangles", "body", "lines", "line_group"):
         assert np.array_equal(getattr(first, name), getattr(again, name)), name

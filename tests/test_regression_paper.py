@@ -1,6 +1,6 @@
 """Regression cases for the paper's comparison (cases/paper.toml), both designs.
 
-`-m regression` (CI, 3-8 min): `swg run` at the quick preset. `-m paper` (opt-in, about
+`-m regression` (CI, 2-4 min): `swg run` at the quick preset. `-m paper` (opt-in, about
 17 min and 7.0 GB: 17:18 on 2026-12-21): the paper preset, checked against the figures recorded in
 docs/results_paper_preset.json (benchmarks/record_results.py; the designs recorded there).
 
