@@ -194,6 +194,14 @@ def parse_case(data: dict) -> Case:
     if blend * 1e-3 >= 0.5 * ha * m:
         raise CaseError("profile.blend_um", f"must be below half the addendum ({0.5 * ha * m * 1e3:.0f} um)")
     blend_radius = _positive("profile.blend_min_radius_um", _get(p, "profile", "blend_min_radius_um", float, 5.0))
+    tips = []
+    for body in ("fs", "cs"):
+        key = f"{body}_tip_radius_um"
+        r = _nonneg(f"profile.{key}", _get(p, "profile", key, float, 0.0))
+        if r * 1e-3 >= 0.3 * ha * m:
+            raise CaseError(f"profile.{key}", f"must be below 0.3 of the addendum ({0.3 * ha * m * 1e3:.0f} um) "
+                                              f"so the round stays an edge break (got {r})")
+        tips.append(r)
     a = _table(data, "analysis")
     ana = AnalysisSettings(
         contact_tolerance_um=_positive("analysis.contact_tolerance_um", _get(a, "analysis", "contact_tolerance_um", float, 1.0)),
@@ -208,7 +216,7 @@ def parse_case(data: dict) -> Case:
     for d in designs:
         if d not in DESIGNS:
             raise CaseError("designs", f"unknown design {d!r}; choose from {', '.join(DESIGNS)}")
-    inputs = SynthesisInputs(gear, mod, clearance, blend, blend_radius, ana, tuple(designs))
+    inputs = SynthesisInputs(gear, mod, clearance, blend, blend_radius, ana, tuple(designs), *tips)
     name = data.get("name", "case")
     if not isinstance(name, str):
         raise CaseError("name", "must be a string")

@@ -82,7 +82,8 @@ def _size_field(gmsh, design: Design, topo: RingTopology, settings: MeshSettings
     f = gmsh.model.mesh.field
     um = 1e-3
     coarse = settings.coarse_size_um * um
-    fine = {topo.pieces[(body, i, side, n)] for body in ("fs", "cs") for i, side in engaged for n in WORKING}
+    fine = {topo.pieces[(body, i, side, n)] for body in ("fs", "cs") for i, side in engaged for n in WORKING
+            if (body, i, side, n) in topo.pieces}
     fields = []
     if fine:
         h = settings.flank_size_um * um
@@ -95,7 +96,8 @@ def _size_field(gmsh, design: Design, topo: RingTopology, settings: MeshSettings
     engaged_set = set(engaged)
     for body in ("fs", "cs"):
         side = getattr(design, body)
-        for name, radius in (("blend", min_radius(side.blend)), ("fillet", side.fillet_radius)):
+        rounds = [("tip_round", side.tip_radius_um * 1e-3)] if side.tip_round is not None else []
+        for name, radius in (("blend", min_radius(side.blend)), ("fillet", side.fillet_radius), *rounds):
             piece_len = getattr(side, name).length()
             for near, per_turn in ((True, settings.curvature_elements), (False, settings.far_curvature_elements)):
                 h = min(2.0 * np.pi * radius / per_turn, settings.far_flank_size_um * um)

@@ -9,7 +9,8 @@ Physical groups (dimension 1 unless said):
 
 * ``fs_body``, ``cs_body`` (dimension 2);
 * ``fs_inner_rim``, ``cs_outer_rim``;
-* ``{body}_t{i:03d}_{side}``: the working flank (fillet, dedendum, blend, addendum) of one side
+* ``{body}_t{i:03d}_{side}``: the working flank (fillet, dedendum, blend, addendum and, where
+  the edge is rounded, tip round) of one side
   of FS tooth i or of CS tooth space i, side ``left`` or ``right`` (``right`` towards larger
   polar angle, the sense in which phi1 grows). CS space i is the one FS tooth i engages;
 * ``{body}_t{i:03d}_tip``: the tip land of FS tooth i, or of the CS tooth right of space i;
@@ -26,7 +27,7 @@ from synthesis.designs import Design
 
 from .geometry import SideSplines, SplinePiece, rotation, side_splines
 
-WORKING = ("fillet", "dedendum", "blend", "addendum")
+WORKING = ("fillet", "dedendum", "blend", "addendum", "tip_round")  # tip_round only where rounded
 
 
 @dataclass
@@ -179,7 +180,8 @@ def _physical_groups(gmsh, gear, topo: RingTopology) -> None:
         for i in range(z):
             p = topo.pieces
             for side in ("right", "left"):
-                pg(1, [p[(body, i, side, n)] for n in WORKING], name=f"{body}_t{i:03d}_{side}")
+                pg(1, [p[(body, i, side, n)] for n in WORKING if (body, i, side, n) in p],
+                   name=f"{body}_t{i:03d}_{side}")
             if body == "fs":
                 tip = [p[(body, i, "right", "tip_land")], p[(body, i, "left", "tip_land")]]
                 # the FS space right of tooth i lies between tooth i and tooth i + 1

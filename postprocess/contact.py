@@ -92,13 +92,54 @@ def flank_coordinates(X: np.ndarray, ends: np.ndarray, group: np.ndarray, xi: np
     return s, total
 
 
+CORNER_DEG = 20.0  # a sharp FS tip edge turns by about 58 deg; a meshed round by a few at most
+
+
+def tip_corners(X: np.ndarray, ends: np.ndarray, tooth: np.ndarray, side: np.ndarray) -> dict[int, bool]:
+    """Whether each working flank (group id ``tooth * 3 + side``) meets its tip land at a corner.
+
+    X (F, 3, 2) reference nodes (end 0, end 1, middle), ends (F, 2) end-node ids. The flank's
+    tip end is its free end farthest from the gear centre; the corner is the angle between the
+    flank facet's and the tip-land facet's tangents at that node, above :data:`CORNER_DEG`. A
+    tip round (synthesis.profiles.tip_round) joins them tangentially: no corner.
+    """
+    def tangent(f: int, node: int) -> np.ndarray:
+        t = 0.0 if ends[f, 0] == node else 1.0
+        d = np.array([4 * t - 3, 4 * t - 1, 4 - 8 * t]) @ X[f]
+        return d / np.linalg.norm(d)
+
+    group = tooth * len(SIDES) + side
+    tip_facet = {}
+    for f in np.nonzero(side == SIDES.index("tip"))[0]:
+        for n in ends[f]:
+            tip_facet[int(n)] = int(f)
+    out = {}
+    for g in np.unique(group[side < 2]):
+        idx = np.nonzero(group == g)[0]
+        count: dict[int, list[int]] = {}
+        for f in idx:
+            for n in ends[f]:
+                count.setdefault(int(n), []).append(int(f))
+        free = [n for n, fs in count.items() if len(fs) == 1]
+        radius = {n: np.hypot(*X[count[n][0], 0 if ends[count[n][0], 0] == n else 1]) for n in free}
+        n = max(free, key=lambda k: radius[k]) if free else None
+        if n is None or n not in tip_facet:
+            out[int(g)] = True
+            continue
+        c = abs(float(tangent(count[n][0], n) @ tangent(tip_facet[n], n)))
+        out[int(g)] = bool(np.degrees(np.arccos(min(c, 1.0))) > CORNER_DEG)
+    return out
+
+
 def bands(s: np.ndarray, p: np.ndarray, w: np.ndarray, tooth: np.ndarray, side: np.ndarray, peak: float,
           thickness: float, lengths: dict[int, float], min_fraction: float = MIN_FRACTION,
-          edge_um: float = 2.0) -> list[Band]:
+          edge_um: float = 2.0, corners: dict[int, bool] | None = None) -> list[Band]:
     """Contact bands of every flank from Gauss-point s (F, Q), pressure p, weight w (mm), the
     facets' tooth and side ids; forces in N over ``thickness`` (mm). A band of a working flank
-    within ``edge_um`` of either end of it (``lengths``: group id -> mm) is an edge contact:
-    a corner of the FS tooth bears on the CS, and its pressure is singular (mesh-dependent)."""
+    within ``edge_um`` of its root end, or of its tip end where that end is a corner
+    (``corners``, from :func:`tip_corners`; every end by default), is an edge contact (``lengths``:
+    group id -> mm): a corner of the FS tooth bears on the CS, and its pressure is singular
+    (mesh-dependent). A band on a tip round reaching the tip land is a smooth contact."""
     out = []
     key = tooth * len(SIDES) + side
     hot = p > min_fraction * peak
@@ -115,7 +156,9 @@ def bands(s: np.ndarray, p: np.ndarray, w: np.ndarray, tooth: np.ndarray, side: 
         for a, b in zip(np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0]):
             f = float(np.sum(pp[a:b] * ww[a:b]))
             s0, s1 = float(ss[a]), float(ss[b - 1])
-            edge = k % len(SIDES) < 2 and (s0 < edge_um * 1e-3 or s1 > lengths[int(k)] - edge_um * 1e-3)
+            sharp_tip = corners is None or corners.get(int(k), True)
+            edge = k % len(SIDES) < 2 and (s0 < edge_um * 1e-3 or
+                                           (sharp_tip and s1 > lengths[int(k)] - edge_um * 1e-3))
             out.append(Band(int(k // len(SIDES)), SIDES[k % len(SIDES)], s0, s1, float(pp[a:b].max()),
                             f / float(np.sum(ww[a:b])), f * thickness, bool(edge)))
     return out

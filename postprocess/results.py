@@ -18,7 +18,7 @@ from fea.contact import facet_pressure
 from fea.gear_model import GearModel, GearSolution
 from fea.stress import element_node_stress, nodal_average, von_mises
 
-from .contact import SIDES, bands, flank_coordinates, summary as band_summary
+from .contact import SIDES, bands, flank_coordinates, summary as band_summary, tip_corners
 from .hertz import band_peaks
 
 
@@ -65,7 +65,9 @@ def contact(model: GearModel, state: dict) -> dict:
     pf = facet_pressure(state)
     peak = float(pf.max()) if pf.size else 0.0
     thickness = model.settings.face_width_mm if model.settings.plane == "stress" else 1.0
-    bl = bands(s, p, w, model.slave_tooth, model.slave_side, float(p.max(initial=0.0)), thickness, lengths)
+    corners = tip_corners(S.X, ends, model.slave_tooth, model.slave_side)
+    bl = bands(s, p, w, model.slave_tooth, model.slave_side, float(p.max(initial=0.0)), thickness, lengths,
+               corners=corners)
     _hertz(model, state, s, bl, thickness, lengths)
     f, q = (int(i) for i in np.unravel_index(np.argmax(p), p.shape)) if p.size else (0, 0)
     x = state["points"]

@@ -33,7 +33,7 @@ from scipy.signal import find_peaks
 
 from .curves import Chain, Curve
 from .designs import Design
-from .profiles import PIECE_NAMES, ToothSide
+from .profiles import ToothSide
 # largest move of a contact point along the flank between two phi1 steps of one track: the
 # fastest measured (the secondary contact leaving the FS tip) is about 25 um per 0.25 deg
 MAX_JUMP_MM = 0.03
@@ -48,6 +48,7 @@ class FlankSamples:
     points: np.ndarray
     s: np.ndarray
     piece: np.ndarray
+    names: tuple[str, ...] = ()  # piece index -> name (index 0, the root land, is not sampled)
 
     @classmethod
     def of(cls, side: ToothSide, spacing_um: float = 1.0) -> "FlankSamples":
@@ -60,7 +61,7 @@ class FlankSamples:
             ss.append(s0 + _arc_coordinate(c, t))
             pc.append(np.full(len(t), k))
             s0 += L
-        return cls(np.vstack(pts), np.concatenate(ss), np.concatenate(pc))
+        return cls(np.vstack(pts), np.concatenate(ss), np.concatenate(pc), tuple(c.name for c in side.pieces))
 
 
 def _arc_coordinate(c: Curve, t: np.ndarray) -> np.ndarray:
@@ -394,7 +395,7 @@ def analyse(design: Design, *, step_deg: float = 0.25, contact_tol_um: float = 1
     in_mesh = tooth_clear < mesh_tol_um
     sector = (ph_t % 360.0) < sector_deg
     pieces = {}
-    for k, name in enumerate(PIECE_NAMES[1:], start=1):
+    for k, name in enumerate(fl.names[1:], start=1):
         s_k = fl.s[fl.piece == k]
         pieces[name] = [float(s_k.min()), float(s_k.max())]
     return MeshingAnalysis(

@@ -9,7 +9,7 @@ from .analysis import MeshingAnalysis, analyse
 from .designs import DESIGNS, ConjugateFlank, Design, conjugate, traditional
 from .errors import InputError
 from .gear import Gear
-from .profiles import Modification, ModifiedAddenda, modify_addenda
+from .profiles import Modification, ModifiedAddenda, TipRoundError, modify_addenda
 
 
 INTERFERENCE_TOL_UM = 0.05  # far above the geometric error (< 1e-3 um), far below 1 um
@@ -39,6 +39,8 @@ class SynthesisInputs:
     blend_min_radius_um: float = 5.0
     analysis: AnalysisSettings = field(default_factory=AnalysisSettings)
     designs: tuple[str, ...] = DESIGNS
+    fs_tip_radius_um: float = 0.0  # round of the FS tooth edge (profiles.tip_round); 0: sharp
+    cs_tip_radius_um: float = 0.0
 
 
 @dataclass
@@ -82,18 +84,22 @@ def synthesize(inp: SynthesisInputs, progress=None) -> SynthesisResult:
     add = modify_addenda(inp.gear, inp.modification)
     seconds["modification"] = time.perf_counter() - t
     designs, flanks, analyses = {}, {}, {}
+    tips = (inp.fs_tip_radius_um, inp.cs_tip_radius_um)
     for name in inp.designs:
         t = time.perf_counter()
         say(f"{name}: building flanks")
         try:
             if name == "traditional":
-                designs[name] = traditional(inp.gear, add, inp.clearance_um, inp.blend_um, inp.blend_min_radius_um)
+                designs[name] = traditional(inp.gear, add, inp.clearance_um, inp.blend_um, inp.blend_min_radius_um,
+                                            tips)
             elif name == "conjugate":
-                designs[name], flanks = conjugate(inp.gear, add, inp.blend_um, inp.blend_min_radius_um)
+                designs[name], flanks = conjugate(inp.gear, add, inp.blend_um, inp.blend_min_radius_um, tips)
             else:
                 raise SynthesisError("designs", f"unknown design {name!r}; choose from {', '.join(DESIGNS)}")
         except SynthesisError:
             raise
+        except TipRoundError as e:
+            raise SynthesisError(f"profile.{e.body}_tip_radius_um", str(e)) from None
         except ValueError as e:
             raise SynthesisError("gear", f"{name} profile cannot be built: {e}") from None
         seconds[f"{name}_profiles"] = time.perf_counter() - t

@@ -3,8 +3,9 @@
 Conventions. The FS profile lives in S1 (origin on the neutral layer, Y1 along the tooth axis),
 the CS profile in S2 (origin at the gear centre, Y2 through tooth space 0). "Right" is +X. Every
 piece is oriented counter-clockwise about its body's material (material on the left). One side
-of a tooth is the chain ``[root_land, fillet, dedendum, blend, addendum, tip_land]`` (``blend``:
-the C1 transition across the pitch circle): for the FS the
+of a tooth is the chain ``[root_land, fillet, dedendum, blend, addendum, tip_round, tip_land]``
+(``blend``: the C1 transition across the pitch circle; ``tip_round``: the optional circular edge
+round between addendum and tip land, absent at radius 0): for the FS the
 right flank of tooth 0 from the middle of the next tooth space (angle +pi/z_f) to the tooth axis;
 for the CS the right side of tooth space 0 from the space centre to the middle of the CS tooth
 (angle +pi/z_c). The other side is the mirror image about the Y axis.
@@ -20,7 +21,7 @@ from .clearance import parabolic_max, swept_distances
 from .curves import Curve, mirror_x
 from .gear import Gear
 
-PIECE_NAMES = ("root_land", "fillet", "dedendum", "blend", "addendum", "tip_land")
+PIECE_NAMES = ("root_land", "fillet", "dedendum", "blend", "addendum", "tip_round", "tip_land")
 
 # samples per piece: dense enough that quintic interpolation error is far below a nanometre
 N_FLANK = 400
@@ -252,21 +253,96 @@ class ToothSide:
     fillet_radius: float
     blend_um: float = 0.0
     blend_dedendum_um: float = 0.0
+    tip_round: Curve | None = None
+    tip_radius_um: float = 0.0
 
     @property
     def pieces(self) -> list[Curve]:
-        return [self.root_land, self.fillet, self.dedendum, self.blend, self.addendum, self.tip_land]
+        """The pieces in chain order; ``tip_round`` only where the edge is rounded."""
+        rnd = [self.tip_round] if self.tip_round is not None else []
+        return [self.root_land, self.fillet, self.dedendum, self.blend, self.addendum, *rnd, self.tip_land]
 
     def mirrored(self) -> "ToothSide":
         """The opposite side: mirror image about the Y axis, reversed to keep CCW orientation."""
         M = mirror_x()
-        return ToothSide(*[p.transformed(M).reversed() for p in self.pieces],
+
+        def flip(c: Curve | None) -> Curve | None:
+            return None if c is None else c.transformed(M).reversed()
+
+        return ToothSide(*[flip(p) for p in (self.root_land, self.fillet, self.dedendum, self.blend,
+                                             self.addendum, self.tip_land)],
                          frame_offset=self.frame_offset, fillet_radius=self.fillet_radius,
-                         blend_um=self.blend_um, blend_dedendum_um=self.blend_dedendum_um)
+                         blend_um=self.blend_um, blend_dedendum_um=self.blend_dedendum_um,
+                         tip_round=flip(self.tip_round), tip_radius_um=self.tip_radius_um)
+
+
+class TipRoundError(ValueError):
+    """A tip round that does not fit on its tooth; ``body`` is "fs" or "cs"."""
+
+    def __init__(self, body: str, message: str):
+        super().__init__(message)
+        self.body = body
+
+
+@dataclass
+class TipRound:
+    """A circular round of the tooth edge between the addendum and the tip land.
+
+    ``t`` is the addendum's parameter at the tangent point (the addendum ends there), ``arc``
+    the round's points from that point to its tangent point on the tip circle (the tip land
+    starts there), ``centre`` its centre, all in the gear's own frame (mm).
+    """
+
+    t: float
+    arc: np.ndarray
+    centre: np.ndarray
+    radius_mm: float
+
+
+def tip_round(addendum: Curve, *, body: str, gear: Gear, radius_um: float) -> TipRound | None:
+    """The round of radius ``radius_um`` tangent to the convex addendum and to the tip circle.
+
+    The centre lies ``r`` inside the material along the addendum's normal at the tangent point,
+    and ``r`` inside the tip circle (FS: at gear radius ``r_af - r``; CS: ``r_ac + r``); the
+    tangent point on the addendum is the root of that radius condition in the addendum's
+    parameter, found by bisection (the addendum is convex and far flatter than the round, so the
+    condition changes sign once). Returns None at radius 0 (a sharp edge).
+    """
+    if radius_um <= 0.0:
+        return None
+    fs = body == "fs"
+    r = radius_um * 1e-3
+    off = np.array([0.0, gear.r_m if fs else 0.0])  # frame -> gear-centred
+    r_tip = gear.r_af if fs else gear.r_ac
+    target = r_tip - r if fs else r_tip + r
+
+    def excess(t: np.ndarray) -> np.ndarray:
+        c = addendum(t) - r * addendum.normal(t) + off  # the normal points out of the material
+        d = np.hypot(c[..., 0], c[..., 1]) - target
+        return d if fs else -d
+
+    grid = np.linspace(0.0, 1.0, 2001)
+    f = excess(grid)
+    if f[-1] <= 0.0 or f[0] >= 0.0:
+        raise TipRoundError(body, f"a round of {radius_um:g} um does not fit on the {body} addendum; "
+                                  "use a smaller radius")
+    k = int(np.nonzero(f < 0.0)[0][-1])
+    lo, hi = grid[k], grid[k + 1]
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if excess(np.array([mid]))[0] < 0.0 else (lo, mid)
+    t = 0.5 * (lo + hi)
+    p = addendum(np.array([t]))[0]
+    centre = p - r * addendum.normal(np.array([t]))[0]
+    cg = centre + off
+    q = cg * (r_tip / np.hypot(*cg)) - off
+    a0, a1 = np.arctan2(*(p - centre)), np.arctan2(*(q - centre))
+    da = (a1 - a0 + np.pi) % (2 * np.pi) - np.pi
+    return TipRound(float(t), arc(centre, r, a0, a0 + da), centre, r)
 
 
 def assemble_side(addendum: np.ndarray, dedendum: np.ndarray, *, body: str, gear: Gear,
-                  blend_um: float = 6.0, blend_min_radius_um: float = 5.0) -> ToothSide:
+                  blend_um: float = 6.0, blend_min_radius_um: float = 5.0, tip_radius_um: float = 0.0) -> ToothSide:
     """Join addendum and dedendum with a C1 blend at the pitch circle, add fillet and lands.
 
     Parameters
@@ -283,6 +359,9 @@ def assemble_side(addendum: np.ndarray, dedendum: np.ndarray, *, body: str, gear
         from the addendum (the backlash-adjustment step), the blend reaches further down the
         dedendum, up to a third of its height, until its curvature allows this radius: a sharp
         kink would be an artificial notch for the FEA and a sliver trap for the mesh.
+    tip_radius_um : float
+        Radius (um) of the round between addendum and tip land (:func:`tip_round`); 0 leaves
+        the sharp edge.
     """
     fs = body == "fs"
     off = gear.r_m if fs else 0.0  # add to frame Y to get gear-centred coordinates
@@ -291,8 +370,12 @@ def assemble_side(addendum: np.ndarray, dedendum: np.ndarray, *, body: str, gear
     sgn = 1.0 if fs else -1.0  # +: radius grows along the flank towards the tip
     add, ded0 = Curve(addendum, "addendum"), Curve(dedendum, "dedendum")
     h = blend_um * 1e-3
+    rnd = tip_round(add, body=body, gear=gear, radius_um=tip_radius_um)
     ta = point_at_radius(add, r_p + sgn * h, off)
-    add = Curve(add(np.linspace(ta, 1.0, N_FLANK)), "addendum")
+    if rnd is not None and rnd.t <= ta:
+        raise TipRoundError(body, f"a round of {tip_radius_um:g} um reaches into the {body} pitch blend; "
+                                  "use a smaller radius")
+    add = Curve(add(np.linspace(ta, 1.0 if rnd is None else rnd.t, N_FLANK)), "addendum")
     h_ded, h_max = h, gear.hf * gear.m / 3.0
     while True:
         td = point_at_radius(ded0, r_p - sgn * h_ded, off)
@@ -322,13 +405,19 @@ def assemble_side(addendum: np.ndarray, dedendum: np.ndarray, *, body: str, gear
     if (fs and psi_o > root_psi) or (not fs and psi_o < root_psi):
         raise ValueError(f"{body} root fillet (radius {rho*1e3:.1f} um) runs past the middle of the tooth space")
     root = from_polar(r_root, np.linspace(root_psi, psi_o, N_ARC)) - np.array([0.0, off])
-    tip_end = add.points[-1] + np.array([0.0, off])
+    tip_end = (add.points[-1] if rnd is None else rnd.arc[-1]) + np.array([0.0, off])
     _, psi_tip = polar(tip_end)
     tip_axis = 0.0 if fs else pitch
-    tip = from_polar(np.hypot(*tip_end), np.linspace(psi_tip, tip_axis, N_ARC)) - np.array([0.0, off])
+    if (fs and psi_tip <= tip_axis) or (not fs and psi_tip >= tip_axis):
+        raise TipRoundError(body, f"a round of {tip_radius_um:g} um is wider than the {body} tip land; "
+                                  "use a smaller radius")
+    # the land lies on the tip circle: its radius, not the round's end point (equal to 1e-12 mm)
+    r_land = r_tip if rnd is not None else np.hypot(*tip_end)
+    tip = from_polar(r_land, np.linspace(psi_tip, tip_axis, N_ARC)) - np.array([0.0, off])
     return ToothSide(Curve(root, "root_land"), Curve(fillet, "fillet"), ded, blend, add,
                      Curve(tip, "tip_land"), -off if off else 0.0, float(rho), blend_um,
-                     float(h_ded * 1e3))
+                     float(h_ded * 1e3), None if rnd is None else Curve(rnd.arc, "tip_round"),
+                     float(tip_radius_um) if rnd is not None else 0.0)
 
 
 def min_radius(c: Curve) -> float:
