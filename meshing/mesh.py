@@ -72,7 +72,7 @@ def _size_field(gmsh, design: Design, topo: RingTopology, settings: MeshSettings
 
     * engaging flanks: flank size to ``refine_depth_um``;
     * every other tooth boundary: far-flank size;
-    * pitch blends and fillets: sized by their smallest radius of curvature,
+    * pitch blends, fillets and tip rounds: sized by their smallest radius of curvature,
       ``curvature_elements`` per turn on engaging sides, ``far_curvature_elements`` elsewhere;
 
     each growing away from its curves by ``grading`` (size per unit distance), so the size never

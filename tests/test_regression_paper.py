@@ -1,27 +1,19 @@
 """Regression cases for the paper's comparison (cases/paper.toml), both designs.
 
-`-m regression` (CI, 2-4 min): `swg run` at the quick preset. `-m paper` (opt-in, about
-17 min and 7.0 GB: 17:18 on 2026-12-21): the paper preset, checked against the figures recorded in
-docs/results_paper_preset.json (benchmarks/record_results.py; the designs recorded there).
+`-m regression` (CI, 2-4 min): `swg run` at the quick preset, against the quick preset's own
+record (docs/results_quick_preset.json, written by benchmarks/record_results.py from a
+`make run`). `-m paper` (opt-in, about 17 min and 7.0 GB): the paper preset, against
+docs/results_paper_preset.json.
 
-What the bands rest on (docs/fea.md, the sector convergence study, Gauss-point peaks):
-
-* At the quick preset's 30 um flank elements the peak pressure is off by up to +99 %
-  (traditional: 1992 against 999 MPa converged) and +32 % (conjugate: 1326 against 1006), so
-  the computed reduction carries a mesh error of about 34 percentage points (33 % at 30 um
-  against -0.7 % converged on the same sector). The quick preset can only say that the
-  reduction lies within 24.36 +- 34 % of the paper's figure, and that is what it asserts.
-* At the paper preset (4 um) the peaks are converged within 0.3 %, and a remesh moves them by
-  0.2 %; the recorded figures are checked to 1 %. Converged, that is, at the contact's gap
-  tolerance of 0.05 um: tightening it to 0.005 um raises the sector's peaks by some 20 %, and
-  at 0.05 um the full model's answer depended on the solver's path until each torque level
-  started its multipliers from zero (2026-12-17; docs/fea.md, "The gap tolerance decides the
-  peaks" and the gear model's load path). The 1 % check guards the code's reproducibility, not the
-  physics.
-
-Where swg and the paper disagree (the paper preset's reduction is 4 % overall, 66 % away from
-the singular tip-edge contacts and 3 % on the smooth bands by Hertz, against the paper's
-24.36 %; the FE teeth in contact do not grow) the tests assert swg's own figures and docs/results.md says why; they do not pretend.
+What the bands rest on. The mesh is deterministic on one machine (one gmsh thread); a fresh
+clone on another machine gave 464 934 dofs against the record's 464 686 and moved the
+traditional peak from 3339.37 to 3339.03 MPa (1e-4 relative). The record is checked to 0.5 %
+per peak (fifty times that spread) and the reduction to 0.5 percentage points: a change of the
+model, the mesh or an input that moves the comparison by more fails. That guards the code's
+figures, not their convergence: with the case's 4.5 um tip rounds the quick preset's headline
+peaks sit on the rounds at the end of the primary interval (docs/results.md), a smooth contact
+no preset resolves, so the record is not a converged figure and the paper's 24.36 % is checked
+as a difference, not as a match.
 """
 
 from __future__ import annotations
@@ -31,12 +23,15 @@ from pathlib import Path
 
 import pytest
 
+from cases.case import load_case
 from conftest import run_cli
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "cases" / "paper.toml"
 PAPER_REDUCTION = 24.36  # %, paper.txt contact-stress table
-QUICK_BAND = 34.0  # percentage points: the quick preset's mesh error of the reduction (above)
+PEAK_REL = 5e-3  # the record's band per peak (above)
+REDUCTION_POINTS = 0.5  # the record's band of the reduction, percentage points (above)
+QUICK_RECORD = json.loads((ROOT / "docs" / "results_quick_preset.json").read_text())
 
 
 def _run(tmp_path_factory, preset: str) -> dict:
@@ -58,12 +53,47 @@ def _fea(run: dict, name: str) -> dict:
     return run["designs"][name]["fea"]
 
 
+def _reduction(t: float, c: float) -> float:
+    return 100.0 * (1.0 - c / t)
+
+
 @pytest.mark.regression
 def test_conjugate_design_lowers_the_peak_contact_pressure(quick):
     t, c = _fea(quick, "traditional"), _fea(quick, "conjugate")
     assert c["peak_contact_pressure_mpa"] < t["peak_contact_pressure_mpa"]
-    assert c["peak_flank_pressure_mpa"] < t["peak_flank_pressure_mpa"]  # away from edge contacts too
-    assert abs(quick["stress_reduction_percent"] - PAPER_REDUCTION) <= QUICK_BAND
+    assert c["peak_flank_pressure_mpa"] < t["peak_flank_pressure_mpa"]
+
+
+@pytest.mark.regression
+def test_the_quick_preset_reproduces_its_record(quick):
+    rec = QUICK_RECORD["designs"]
+    for name in ("traditional", "conjugate"):
+        f = _fea(quick, name)
+        for key in ("peak_contact_pressure_mpa", "hertz_peak_mpa"):
+            assert f[key] == pytest.approx(rec[name][key], rel=PEAK_REL), (name, key)
+        assert abs(f["teeth_in_contact"] - rec[name]["teeth_in_contact"]) <= 1, name
+    recorded = _reduction(rec["traditional"]["peak_contact_pressure_mpa"], rec["conjugate"]["peak_contact_pressure_mpa"])
+    assert quick["stress_reduction_percent"] == pytest.approx(recorded, abs=REDUCTION_POINTS)
+
+
+@pytest.mark.regression
+def test_the_difference_from_the_paper_reduction(quick):
+    """swg's reduction against the paper's 24.36 %: the disagreement is itself a figure. The
+    record's 4.6 % lies 19.8 points below the paper's, within the record's band."""
+    rec = QUICK_RECORD["designs"]
+    recorded = _reduction(rec["traditional"]["peak_contact_pressure_mpa"], rec["conjugate"]["peak_contact_pressure_mpa"])
+    assert load_case(PAPER).paper["stress_reduction_percent"] == PAPER_REDUCTION  # the case states it
+    assert quick["stress_reduction_percent"] - PAPER_REDUCTION == pytest.approx(recorded - PAPER_REDUCTION,
+                                                                                abs=REDUCTION_POINTS)
+
+
+@pytest.mark.regression
+def test_no_edge_contact_at_any_torque_level(quick):
+    """With the case's tip rounds no band of either design ends on a corner of the FS tooth."""
+    for name in ("traditional", "conjugate"):
+        assert _fea(quick, name)["edge_contact_teeth"] == []
+        for level in quick["designs"][name]["sweep"]:
+            assert level["edge_contact_teeth"] == [], (name, level["torque_nm"])
 
 
 @pytest.mark.regression
@@ -91,9 +121,9 @@ def test_planar_figures_hold(quick):
     interval for both designs, the conjugate design's extra interval and more teeth in mesh."""
     t, c = (quick["designs"][n]["planar"] for n in ("traditional", "conjugate"))
     # the margin is calibrated on this start (9.561 in the paper; 9.547 at the case's 0.1 um
-    # rounding of the margin, docs/synthesis.md), the end is a prediction (paper 49.589)
+    # rounding of the margin), the tip rounds on this end (49.589; docs/synthesis.md)
     (a, b), = t["intervals_by_pairing_deg"]["primary"]
-    assert a == pytest.approx(9.547, abs=1e-3) and abs(b - 49.589) < 0.3
+    assert a == pytest.approx(9.547, abs=1e-3) and b == pytest.approx(49.589, abs=0.005)
     assert c["teeth_in_mesh_full"] > t["teeth_in_mesh_full"]
     assert c["secondary_intervals_deg"] and not t["secondary_intervals_deg"]
 
