@@ -20,52 +20,15 @@ from fea.material import Material
 from meshing.model import MeshSettings
 from postprocess.compare import DESIGN_FIGURES, OVERALL_FIGURES
 from synthesis.designs import DESIGNS
-from synthesis.errors import InputError
 from synthesis.gear import Gear
 from synthesis.pipeline import AnalysisSettings, SynthesisInputs
 from synthesis.profiles import Modification
 
+from . import rules
+from .schema import ANALYSIS, FEA, GEAR, MATERIAL, MESH, MESH_PRESET, PROFILE, CaseError, as_fields, read, \
+    refuse_unknown, show
 
-class CaseError(InputError):
-    """Invalid case input: ``field`` is the dotted TOML key, the message says how to fix it."""
-
-
-def _get(table: dict, section: str, key: str, kind: type, default: Any = None):
-    """Typed value of ``section.key``; required when ``default`` is None."""
-    field = f"{section}.{key}"
-    if key not in table:
-        if default is None:
-            raise CaseError(field, f"missing; add `{key} = ...` to the [{section}] table")
-        return default
-    v = table[key]
-    if kind is float and isinstance(v, int) and not isinstance(v, bool):
-        v = float(v)
-    if kind is int and isinstance(v, float) and v.is_integer():
-        raise CaseError(field, f"must be an integer (got {v!r}); write it without a decimal point")
-    if not isinstance(v, kind) or (isinstance(v, bool) and kind is not bool):
-        raise CaseError(field, f"must be a {kind.__name__} (got {v!r})")
-    if kind is float and not math.isfinite(v):
-        raise CaseError(field, f"must be finite (got {v!r})")
-    return v
-
-
-def _table(data: dict, name: str) -> dict:
-    t = data.get(name, {})
-    if not isinstance(t, dict):
-        raise CaseError(name, "must be a table")
-    return t
-
-
-def _positive(field: str, v: float) -> float:
-    if v <= 0:
-        raise CaseError(field, f"must be positive (got {v!r})")
-    return v
-
-
-def _nonneg(field: str, v: float) -> float:
-    if v < 0:
-        raise CaseError(field, f"must not be negative (got {v!r})")
-    return v
+__all__ = ["Case", "CaseError", "PRESETS", "load_case", "parse_case", "parse_fea", "parse_mesh", "parse_paper"]
 
 
 PRESETS = ("quick", "paper", "fine")
@@ -118,143 +81,98 @@ class Case:
         return self.mesh[preset]
 
 
-_MESH_KEYS = {  # key: (type, default); defaults are the quick preset's
-    "flank_size_um": (float, None), "far_flank_size_um": (float, None), "coarse_size_um": (float, None),
-    "rim_layers": (int, 3), "refine_depth_um": (float, 10.0), "grading": (float, 0.8),
-    "engage_clearance_um": (float, 10.0), "curvature_elements": (int, 8), "far_curvature_elements": (int, 3),
-    "band_size_um": (float, 0.0), "band_within_um": (float, 3.0), "band_reach_um": (float, 15.0),
-}
+TOP_LEVEL = ("name", "description", "gear", "profile", "analysis", "designs", "mesh", "fea", "paper")
+MATERIALS = ("flexspline", "circular_spline")
 
 
-def parse_mesh(data: dict) -> dict[str, MeshSettings]:
-    """The ``[mesh]`` table: shared inputs and one sub-table per preset."""
+def _table(data: dict, name: str, section: str | None = None) -> dict:
+    """``data[name]`` as a table ({} when absent); ``section``: its dotted name for the message."""
+    t = data.get(name, {})
+    if not isinstance(t, dict):
+        section = section or name
+        raise CaseError(section, f"must be a table (a [{section}] header with `key = value` lines below it), "
+                                 f"got {show(t)}")
+    return t
+
+
+def parse_mesh(data: dict, gear: Gear | None = None) -> dict[str, MeshSettings]:
+    """The ``[mesh]`` table: shared inputs and one sub-table per preset, in the case's order;
+    with ``gear``, also the rules that relate them to the teeth (cases.rules)."""
     m = _table(data, "mesh")
-    r_out = _get(m, "mesh", "cs_outer_radius_mm", float, 25.0)
-    order = _get(m, "mesh", "element_order", int, 2)
+    refuse_unknown(m, "mesh", [*MESH.names, *PRESETS])
+    shared = read(m, "mesh", MESH)
+    if gear is not None:
+        rules.mesh(shared, gear)
     out = {}
-    for key, table in m.items():
-        if key in ("cs_outer_radius_mm", "element_order"):
-            continue
-        if key not in PRESETS or not isinstance(table, dict):
-            raise CaseError(f"mesh.{key}", f"unknown key; presets are tables named {', '.join(PRESETS)}")
-        section = f"mesh.{key}"
-        for k in table:
-            if k not in _MESH_KEYS:
-                raise CaseError(f"{section}.{k}", f"unknown key; expected one of {', '.join(_MESH_KEYS)}")
-        values = {k: _get(table, section, k, kind, default) for k, (kind, default) in _MESH_KEYS.items()}
-        out[key] = MeshSettings(**values, cs_outer_radius_mm=r_out, order=order)
+    for preset in (k for k in m if k in PRESETS):
+        section = f"mesh.{preset}"
+        t = _table(m, preset, section)
+        refuse_unknown(t, section, MESH_PRESET.names)
+        values = read(t, section, MESH_PRESET)
+        if gear is not None:
+            rules.mesh_preset(values, gear, section)
+        out[preset] = MeshSettings(**as_fields(MESH_PRESET, values), **as_fields(MESH, shared))
     return out
 
 
-def parse_case(data: dict) -> Case:
-    """Validate a parsed case (dict from TOML) and build its inputs."""
-    known = {"name", "description", "gear", "profile", "analysis", "designs", "mesh", "fea", "paper"}
-    for key in data:
-        if key not in known:
-            raise CaseError(key, f"unknown top-level key; expected one of {', '.join(sorted(known))}")
-    if "gear" not in data or not isinstance(data["gear"], dict):
-        raise CaseError("gear", "missing [gear] table (module_mm, z_f, z_c, w0, ha, hf, rim_thickness_mm)")
-    g = data["gear"]
-    m = _positive("gear.module_mm", _get(g, "gear", "module_mm", float))
-    z_f = _get(g, "gear", "z_f", int)
-    z_c = _get(g, "gear", "z_c", int)
-    if z_f < 20:
-        raise CaseError("gear.z_f", f"needs at least 20 teeth for a strain wave gear (got {z_f})")
-    if z_c <= z_f:
-        raise CaseError("gear.z_c", f"must exceed z_f (got z_c = {z_c}, z_f = {z_f}); the circular spline has more teeth")
-    if z_c - z_f != 2:
-        raise CaseError("gear.z_c", f"must be z_f + 2 = {z_f + 2} for a double-wave elliptical generator (got {z_c})")
-    w0 = _positive("gear.w0", _get(g, "gear", "w0", float))
-    ha = _positive("gear.ha", _get(g, "gear", "ha", float))
-    hf = _positive("gear.hf", _get(g, "gear", "hf", float))
-    s = _positive("gear.rim_thickness_mm", _get(g, "gear", "rim_thickness_mm", float))
-    if 2.0 * ha / w0 >= 2.0:
-        raise CaseError("gear.ha", f"the rack addendum reaches at most w0 m; need ha < w0 (got ha = {ha}, w0 = {w0})")
-    if hf <= ha:
-        raise CaseError("gear.hf", f"must exceed ha so the mating tip clears the root (got hf = {hf}, ha = {ha})")
-    r_ff = m * z_f / 2 - hf * m
-    if s >= r_ff:
-        raise CaseError("gear.rim_thickness_mm", f"must be smaller than the FS root radius {r_ff:.3f} mm (got {s})")
-    if w0 * m >= 0.25 * (r_ff - s / 2):
-        raise CaseError("gear.w0", "radial deformation w0 m must be small against the neutral radius")
-    gear = Gear(m, z_f, z_c, w0, ha, hf, s)
-    p = _table(data, "profile")
-    mod = Modification(
-        margin_um=_nonneg("profile.modification_margin_um", _get(p, "profile", "modification_margin_um", float, 0.1)),
-        pitch_relief_um=_nonneg("profile.pitch_relief_um", _get(p, "profile", "pitch_relief_um", float, 0.0)),
-        pitch_relief_theta_deg=_positive("profile.pitch_relief_theta_deg",
-                                         _get(p, "profile", "pitch_relief_theta_deg", float, 20.0)),
-    )
-    clearance = _get(p, "profile", "clearance_um", float, 10.0)
-    if clearance < 0:
-        raise CaseError("profile.clearance_um", f"must not be below zero (got {clearance}); it is the backlash-adjustment gap")
-    if clearance > 0.2 * m * 1e3:
-        raise CaseError("profile.clearance_um", f"is larger than 0.2 m = {0.2 * m * 1e3:.0f} um; the dedendum would lose contact")
-    blend = _positive("profile.blend_um", _get(p, "profile", "blend_um", float, 6.0))
-    if blend * 1e-3 >= 0.5 * ha * m:
-        raise CaseError("profile.blend_um", f"must be below half the addendum ({0.5 * ha * m * 1e3:.0f} um)")
-    blend_radius = _positive("profile.blend_min_radius_um", _get(p, "profile", "blend_min_radius_um", float, 5.0))
-    a = _table(data, "analysis")
-    ana = AnalysisSettings(
-        contact_tolerance_um=_positive("analysis.contact_tolerance_um", _get(a, "analysis", "contact_tolerance_um", float, 1.0)),
-        mesh_tolerance_um=_positive("analysis.mesh_tolerance_um", _get(a, "analysis", "mesh_tolerance_um", float, 3.0)),
-        step_deg=_positive("analysis.step_deg", _get(a, "analysis", "step_deg", float, 0.25)),
-    )
-    if ana.step_deg > 1.0:
-        raise CaseError("analysis.step_deg", f"must be at most 1 deg to resolve the meshing intervals (got {ana.step_deg})")
+def _section(data: dict, table) -> dict:
+    """The values of one flat table (gear, profile, analysis): unknown keys refused, ranges checked."""
+    t = _table(data, table.name)
+    refuse_unknown(t, table.name, table.names)
+    return read(t, table.name, table)
+
+
+def _designs(data: dict) -> list[str]:
     designs = data.get("designs", list(DESIGNS))
     if not isinstance(designs, list) or not designs or not all(isinstance(d, str) for d in designs):
-        raise CaseError("designs", f"must be a non-empty list of names from {list(DESIGNS)}")
+        raise CaseError("designs", f"must be a non-empty list of names from {list(DESIGNS)} (got {show(designs)})")
     for d in designs:
         if d not in DESIGNS:
-            raise CaseError("designs", f"unknown design {d!r}; choose from {', '.join(DESIGNS)}")
-    inputs = SynthesisInputs(gear, mod, clearance, blend, blend_radius, ana, tuple(designs))
-    name = data.get("name", "case")
-    if not isinstance(name, str):
-        raise CaseError("name", "must be a string")
-    fea = parse_fea_presets(data)
-    return Case(name, inputs, parse_mesh(data), fea.pop(None), fea, data, parse_paper(data))
+            raise CaseError("designs", f"unknown design {show(d)}; choose from {', '.join(DESIGNS)}")
+    rules.designs(designs)
+    return designs
 
 
-def _material(f: dict, section: str) -> Material:
-    t = _table(f, section.split(".")[-1]) if section.split(".")[-1] in f else {}
-    for k in t:
-        if k not in ("E_mpa", "nu"):
-            raise CaseError(f"{section}.{k}", "unknown key; expected E_mpa, nu")
-    E = _positive(f"{section}.E_mpa", _get(t, section, "E_mpa", float, 206_000.0))
-    nu = _get(t, section, "nu", float, 0.3)
-    if not 0.0 <= nu < 0.5:
-        raise CaseError(f"{section}.nu", f"must lie in [0, 0.5) (got {nu})")
-    return Material(E, nu)
+def parse_case(data: dict) -> Case:
+    """Validate a parsed case (dict from TOML) and build its inputs: every key's type and range
+    (cases.schema), then the rules between keys (cases.rules), before any stage runs."""
+    refuse_unknown(data, "", TOP_LEVEL, "top-level key")
+    if "gear" not in data:
+        raise CaseError("gear", "missing [gear] table (module_mm, z_f, z_c, w0, ha, hf, rim_thickness_mm)")
+    g = _section(data, GEAR)
+    rules.gear(g)
+    gear = Gear(**as_fields(GEAR, g))
+    p = _section(data, PROFILE)
+    rules.profile(p, gear)
+    a = _section(data, ANALYSIS)
+    rules.analysis(a, gear)
+    inputs = SynthesisInputs(gear, Modification(**as_fields(PROFILE, p, Modification)),
+                             analysis=AnalysisSettings(**as_fields(ANALYSIS, a)), designs=tuple(_designs(data)),
+                             **as_fields(PROFILE, p))
+    for k in ("name", "description"):
+        if not isinstance(data.get(k, ""), str):
+            raise CaseError(k, f"must be a string (got {show(data[k])})")
+    fea = parse_fea_presets(data, gear)
+    return Case(data.get("name", "case"), inputs, parse_mesh(data, gear), fea.pop(None), fea, data,
+                parse_paper(data))
 
 
-_FEA_KEYS = {  # TOML key: (FEASettings field, type, default, check)
-    "torque_nm": ("torque_nm", float, 22.0, "positive"),
-    "face_width_mm": ("face_width_mm", float, 6.0, "positive"),
-    "plane": ("plane", str, "stress", ("stress", "strain")),
-    "formulation": ("formulation", str, "total_lagrangian", ("total_lagrangian", "small_strain")),
-    "friction": ("friction", float, 0.0, "nonneg"),
-    "wave_generator_deflection_mm": ("wave_generator_deflection_mm", float, -1.0, "positive"),
-    "wave_generator_penalty_mpa_per_mm": ("wave_generator_penalty", float, 1e5, "positive"),
-    "flank_penalty_mpa_per_mm": ("flank_penalty", float, 1e7, "positive"),
-    "penetration_tol_um": ("penetration_tol_um", float, 0.05, "positive"),
-    "contact_weighting": ("contact_weighting", str, "point", ("point", "node")),
-    "extrapolate_multipliers": ("extrapolate_multipliers", bool, False, None),
-    "krylov_directions": ("krylov_directions", bool, True, None),
-    "contact_search_um": ("search_um", float, 30.0, "positive"),
-    "newton_tol": ("tol", float, 1e-7, "positive"),
-    "max_newton_iterations": ("max_iter", int, 40, "positive"),
-    "torque_levels": ("torque_levels", list, [0.25, 0.5, 1.0], "levels"),
-}
+def _material(f: dict, name: str) -> Material:
+    section = f"fea.{name}"
+    t = _table(f, name, section)
+    refuse_unknown(t, section, MATERIAL.names)
+    v = read(t, section, MATERIAL)
+    return Material(v["E_mpa"], v["nu"])
 
 
-def _levels(v: list, field: str = "fea.torque_levels") -> tuple[float, ...]:
+def _levels(v: Any, field: str = "fea.torque_levels") -> tuple[float, ...]:
     """Torque levels: positive fractions of torque_nm including 1.0, solved in the given order."""
     fix = "write fractions of torque_nm in load order, e.g. [0.25, 0.5, 1.0, 2.0]"
-    if not v or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and 0 < x <= 10 for x in v):
-        raise CaseError(field, f"must be a list of numbers in (0, 10] (got {v!r}); {fix}")
+    if not isinstance(v, list) or not v or not all(
+            isinstance(x, (int, float)) and not isinstance(x, bool) and 0 < x <= 10 for x in v):
+        raise CaseError(field, f"must be a list of numbers in (0, 10] (got {show(v)}); {fix}")
     if 1.0 not in v or len(set(v)) != len(v):
-        raise CaseError(field, f"must contain 1.0 (the requested torque) once (got {v!r}); {fix}")
+        raise CaseError(field, f"must contain 1.0 (the requested torque) once, each level once (got {show(v)}); {fix}")
     return tuple(float(x) for x in v)
 
 
@@ -263,56 +181,37 @@ def parse_fea(data: dict) -> FEASettings:
     return parse_fea_presets(data)[None]
 
 
-def parse_fea_presets(data: dict) -> dict[str | None, FEASettings]:
+def parse_fea_presets(data: dict, gear: Gear | None = None) -> dict[str | None, FEASettings]:
     """``[fea]`` (key None) and, per mesh preset, ``[fea.<preset>]``: the keys of ``[fea]`` that
     differ for that preset (a finer mesh wants a tighter gap tolerance), the rest inherited."""
     f = _table(data, "fea")
-    allowed = [*_FEA_KEYS, "flexspline", "circular_spline", *PRESETS]
-    for k in f:
-        if k not in allowed:
-            raise CaseError(f"fea.{k}", f"unknown key; expected one of {', '.join(allowed)}")
-    base = {k: v for k, v in f.items() if k not in PRESETS}
-    out = {None: _fea_settings(base, f, "fea")}
+    refuse_unknown(f, "fea", [*FEA.names, *MATERIALS, *PRESETS])
+    materials = {name: _material(f, name) for name in MATERIALS}
+    base = {k: v for k, v in f.items() if k not in PRESETS and k not in MATERIALS}
+    out = {None: _fea_settings(base, "fea", None, materials, gear)}
     for preset in PRESETS:
         if preset not in f:
             continue
-        over = _table(f, preset)
-        for k in over:
-            if k not in _FEA_KEYS:
-                raise CaseError(f"fea.{preset}.{k}", f"unknown key; a preset may set {', '.join(_FEA_KEYS)}")
-        out[preset] = _fea_settings({**base, **over}, f, f"fea.{preset}", over)
+        over = _table(f, preset, f"fea.{preset}")
+        refuse_unknown(over, f"fea.{preset}", FEA.names)
+        out[preset] = _fea_settings({**base, **over}, f"fea.{preset}", over, materials, gear)
     return out
 
 
-def _fea_settings(f: dict, materials: dict, section: str, named: dict | None = None) -> FEASettings:
+def _fea_settings(f: dict, section: str, named: dict | None, materials: dict, gear: Gear | None) -> FEASettings:
     """FEASettings from the keys ``f``; errors name ``section`` for the keys in ``named``
-    (all of them by default) and ``fea`` for the inherited ones."""
+    (all of them when None) and ``fea`` for the inherited ones."""
     def where(key):
         return section if named is None or key in named else "fea"
 
     values = {}
-    for key, (name, kind, default, check) in _FEA_KEYS.items():
-        v = _get(f, where(key), key, kind, default)
-        if key == "wave_generator_deflection_mm" and key not in f:
-            values[name] = None
-            continue
-        if check == "levels":
-            v = _levels(v, f"{where(key)}.{key}")
-        elif check == "positive":
-            _positive(f"{where(key)}.{key}", v)
-        elif check == "nonneg":
-            _nonneg(f"{where(key)}.{key}", v)
-        elif check is not None and v not in check:
-            raise CaseError(f"{where(key)}.{key}", f"must be one of {', '.join(check)} (got {v!r})")
-        values[name] = v
-    if values["friction"] > 1.0:
-        raise CaseError(f"{where('friction')}.friction",
-                        f"a Coulomb coefficient above 1 is not a lubricated steel flank (got {values['friction']})")
-    if values["penetration_tol_um"] >= 1.0:
-        raise CaseError(f"{where('penetration_tol_um')}.penetration_tol_um",
-                        "must be far below 1 um (the clearances are a few um); use 0.05")
-    return FEASettings(**values, flexspline=_material(materials, "fea.flexspline"),
-                       circular_spline=_material(materials, "fea.circular_spline"))
+    for key in FEA.keys:
+        v = read(f, where(key.name), FEA, [key.name])[key.name]
+        values[key.name] = _levels(v, f"{where(key.name)}.{key.name}") if key.name == "torque_levels" and \
+            key.name in f else v
+    if gear is not None:
+        rules.fea(values, gear, where)
+    return FEASettings(**as_fields(FEA, values), **materials)
 
 
 def _is_number(v: Any) -> bool:
@@ -337,12 +236,8 @@ def _paper_value(field: str, v: Any) -> float | int | list[list[float]]:
 
 
 def _paper_figures(table: dict, section: str, known: tuple[str, ...]) -> dict:
-    out = {}
-    for k, v in table.items():
-        if k not in known:
-            raise CaseError(f"{section}.{k}", f"unknown figure; expected one of {', '.join(known)}")
-        out[k] = _paper_value(f"{section}.{k}", v)
-    return out
+    refuse_unknown(table, section, known, "figure")
+    return {k: _paper_value(f"{section}.{k}", v) for k, v in table.items()}
 
 
 def parse_paper(data: dict) -> dict:
@@ -364,13 +259,44 @@ def parse_paper(data: dict) -> dict:
     return out
 
 
-def load_case(path: str | Path) -> Case:
-    """Read and validate a TOML case file."""
-    path = Path(path)
-    if not path.is_file():
-        raise CaseError("CASE", f"no such case file: {path}")
+MAX_CASE_BYTES = 1 << 20  # a case file is a few kB; this bounds what the parser is given
+
+
+def _decode(raw: bytes, path: Path) -> str:
+    """The text of a case file: UTF-8 (a BOM allowed), or a CaseError saying what it is instead."""
+    if raw.startswith((b"\xff\xfe", b"\xfe\xff")):
+        raise CaseError("CASE", f"{path} is UTF-16 text; save it as UTF-8")
+    if b"\x00" in raw:
+        raise CaseError("CASE", f"{path} is a binary file, not a TOML case file")
     try:
-        data = tomllib.loads(path.read_text())
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        line = raw[:e.start].count(b"\n") + 1
+        raise CaseError("CASE", f"{path} is not UTF-8 text (byte 0x{raw[e.start]:02x} on line {line}); "
+                                "save it as UTF-8") from None
+
+
+def load_case(path: str | Path) -> Case:
+    """Read and validate a TOML case file; every failure to read it is a CaseError on CASE."""
+    from .paths import check_length
+
+    path = Path(path)
+    check_length(path, "CASE")
+    try:
+        if not path.is_file():
+            raise CaseError("CASE", f"no such case file: {path}")
+        if path.stat().st_size > MAX_CASE_BYTES:
+            raise CaseError("CASE", f"{path} is larger than {MAX_CASE_BYTES >> 20} MiB; a case file is a few kB")
+        raw = path.read_bytes()
+    except OSError as e:
+        raise CaseError("CASE", f"cannot read {path}: {e.strerror or e}") from None
+    text = _decode(raw, path)
+    try:
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise CaseError("CASE", f"{path} is not valid TOML: {e}") from None
+    except RecursionError:
+        raise CaseError("CASE", f"{path} nests arrays or tables too deep for a case file") from None
+    except ValueError as e:  # an integer literal beyond Python's digit limit
+        raise CaseError("CASE", f"{path} holds a value that cannot be read: {e}") from None
     return parse_case(data)

@@ -11,10 +11,15 @@ import argparse
 import json
 import sys
 import time
+import warnings
 from pathlib import Path
 
+from cases import resources
 from cases.case import CaseError, load_case
+from cases.paths import check_out, clean_stale
 from cases.run import design_mesh, publish, run_case, solve_design, staging, write_synthesis
+from cases.stages import summary as synth_summary, synthesize_case, warnings as synth_warnings
+from fea.gear_model import ModelError
 from synthesis.errors import InputError
 from synthesis.designs import DESIGNS
 from synthesis.pipeline import synthesize
@@ -35,24 +40,34 @@ def _progress(quiet: bool):
     return say
 
 
-def _check_out(out: str | None) -> Path | None:
-    if out is None:
-        return None
-    p = Path(out)
-    if p.exists() and not p.is_dir():
-        raise CaseError("--out", f"{p} exists and is not a folder; pick a folder path")
-    return p
+def _load(args: argparse.Namespace):
+    """The ``--out`` folder and the case, both checked before any work; then the staging folders
+    that killed runs left in ``--out`` are removed. Returns (out, case)."""
+    out = check_out(args.out)
+    case = load_case(args.case)
+    if args.design:
+        if len(set(args.design)) != len(args.design):
+            raise CaseError("--design", f"names a design twice ({', '.join(args.design)}); give each once")
+        case.synthesis.designs = tuple(args.design)
+    if out is not None:
+        clean_stale(out)
+    return out, case
+
+
+def _synthesize(inp, say):
+    """The synthesis (cases.stages), its warnings on stderr whether quiet or not."""
+    result = synthesize_case(inp, progress=say, synth=synthesize)
+    for w in synth_warnings(result):
+        print(f"swg: warning: {w}", file=sys.stderr, flush=True)
+    return result
 
 
 def cmd_synth(args: argparse.Namespace) -> int:
-    out = _check_out(args.out)
-    case = load_case(args.case)
+    out, case = _load(args)
     inp = case.synthesis
-    if args.design:
-        inp.designs = tuple(args.design)
     say = _progress(args.quiet)
-    result = synthesize(inp, progress=say)
-    summary = result.to_json()
+    result = _synthesize(inp, say)
+    summary = synth_summary(result)
     if out is not None:
         write_synthesis(result, out, case.key("synth") if not args.design else None, say)
     if args.json:
@@ -67,15 +82,15 @@ def _meshable_designs(args: argparse.Namespace):
     designs synthesized and their outlines checked. Returns (out, case, settings, result, say)."""
     from meshing.pipeline import check_profile, check_settings
 
-    out = _check_out(args.out)
-    case = load_case(args.case)
+    out, case = _load(args)
     settings = case.mesh_preset(args.preset)
     inp = case.synthesis
-    if args.design:
-        inp.designs = tuple(args.design)
     check_settings(settings, inp.gear, f"mesh.{args.preset}")
+    resources.check_mesh(settings, inp.gear, f"mesh.{args.preset}")
+    if args.command in ("solve", "run"):
+        resources.check_solve(settings, inp.gear, f"mesh.{args.preset}")
     say = _progress(args.quiet)
-    result = synthesize(inp, progress=say)
+    result = _synthesize(inp, say)
     for design in result.designs.values():
         check_profile(design)
     return out, case, settings, result, say
@@ -116,16 +131,14 @@ def cmd_mesh(args: argparse.Namespace) -> int:
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
-    from fea.gear_model import ModelError
-
     out, case, _, result, say = _meshable_designs(args)
     summary = {}
     for name, design in result.designs.items():
         try:
             summary[name] = solve_design(case, name, design, result.analyses[name], args.preset, out, say)
         except ModelError as e:
-            print(f"swg: {name}: {e}", file=sys.stderr)
-            return EXIT_MODEL
+            msg = str(e)
+            raise ModelError(msg if msg.startswith(f"{name}: ") else f"{name}: {msg}") from None
     if args.json:
         print(json.dumps({"designs": summary}, indent=2))
     else:
@@ -144,19 +157,13 @@ def _print_fea_table(summary: dict) -> None:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from fea.gear_model import ModelError
-
-    out = _check_out(args.out)
-    case = load_case(args.case)
-    case.mesh_preset(args.preset)  # an unknown preset fails before any work
-    if args.design:
-        case.synthesis.designs = tuple(args.design)
+    out, case = _load(args)
+    settings = case.mesh_preset(args.preset)  # an unknown preset fails before any work
+    resources.check_mesh(settings, case.synthesis.gear, f"mesh.{args.preset}")
+    need = resources.check_solve(settings, case.synthesis.gear, f"mesh.{args.preset}")
+    resources.check_jobs(args.jobs, need, len(case.synthesis.designs))
     say = _progress(args.quiet)
-    try:
-        run = run_case(case, args.preset, out, say, case_path=Path(args.case), jobs=args.jobs, quiet=args.quiet)
-    except ModelError as e:
-        print(f"swg: {e}", file=sys.stderr)
-        return EXIT_MODEL
+    run = run_case(case, args.preset, out, say, case_path=Path(args.case), jobs=args.jobs, quiet=args.quiet)
     say(f"report: {out / 'report.html'}")
     if args.json:
         print(json.dumps(run, indent=2))
@@ -268,6 +275,7 @@ def build_parser() -> argparse.ArgumentParser:
         if design:
             sp.add_argument("--design", action="append", choices=DESIGNS, help="only this design (repeatable)")
         sp.add_argument("--quiet", action="store_true", help="no progress messages on stderr")
+        sp.add_argument("--debug", action="store_true", help="show the traceback of an unexpected error")
         sp.set_defaults(func=func)
         return sp
 
@@ -310,20 +318,41 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _one_line(e: BaseException) -> str:
+    return " ".join(str(e).split())
+
+
 def main(argv: list[str] | None = None) -> int:
+    """``swg ARGV``: exit 0, 2 for bad input (one line naming the field), 3 for a model that
+    cannot be solved, 1 for anything unforeseen (one line; ``--debug`` shows the traceback)."""
     parser = build_parser()
     args = parser.parse_args(argv)
-    try:
-        return args.func(args)
-    except InputError as e:
-        print(f"swg: error: {e}", file=sys.stderr)
-        return EXIT_INPUT
-    except OSError as e:
-        print(f"swg: error: {e}", file=sys.stderr)
-        return 1
-    except KeyboardInterrupt:
-        print("swg: interrupted", file=sys.stderr)
-        return 130
+    debug = getattr(args, "debug", False)
+    with warnings.catch_warnings():
+        if not debug:  # numpy's overflow notes: the checks on the results say what went wrong
+            warnings.simplefilter("ignore", RuntimeWarning)
+        try:
+            return args.func(args)
+        except InputError as e:
+            print(f"swg: error: {_one_line(e)}", file=sys.stderr)
+            return EXIT_INPUT
+        except ModelError as e:
+            print(f"swg: error: {_one_line(e)}", file=sys.stderr)
+            return EXIT_MODEL
+        except KeyboardInterrupt:
+            print("swg: interrupted", file=sys.stderr)
+            return 130
+        except OSError as e:
+            if debug:
+                raise
+            print(f"swg: error: {_one_line(e)}", file=sys.stderr)
+            return 1
+        except Exception as e:  # noqa: BLE001 (the one place every unforeseen error ends)
+            if debug:
+                raise
+            print(f"swg: error: unexpected {type(e).__name__}: {_one_line(e)[:300]} "
+                  f"(rerun with --debug for the traceback)", file=sys.stderr)
+            return 1
 
 
 if __name__ == "__main__":

@@ -37,9 +37,10 @@ def publish(tmp: Path, out: Path) -> None:
 @contextmanager
 def staging(out: Path, name: str) -> Iterator[Path]:
     """A temporary folder beside ``out`` (same file system: renames are atomic), removed at
-    the end; publish it with :func:`publish` before leaving the block to keep its files."""
+    the end; publish it with :func:`publish` before leaving the block to keep its files. Its name
+    carries the process id, so a later run can tell one left by a killed run (cases.paths)."""
     out.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{name}.tmp-", dir=out))
+    tmp = Path(tempfile.mkdtemp(prefix=f".{name}.tmp-{os.getpid()}-", dir=out))
     try:
         yield tmp
     finally:
@@ -57,8 +58,10 @@ def write_synthesis(result: SynthesisResult, out: Path, key: str | None = None, 
     Returns the ``swg synth --json`` object."""
     from synthesis import export, plots
 
+    from .stages import summary as synth_summary
+
     say = say or (lambda msg: None)
-    summary = result.to_json()
+    summary = synth_summary(result)
     with staging(out, "synthesis") as tmp:
         say(f"writing profiles and plots to {out}")
         for name, design in result.designs.items():
@@ -96,34 +99,59 @@ def solve_design(case, name: str, design, analysis, preset: str, out: Path, say)
     """Mesh (or reuse), mount, load and evaluate one design; publish out/<design>/ (result.vtu,
     contact.csv, summary.json with the torque sweep, solve.key). Returns the summary. Raises
     fea.gear_model.ModelError when the model cannot be solved as set up."""
-    from fea.gear_model import GearModel
-    from meshing.io import to_skfem
-    from postprocess.results import evaluate, level_summary, write_contact_csv, write_vtu
-
     fea = case.fea_preset(preset)
     t0 = time.perf_counter()
     with staging(out, name) as tmp:
         data = design_mesh(case, name, design, analysis, preset, out, tmp, say)
-        model = GearModel(to_skfem(data), case.synthesis.gear, fea)
-        say(f"{name}: {model.dofs} dofs, torque {fea.torque_nm} N m, face width {fea.face_width_mm} mm, "
-            f"plane {fea.plane}, {fea.formulation.replace('_', ' ')}, friction {fea.friction}")
-        u0, rep = model.mount(progress=say)
-        overlap = model.check_mounted(u0)
-        say(f"{name}: mounted in {rep.newton_iterations} Newton iterations; largest FS-CS overlap {overlap:.3f} um")
-        sweep = []
-        sol = model.load(u0, progress=say, on_level=lambda lv: sweep.append(level_summary(model, lv)))
-        s, c, st = evaluate(model, sol, time.perf_counter() - t0)
-        s["mounted_overlap_um"] = round(overlap, 4)
-        s["mounting_newton_iterations"] = rep.newton_iterations
-        s["preset"] = preset
-        s["sweep"] = sweep
-        say(f"{name}: peak contact pressure {s['peak_contact_pressure_mpa']:.2f} MPa, "
-            f"{s['teeth_in_contact']} teeth in contact, writing results")
-        write_contact_csv(model, sol.states[1], c, tmp / "contact.csv")
-        write_vtu(model, sol, c, st, tmp / "result.vtu")
-        (tmp / "summary.json").write_text(json.dumps(s, indent=2) + "\n")
-        (tmp / "solve.key").write_text(case.key("solve", preset) + "\n")
+        with numerical_failures_as_model_errors(name):
+            s = _solve(case, name, data, fea, preset, t0, tmp, say)
         publish(tmp, out / name)
+    return s
+
+
+@contextmanager
+def numerical_failures_as_model_errors(name: str) -> Iterator[None]:
+    """A numerical failure inside the FE stage (inputs that passed the case rules, a model that
+    still cannot be solved: overflow, a singular matrix, non-finite displacements reaching the
+    contact search) as fea.gear_model.ModelError, exit 3, rather than a traceback."""
+    import numpy as np
+
+    from fea.gear_model import ModelError
+
+    try:
+        yield
+    except ModelError:
+        raise
+    except (ValueError, ArithmeticError, IndexError, RuntimeError, np.linalg.LinAlgError) as e:
+        raise ModelError(f"{name}: the FE model cannot be solved as set up ({type(e).__name__}: {e}); "
+                         "check the [fea] load and contact inputs") from None
+
+
+def _solve(case, name: str, data, fea, preset: str, t0: float, tmp: Path, say) -> dict:
+    """Mount, load and evaluate one meshed design; write its results into ``tmp``."""
+    from fea.gear_model import GearModel
+    from meshing.io import to_skfem
+    from postprocess.results import evaluate, level_summary, write_contact_csv, write_vtu
+
+    model = GearModel(to_skfem(data), case.synthesis.gear, fea)
+    say(f"{name}: {model.dofs} dofs, torque {fea.torque_nm} N m, face width {fea.face_width_mm} mm, "
+        f"plane {fea.plane}, {fea.formulation.replace('_', ' ')}, friction {fea.friction}")
+    u0, rep = model.mount(progress=say)
+    overlap = model.check_mounted(u0)
+    say(f"{name}: mounted in {rep.newton_iterations} Newton iterations; largest FS-CS overlap {overlap:.3f} um")
+    sweep = []
+    sol = model.load(u0, progress=say, on_level=lambda lv: sweep.append(level_summary(model, lv)))
+    s, c, st = evaluate(model, sol, time.perf_counter() - t0)
+    s["mounted_overlap_um"] = round(overlap, 4)
+    s["mounting_newton_iterations"] = rep.newton_iterations
+    s["preset"] = preset
+    s["sweep"] = sweep
+    say(f"{name}: peak contact pressure {s['peak_contact_pressure_mpa']:.2f} MPa, "
+        f"{s['teeth_in_contact']} teeth in contact, writing results")
+    write_contact_csv(model, sol.states[1], c, tmp / "contact.csv")
+    write_vtu(model, sol, c, st, tmp / "result.vtu")
+    (tmp / "summary.json").write_text(json.dumps(s, indent=2) + "\n")
+    (tmp / "solve.key").write_text(case.key("solve", preset) + "\n")
     return s
 
 
@@ -169,7 +197,7 @@ def solve_in_parallel(case_path: Path, names: list[str], preset: str, out: Path,
         t.join(timeout=5)
     for name, code in codes.items():
         if code != 0:
-            msg = last.get(name, "").removeprefix("swg: ")
+            msg = last.get(name, "").removeprefix("swg: ").removeprefix("error: ")
             raise ModelError(msg if code == 3 else f"{name}: swg solve exited with status {code}: {msg}")
 
 
@@ -179,11 +207,14 @@ def run_case(case, preset: str, out: Path, say, case_path: Path | None = None, j
     unchanged), then the comparison: plots, sector renders and DIR/report.html. Returns the
     ``swg run --json`` object. ``jobs`` > 1 solves that many designs at once (one process each,
     from ``case_path``; about 3 GB each at the quick preset, 6.2 GB at the paper preset)."""
-    from synthesis.pipeline import synthesize
     from meshing.pipeline import check_profile, check_settings
 
+    from .stages import synthesize_case, warnings
+
     check_settings(case.mesh_preset(preset), case.synthesis.gear, f"mesh.{preset}")
-    result = synthesize(case.synthesis, progress=say)
+    result = synthesize_case(case.synthesis, progress=say)
+    for w in warnings(result):
+        print(f"swg: warning: {w}", file=sys.stderr, flush=True)
     for design in result.designs.values():
         check_profile(design)
     key = case.key("synth")
