@@ -101,7 +101,7 @@ PROFILE = Table("profile", SynthesisInputs, (
     Key("clearance_um", float, "um", 0.0, None, "the backlash-adjustment gap; at most 0.2 m (cases.rules)"),
     Key("modification_margin_um", float, "um", 0.0, None, "a fraction of a um; at most 0.01 m (cases.rules)",
         attr="margin_um", owner=Modification),
-    Key("pitch_relief_um", float, "um", 0.0, None, "at most 0.01 m (cases.rules)", owner=Modification),
+    Key("pitch_relief_um", float, "um", 0.0, None, "at most 0.1 m (cases.rules)", owner=Modification),
     Key("pitch_relief_theta_deg", float, "deg", 0.0, None, "rack parameter where the relief has faded; "
         "below the tip's (cases.rules)", owner=Modification, lo_open=True),
     Key("blend_um", float, "um", 0.0, None, "below half the addendum (cases.rules)", lo_open=True),
@@ -178,7 +178,7 @@ def show(v: Any, width: int = 40) -> str:
         s = repr(v)
     except ValueError:  # an integer beyond Python's digit limit for str()
         return "a very long integer"
-    return s if len(s) <= width else s[:width - 5] + " ...)"
+    return s if len(s) <= width else s[:width - 4] + " ..."
 
 
 def refuse_unknown(table: dict, section: str, allowed: Iterable[str], what: str = "key") -> None:

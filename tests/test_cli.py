@@ -32,7 +32,8 @@ BAD_CASES = [
     ("z_c <= z_f", lambda t: t.replace("z_c = 162", "z_c = 158"), "gear.z_c"),
     ("z_c - z_f not 2", lambda t: t.replace("z_c = 162", "z_c = 164"), "gear.z_c"),
     ("negative module", lambda t: t.replace("module_mm = 0.268", "module_mm = -0.268"), "gear.module_mm"),
-    ("clearance below zero", lambda t: t.replace("clearance_um = 10.0", "clearance_um = -1.0"), "profile.clearance_um"),
+    ("clearance below zero", lambda t: re.sub(r"(?m)^clearance_um = 10.0", "clearance_um = -1.0", t),
+     "profile.clearance_um"),
     ("not TOML", lambda t: t + "\n[gear\n", "CASE"),
     ("unknown design", lambda t: t.replace('designs = ["traditional", "conjugate"]', 'designs = ["involute"]'), "designs"),
     ("wrong type", lambda t: t.replace("w0 = 1.0", 'w0 = "one"'), "gear.w0"),
@@ -56,7 +57,8 @@ def test_bad_case_is_one_clear_line_and_exit_2(tmp_path, label, edit, field):
 def test_interfering_profile_is_refused(tmp_path):
     # c = 0: the traditional dedendum is the bare image of the mating addendum at phi1 = 0, which
     # the exact motion cuts into by about 1 um
-    case = _case(tmp_path, PAPER.replace("clearance_um = 10.0", "clearance_um = 0.0")
+    # (only [profile]'s key: the mesh presets' engage_clearance_um ends in the same text)
+    case = _case(tmp_path, re.sub(r"(?m)^clearance_um = 10.0", "clearance_um = 0.0", PAPER)
                  .replace('designs = ["traditional", "conjugate"]', 'designs = ["traditional"]'))
     out = tmp_path / "out"
     r = run_swg("synth", str(case), "--out", str(out), "--quiet")
