@@ -257,7 +257,7 @@ class _Parser(argparse.ArgumentParser):
     """Usage errors as one line, like every other bad input (``--help`` still shows usage)."""
 
     def error(self, message: str):
-        self.exit(EXIT_INPUT, f"swg: error: {message} (see `{self.prog} --help`)\n")
+        self.exit(EXIT_INPUT, f"swg: error: {_printable(message)} (see `{self.prog} --help`)\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -318,8 +318,13 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _printable(text: str) -> str:
+    """``text`` on one line: control characters (an argument with a newline) escaped."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
 def _one_line(e: BaseException) -> str:
-    return " ".join(str(e).split())
+    return _printable(" ".join(str(e).split()))
 
 
 def main(argv: list[str] | None = None) -> int:

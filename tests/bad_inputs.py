@@ -24,7 +24,7 @@ def set_key(text: str, table: str, key: str, value: str) -> str:
     end = start + nxt.start() if nxt else len(text)
     body = text[start:end]
     line = re.compile(rf"(?m)^{re.escape(key)}\s*=.*$")
-    body = line.sub(f"{key} = {value}", body, count=1) if line.search(body) else f"{key} = {value}\n" + body
+    body = line.sub(lambda _: f"{key} = {value}", body, count=1) if line.search(body) else f"{key} = {value}\n" + body
     return text[:start] + body + text[end:]
 
 
