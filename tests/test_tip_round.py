@@ -100,7 +100,7 @@ def test_rounds_shorten_the_traditional_primary_interval(paper_inputs, paper_res
     assert ends[1] == pytest.approx(49.589, abs=0.005)
 
 
-@pytest.mark.parametrize("value, fix", [(-1.0, "negative"), (60.0, "below 0.3 of the addendum")])
+@pytest.mark.parametrize("value, fix", [(-1.0, "must lie in [0, inf) um"), (60.0, "below 0.3 of the addendum")])
 def test_the_case_refuses_a_round_that_is_not_an_edge_break(value, fix):
     data = {"gear": {"module_mm": 0.268, "z_f": 160, "z_c": 162, "w0": 1.0, "ha": 0.6, "hf": 0.75,
                      "rim_thickness_mm": 0.43}, "profile": {"cs_tip_radius_um": value}}
