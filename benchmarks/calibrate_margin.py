@@ -23,13 +23,20 @@ ROOT = Path(__file__).resolve().parents[1]
 TARGET_START_DEG = 9.561  # paper, traditional primary interval
 
 
-def start_deg(inp, margin_um: float) -> tuple[float, float]:
-    add = modify_addenda(inp.gear, replace(inp.modification, margin_um=margin_um))
-    d = traditional(inp.gear, add, inp.clearance_um, inp.blend_um, inp.blend_min_radius_um)
+def primary_interval(inp, add, tip_radius_um: float = 0.0) -> tuple[float, float]:
+    """The traditional design's primary interval (deg) from modified addenda ``add``, with equal
+    FS and CS tip rounds of ``tip_radius_um``."""
+    d = traditional(inp.gear, add, inp.clearance_um, inp.blend_um, inp.blend_min_radius_um,
+                    (tip_radius_um, tip_radius_um))
     a = analyse(d, step_deg=inp.analysis.step_deg, contact_tol_um=inp.analysis.contact_tolerance_um,
                 mesh_tol_um=inp.analysis.mesh_tolerance_um)
     (s, e), = a.intervals_deg["primary"]
     return s, e
+
+
+def start_deg(inp, margin_um: float) -> tuple[float, float]:
+    add = modify_addenda(inp.gear, replace(inp.modification, margin_um=margin_um))
+    return primary_interval(inp, add, inp.fs_tip_radius_um)
 
 
 def main() -> None:

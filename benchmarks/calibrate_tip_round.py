@@ -15,22 +15,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from calibrate_margin import primary_interval
 from cases.case import load_case
-from synthesis.analysis import analyse
-from synthesis.designs import traditional
 from synthesis.profiles import modify_addenda
 
 ROOT = Path(__file__).resolve().parents[1]
 TARGET_END_DEG = 49.589  # paper, traditional primary interval
-
-
-def primary_deg(inp, add, radius_um: float) -> tuple[float, float]:
-    d = traditional(inp.gear, add, inp.clearance_um, inp.blend_um, inp.blend_min_radius_um,
-                    (radius_um, radius_um))
-    a = analyse(d, step_deg=inp.analysis.step_deg, contact_tol_um=inp.analysis.contact_tolerance_um,
-                mesh_tol_um=inp.analysis.mesh_tolerance_um)
-    (s, e), = a.intervals_deg["primary"]
-    return s, e
 
 
 def main() -> None:
@@ -39,7 +29,7 @@ def main() -> None:
     lo, hi = 0.0, 10.0
     for _ in range(12):
         mid = 0.5 * (lo + hi)
-        s, e = primary_deg(inp, add, mid)
+        s, e = primary_interval(inp, add, mid)
         print(f"tip radius {mid:.4f} um -> primary interval {s:.3f}-{e:.3f} deg", flush=True)
         # a larger round shortens the addenda: the interval ends earlier
         lo, hi = (mid, hi) if e > TARGET_END_DEG else (lo, mid)
