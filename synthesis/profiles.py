@@ -4,7 +4,7 @@ Conventions. The FS profile lives in S1 (origin on the neutral layer, Y1 along t
 the CS profile in S2 (origin at the gear centre, Y2 through tooth space 0). "Right" is +X. Every
 piece is oriented counter-clockwise about its body's material (material on the left). One side
 of a tooth is the chain ``[root_land, fillet, dedendum, blend, addendum, tip_round, tip_land]``
-(``blend``: the C1 transition across the pitch circle; ``tip_round``: the optional circular edge
+(``blend``: the curvature-continuous transition across the pitch circle; ``tip_round``: the optional circular edge
 round between addendum and tip land, absent at radius 0): for the FS the
 right flank of tooth 0 from the middle of the next tooth space (angle +pi/z_f) to the tooth axis;
 for the CS the right side of tooth space 0 from the space centre to the middle of the CS tooth
@@ -196,13 +196,33 @@ def _truncate(points: np.ndarray, radius: float, frame_offset: float, outward: b
 
 
 # -- assembly of one tooth side ------------------------------------------------------------
-def hermite_blend(p0: np.ndarray, d0: np.ndarray, p1: np.ndarray, d1: np.ndarray, n: int = N_ARC) -> np.ndarray:
-    """Cubic Hermite curve from p0 (unit tangent d0) to p1 (unit tangent d1), chord-scaled."""
+def hermite_blend(p0: np.ndarray, d0: np.ndarray, p1: np.ndarray, d1: np.ndarray, n: int = N_ARC,
+                  k0: float = 0.0, k1: float = 0.0) -> np.ndarray:
+    """Quintic Hermite curve from p0 (unit tangent d0, signed curvature k0, 1/mm) to p1 (d1, k1).
+
+    Tangent magnitudes are the chord length L; the second derivatives L^2 k n (n the left
+    normal, no tangential part) give the curve the end curvatures, so it joins both neighbours
+    with continuous curvature (G2).
+    """
     L = np.linalg.norm(p1 - p0)
     s = np.linspace(0.0, 1.0, n)[:, None]
-    h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
-    h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
-    return h00 * p0 + h10 * L * d0 + h01 * p1 + h11 * L * d1
+    s3, s4, s5 = s**3, s**4, s**5
+    h0, h5 = 1 - 10 * s3 + 15 * s4 - 6 * s5, 10 * s3 - 15 * s4 + 6 * s5
+    h1, h4 = s - 6 * s3 + 8 * s4 - 3 * s5, -4 * s3 + 7 * s4 - 3 * s5
+    h2, h3 = 0.5 * s**2 - 1.5 * s3 + 1.5 * s4 - 0.5 * s5, 0.5 * s3 - s4 + 0.5 * s5
+
+    def left(d):
+        return np.array([-d[1], d[0]])
+
+    a0, a1 = L**2 * k0 * left(d0), L**2 * k1 * left(d1)
+    return h0 * p0 + h1 * L * d0 + h2 * a0 + h3 * a1 + h4 * L * d1 + h5 * p1
+
+
+def signed_curvature(c: Curve, t: float) -> float:
+    """Signed curvature (1/mm, positive turning left) of a curve at parameter t."""
+    _, d1, d2 = c.evaluate(np.array([t]))
+    d1, d2 = d1[0], d2[0]
+    return float((d1[0] * d2[1] - d1[1] * d2[0]) / np.hypot(*d1) ** 3)
 
 
 def point_at_radius(curve: Curve, radius: float, centre_y: float) -> float:
@@ -343,7 +363,8 @@ def tip_round(addendum: Curve, *, body: str, gear: Gear, radius_um: float) -> Ti
 
 def assemble_side(addendum: np.ndarray, dedendum: np.ndarray, *, body: str, gear: Gear,
                   blend_um: float = 6.0, blend_min_radius_um: float = 5.0, tip_radius_um: float = 0.0) -> ToothSide:
-    """Join addendum and dedendum with a C1 blend at the pitch circle, add fillet and lands.
+    """Join addendum and dedendum with a G2 (curvature-continuous) blend at the pitch circle, add
+    fillet and lands.
 
     Parameters
     ----------
@@ -381,7 +402,8 @@ def assemble_side(addendum: np.ndarray, dedendum: np.ndarray, *, body: str, gear
         td = point_at_radius(ded0, r_p - sgn * h_ded, off)
         ded = Curve(ded0(np.linspace(0.0, td, N_FLANK)), "dedendum")
         blend = Curve(hermite_blend(ded.points[-1], ded.tangent(np.array([1.0]))[0], add.points[0],
-                                    add.tangent(np.array([0.0]))[0]), "blend")
+                                    add.tangent(np.array([0.0]))[0], k0=signed_curvature(ded, 1.0),
+                                    k1=signed_curvature(add, 0.0)), "blend")
         if min_radius(blend) >= blend_min_radius_um * 1e-3 or h_ded >= h_max:
             break
         h_ded = min(1.25 * h_ded, h_max)

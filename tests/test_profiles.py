@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from synthesis.curves import Chain
-from synthesis.profiles import (Modification, from_polar, modify_addenda, penetration, polar,
-                                rack_addenda)
+from synthesis.profiles import (Modification, from_polar, min_radius, modify_addenda, penetration, polar,
+                                rack_addenda, signed_curvature)
 
 UM = 1e-3  # mm
 
@@ -85,8 +85,10 @@ def test_side_pieces_join_and_keep_orientation(paper_result, design, body):
     for a, b in zip(pieces[:-1], pieces[1:]):
         # consecutive pieces share their end points (spline interpolation through the samples)
         assert np.linalg.norm(a.points[-1] - b.points[0]) < 1e-9
-    # tangent continuity root land -> fillet -> dedendum -> blend -> addendum (the tip is a corner)
-    for a, b in zip(pieces[:4], pieces[1:5]):
+    # tangent continuity root land -> fillet -> dedendum -> blend -> addendum -> tip round ->
+    # tip land (the case rounds the tip edge)
+    assert pieces[-2].name == "tip_round"
+    for a, b in zip(pieces[:-1], pieces[1:]):
         ta, tb = a.tangent(np.array([1.0]))[0], b.tangent(np.array([0.0]))[0]
         assert np.degrees(np.arccos(np.clip(ta @ tb, -1, 1))) < 0.5
     # material on the left: a point inside the tooth (FS) / the tooth next to the space (CS)
@@ -100,6 +102,20 @@ def test_side_pieces_join_and_keep_orientation(paper_result, design, body):
     d_in = Chain(pieces).signed_distance(inside[None])[0][0]
     d_out = Chain(pieces).signed_distance(outside[None])[0][0]
     assert d_in < 0 < d_out
+
+
+@pytest.mark.parametrize("design", ["traditional", "conjugate"])
+@pytest.mark.parametrize("body", ["fs", "cs"])
+def test_the_pitch_blend_is_curvature_continuous(paper_result, design, body):
+    # the quintic blend takes the neighbours' end curvatures: at the traditional step its
+    # curvature is about 175 /mm (5.7 um radius) inside, and it must not jump at the joints;
+    # the bound is the interpolating splines' end-derivative error (0.01 /mm measured, against
+    # jumps of 170 /mm that a C1 cubic blend makes there)
+    side = getattr(paper_result.designs[design], body)
+    k_ded, k_add = signed_curvature(side.dedendum, 1.0), signed_curvature(side.addendum, 0.0)
+    assert signed_curvature(side.blend, 0.0) == pytest.approx(k_ded, abs=0.05)
+    assert signed_curvature(side.blend, 1.0) == pytest.approx(k_add, abs=0.05)
+    assert min_radius(side.blend) >= paper_result.inputs.blend_min_radius_um * UM
 
 
 @pytest.mark.parametrize("body", ["fs", "cs"])
