@@ -133,13 +133,16 @@ def tip_corners(X: np.ndarray, ends: np.ndarray, tooth: np.ndarray, side: np.nda
 
 def bands(s: np.ndarray, p: np.ndarray, w: np.ndarray, tooth: np.ndarray, side: np.ndarray, peak: float,
           thickness: float, lengths: dict[int, float], min_fraction: float = MIN_FRACTION,
-          edge_um: float = 2.0, corners: dict[int, bool] | None = None) -> list[Band]:
+          edge_um: float = 2.0, corners: dict[int, bool] | None = None, merge_um: float = 5.0) -> list[Band]:
     """Contact bands of every flank from Gauss-point s (F, Q), pressure p, weight w (mm), the
     facets' tooth and side ids; forces in N over ``thickness`` (mm). A band of a working flank
     within ``edge_um`` of its root end, or of its tip end where that end is a corner
     (``corners``, from :func:`tip_corners`; every end by default), is an edge contact (``lengths``:
     group id -> mm): a corner of the FS tooth bears on the CS, and its pressure is singular
-    (mesh-dependent). A band on a tip round reaching the tip land is a smooth contact."""
+    (mesh-dependent). A band on a tip round reaching the tip land is a smooth contact. Runs of
+    contact points less than ``merge_um`` apart are one band: a single Gauss point dipping under
+    the threshold inside a band is not a second contact (the double-point bands of the conjugate
+    design lie 16-60 um apart)."""
     out = []
     key = tooth * len(SIDES) + side
     hot = p > min_fraction * peak
@@ -153,7 +156,7 @@ def bands(s: np.ndarray, p: np.ndarray, w: np.ndarray, tooth: np.ndarray, side: 
         o = np.argsort(ss)
         ss, pp, ww, hh = ss[o], pp[o], ww[o], hh[o]
         edges = np.diff(np.r_[0, hh.astype(int), 0])
-        for a, b in zip(np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0]):
+        for a, b in _runs(ss, np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0], merge_um * 1e-3):
             f = float(np.sum(pp[a:b] * ww[a:b]))
             s0, s1 = float(ss[a]), float(ss[b - 1])
             sharp_tip = corners is None or corners.get(int(k), True)
@@ -161,6 +164,17 @@ def bands(s: np.ndarray, p: np.ndarray, w: np.ndarray, tooth: np.ndarray, side: 
                                            (sharp_tip and s1 > lengths[int(k)] - edge_um * 1e-3))
             out.append(Band(int(k // len(SIDES)), SIDES[k % len(SIDES)], s0, s1, float(pp[a:b].max()),
                             f / float(np.sum(ww[a:b])), f * thickness, bool(edge)))
+    return out
+
+
+def _runs(s: np.ndarray, starts: np.ndarray, ends: np.ndarray, gap: float) -> list[tuple[int, int]]:
+    """Index ranges [a, b) of the runs, neighbours closer than ``gap`` (mm) in s joined."""
+    out: list[tuple[int, int]] = []
+    for a, b in zip(starts, ends):
+        if out and s[a] - s[out[-1][1] - 1] < gap:
+            out[-1] = (out[-1][0], int(b))
+        else:
+            out.append((int(a), int(b)))
     return out
 
 

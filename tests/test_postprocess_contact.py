@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from postprocess.contact import bands, flank_coordinates, summary
+from postprocess.contact import bands, flank_coordinates, summary, tip_corners
 
 
 def _arc_chain(n=10, R=2.0, shuffle=True):
@@ -79,3 +79,46 @@ def test_richardson_recovers_a_second_order_sequence():
     assert out["extrapolated"] == pytest.approx(100.0, rel=1e-12)
     assert out["order"] == pytest.approx(2.0, rel=1e-12)
     assert richardson(h, [1.0, 2.0, 1.5])["extrapolated"] is None
+
+
+def test_a_point_dipping_under_the_threshold_does_not_split_a_band():
+    # contact points 1 um apart (s in mm); one cold point inside a band leaves one band, a
+    # 20 um stretch without contact makes two (the double-point bands lie 16-60 um apart)
+    s = (np.arange(60) * 1e-3)[None, :]
+    w = np.full_like(s, 1e-3)
+    for cold, expect in ((slice(10, 11), 1), (slice(10, 30), 2)):
+        p = np.zeros_like(s)
+        p[0, 5:40] = 100.0
+        p[0, cold] = 0.5  # below 2 % of the peak
+        bl = bands(s, p, w, np.zeros(1, int), np.zeros(1, int), 100.0, thickness=1.0, lengths={0: 1.0})
+        assert len(bl) == expect
+    assert summary(bl)["two_band_teeth"] == 1
+
+
+def _p2(a: np.ndarray, b: np.ndarray, mid: np.ndarray) -> np.ndarray:
+    return np.array([a, b, mid])
+
+
+@pytest.mark.parametrize("turn_deg, corner", [(58.0, True), (0.0, False)])
+def test_a_tip_end_is_an_edge_only_at_a_corner(turn_deg, corner):
+    # a working flank (side 0) of two straight P2 facets running outwards to node 2, where the
+    # tip land (side 2) leaves it turned by turn_deg: 58 deg is the paper gear's sharp FS tip
+    # edge, 0 deg a tip round's tangent join
+    up = np.array([0.0, 1.0])
+    t = np.radians(turn_deg)
+    land = np.array([np.sin(t), np.cos(t)])
+    P = [np.array([0.0, 10.0]), np.array([0.0, 10.1]), np.array([0.0, 10.2])]
+    X = np.array([_p2(P[0], P[1], 0.5 * (P[0] + P[1])), _p2(P[1], P[2], 0.5 * (P[1] + P[2])),
+                  _p2(P[2], P[2] + 0.1 * land, P[2] + 0.05 * land)])
+    ends = np.array([[0, 1], [1, 2], [2, 3]])
+    tooth, side = np.zeros(3, int), np.array([0, 0, 2])
+    corners = tip_corners(X, ends, tooth, side)
+    assert corners == {0: corner}
+    assert up @ land == pytest.approx(np.cos(t))
+    # a band reaching the flank's tip end
+    s = np.linspace(0.0, 0.2, 12).reshape(2, 6)
+    p = np.zeros((2, 6))
+    p[1, 3:] = 100.0
+    w = np.full((2, 6), 0.2 / 12)
+    bl = bands(s, p, w, tooth[:2], side[:2], 100.0, thickness=1.0, lengths={0: 0.2}, corners=corners)
+    assert [b.edge for b in bl] == [corner]
