@@ -316,19 +316,19 @@ def _renders(out: Path, names: list[str], data: dict, tmp: Path, say) -> dict:
 
 def _notes(designs: dict) -> list[str]:
     """Caveats a reader of the comparison needs, drawn from the results themselves."""
+    from postprocess import compare
+
     notes = []
     for name, d in designs.items():
         f = d["fea"]
-        rnd = (d.get("planar", {}).get("flank_pieces_mm") or {}).get("tip_round")
-        at = (f.get("peak_contact_at") or {}).get("s_mm")
-        if rnd and at is not None and rnd[0] - 2e-3 <= at <= rnd[1] + 2e-3:
-            notes.append(f"{name}: the peak ({f['peak_contact_pressure_mpa']:.1f} MPa) sits on the FS tip round "
-                         f"(flank s = {rnd[0]:.4f}-{rnd[1]:.4f} mm): a smooth contact, but of a few-um radius, whose "
-                         "band no preset resolves and where Hertz does not hold (its half-width is not small against "
-                         "the radius). It is not a converged figure (docs/results.md).")
+        if (compare.peak_region(d) or "").startswith(compare.TIP_ROUND):
+            notes.append(f"{name}: the peak ({f['peak_contact_pressure_mpa']:.1f} MPa) sits on the FS tip round: "
+                         "a smooth contact, but of a few-um radius, whose band no preset resolves and where Hertz "
+                         "does not hold (its half-width is not small against the radius). It is not a converged "
+                         "figure (docs/results.md).")
         if f.get("edge_contact_teeth"):
-            notes.append(f"{name}: FS teeth {f['edge_contact_teeth']} bear on a corner of the tooth (tip or "
-                         f"root edge; the profiles have no tip rounding): the pressure there is singular and "
+            notes.append(f"{name}: FS teeth {f['edge_contact_teeth']} bear on a corner of the tooth (a sharp tip or "
+                         f"root edge; [profile] fs_tip_radius_um rounds it): the pressure there is singular and "
                          f"grows with mesh refinement. Away from these edges the peak is "
                          f"{f['peak_flank_pressure_mpa']:.1f} MPa (headline {f['peak_contact_pressure_mpa']:.1f} MPa).")
         if f.get("preset") == "quick":

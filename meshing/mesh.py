@@ -103,6 +103,13 @@ def _size_field(gmsh, design: Design, topo: RingTopology, settings: MeshSettings
                 h = min(2.0 * np.pi * radius / per_turn, settings.far_flank_size_um * um)
                 curves = [t for (b, i, s_, n), t in topo.pieces.items()
                           if b == body and n == name and ((i, s_) in engaged_set) == near]
+                if name == "tip_round":
+                    # two edges on a round of a few um let gmsh close a triangle with all three
+                    # vertices on the arc (SICN 0.005 once curved): at least three where the
+                    # round engages, exactly one (a curved P2 edge) elsewhere
+                    for c in curves if not near else []:
+                        gmsh.model.mesh.setTransfiniteCurve(c, 2)
+                    h = min(h, piece_len / 3.0) if near else piece_len
                 if curves:
                     fields.append(_threshold(f, curves, h, 2.0 * h, settings.grading, coarse,
                                              int(np.ceil(piece_len / (0.5 * h))) + 2))

@@ -26,7 +26,8 @@ class Figure:
     """One compared figure.
 
     ``name`` is the key in ``[paper.<design>]`` (``scope == "design"``) or ``[paper]``
-    (``scope == "overall"``); ``kind`` is ``"number"`` or ``"intervals"``; ``digits`` the
+    (``scope == "overall"``); ``kind`` is ``"number"``, ``"intervals"`` or ``"text"`` (swg's
+    own words, no deviation); ``digits`` the
     decimals shown; ``statement`` the paper's words per design where it gives no number.
     """
 
@@ -52,6 +53,30 @@ def _fea(key: str) -> Callable[..., Any]:
 def _primary(d: dict, **_) -> Any:
     # the paper's primary interval is addendum-on-addendum contact: swg's "primary" pairing
     return d.get("planar", {}).get("intervals_by_pairing_deg", {}).get("primary")
+
+
+TIP_ROUND = "FS tip round"
+
+
+def peak_region(d: dict, **_) -> str | None:
+    """Where a design's headline peak sits, and whether it can be a converged figure.
+
+    ``d`` is ``{"planar": ..., "fea": ...}``; the tip round's flank stretch comes from the planar
+    summary (``flank_pieces_mm``), matched to the FE flank coordinate within 2 um.
+    """
+    f = d.get("fea") or {}
+    at = f.get("peak_contact_at") or {}
+    s = at.get("s_mm")
+    if s is None:
+        return None
+    rnd = (d.get("planar", {}).get("flank_pieces_mm") or {}).get("tip_round")
+    if at.get("side") == "tip":
+        return "FS tip land"
+    if rnd and rnd[0] - 2e-3 <= s <= rnd[1] + 2e-3:
+        return f"{TIP_ROUND}, s = {s:.4f} mm: not resolved, Hertz does not hold"
+    if f.get("peak_flank_pressure_mpa", 0.0) < f.get("peak_contact_pressure_mpa", 0.0):
+        return f"FS tip corner, s = {s:.4f} mm: edge contact, singular"
+    return f"flank band, s = {s:.4f} mm"
 
 
 def _engaged_percent(d: dict, z_f: int | None = None, **_) -> float | None:
@@ -96,6 +121,7 @@ FIGURES: tuple[Figure, ...] = (
            _planar("reentry_count"), statement={"conjugate": "occurs (no number)"}),
     Figure("peak_contact_pressure_mpa", "peak contact pressure", "MPa", "design", "number", 2,
            _fea("peak_contact_pressure_mpa")),
+    Figure("peak_contact_region", "where the peak sits", "", "design", "text", 0, peak_region, swg_only=True),
     Figure("peak_flank_pressure_mpa", "peak contact pressure away from tip-edge contacts", "MPa",
            "design", "number", 2, _fea("peak_flank_pressure_mpa"), swg_only=True),
     # the resolution-free figure: the most loaded flank band's Hertz peak from its force and the
@@ -195,7 +221,9 @@ def _number_entry(computed: Any, paper: Any, unit: str) -> dict:
 def _entry(fig: Figure, design: str | None, computed: Any, paper: Any) -> dict:
     e = {"name": fig.name, "label": fig.label, "design": design, "unit": fig.unit, "kind": fig.kind,
          "swg_only": fig.swg_only, "computed": computed, "paper": paper}
-    if fig.kind == "intervals":
+    if fig.kind == "text":
+        e.update(deviation=None, deviation_percent=None)
+    elif fig.kind == "intervals":
         if computed is None or paper is None:
             e.update(deviation=None, deviation_percent=None)
         else:
@@ -277,6 +305,8 @@ def format_value(value: Any, kind: str, digits: int) -> str:
     """Display text of a figure's value: numbers to ``digits`` decimals, intervals as a-b lists."""
     if value is None:
         return ""
+    if kind == "text":
+        return str(value)
     if kind == "intervals":
         return ", ".join(_span(i, digits) for i in value) if value else "none"
     return f"{value:.{digits}f}"

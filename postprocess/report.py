@@ -91,8 +91,12 @@ def _summary(run: dict, comparison: dict) -> str:
     if computed is None or bc is None:
         return f"No FE stress comparison in this run{paper_text}."
     verb = "below" if computed >= 0 else "above"
+    where = [(n, (find(comparison, "peak_contact_region", n) or {}).get("computed")) for n in bc]
+    open_ = [f"{n}: {w.split(',')[0]}" for n, w in where if w and not w.startswith("flank band")]
+    caveat = (f" This is not a converged figure and no error band can be given: the mesh does not resolve "
+              f"the peaks ({'; '.join(open_)}; see the first table).") if open_ else ""
     return (f"The {bc[1]} design's peak contact pressure is {abs(computed):.2f} % {verb} the {bc[0]} "
-            f"design's (computed, preset {run.get('preset', '?')}){paper_text}.")
+            f"design's (computed, preset {run.get('preset', '?')}){paper_text}.{caveat}")
 
 
 def _head(run: dict, comparison: dict) -> str:

@@ -54,21 +54,28 @@ def test_the_band_refined_mesh_has_the_band_size_at_the_spots(paper_result):
     quick = load_case(PAPER_CASE).mesh_preset("quick")
     settings = replace(quick, band_size_um=10.0, band_within_um=2.0, band_reach_um=8.0)
     d = paper_result.designs["traditional"]
-    gmsh.initialize(["-noenv"], readConfigFiles=False)
-    gmsh.option.setNumber("General.Terminal", 0)
-    try:
-        res = mesh_design(gmsh, d, paper_result.analyses["traditional"], settings, "quick")
-    finally:
-        gmsh.finalize()
-    md = res.data
-    names = list(md.group_names)
-    flank = np.isin(md.line_group, [names.index(n) for n in names if n.endswith(("_right", "_left"))])
-    ends = md.points[md.lines[flank][:, :2], :2]  # (L, 2 ends, 2)
-    length = np.linalg.norm(ends[:, 1] - ends[:, 0], axis=1) * 1e3
-    dist = cKDTree(band_points(d, settings)).query(ends.mean(axis=1))[0] * 1e3
+    spots = cKDTree(band_points(d, settings))
+
+    def facets(s):
+        gmsh.initialize(["-noenv"], readConfigFiles=False)
+        gmsh.option.setNumber("General.Terminal", 0)
+        try:
+            md = mesh_design(gmsh, d, paper_result.analyses["traditional"], s, "quick").data
+        finally:
+            gmsh.finalize()
+        names = list(md.group_names)
+        flank = np.isin(md.line_group, [names.index(n) for n in names if n.endswith(("_right", "_left"))])
+        ends = md.points[md.lines[flank][:, :2], :2]  # (L, 2 ends, 2)
+        length = np.linalg.norm(ends[:, 1] - ends[:, 0], axis=1) * 1e3
+        return length, spots.query(ends.mean(axis=1))[0] * 1e3
+
+    length, dist = facets(settings)
     at = dist < 2.0
     assert at.sum() > 100
     assert length[at].max() <= 1.1 * settings.band_size_um
-    # the refinement stays local: engaging flank facets 200 um away keep the flank size
-    far = (dist > 200.0) & (dist < 400.0)
-    assert np.median(length[far]) > 0.8 * quick.flank_size_um
+    # the refinement stays local: engaging flank facets 200-400 um away are as long as in the
+    # mesh without band refinement (the pitch blends and tip rounds refine them in both; the
+    # median moves by a few facets' worth, well under 5 %)
+    base, base_dist = facets(quick)
+    ring = (dist > 200.0) & (dist < 400.0)
+    assert np.median(length[ring]) >= 0.95 * np.median(base[(base_dist > 200.0) & (base_dist < 400.0)])

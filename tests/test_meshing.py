@@ -226,7 +226,7 @@ def test_cli_bad_mesh_input_leaves_nothing(tmp_path):
     out = tmp_path / "out"
     r = _run("mesh", str(case), "--out", str(out), "--quiet")
     assert r.returncode == 2
-    assert r.stderr.strip() == "swg: error: mesh.quick.flank_size_um: must be positive (got -1.0)"
+    assert r.stderr.strip().startswith("swg: error: mesh.quick.flank_size_um: must lie in (0, inf) um (got -1.0)")
     assert not out.exists() and not list(tmp_path.glob(".out.tmp-*"))
     r = _run("mesh", str(PAPER), "--out", str(out), "--preset", "coarse", "--quiet")
     assert r.returncode == 2 and "unknown preset 'coarse'" in r.stderr
