@@ -79,7 +79,7 @@ def test_the_quick_preset_reproduces_its_record(quick):
 @pytest.mark.regression
 def test_the_difference_from_the_paper_reduction(quick):
     """swg's reduction against the paper's 24.36 %: the disagreement is itself a figure. The
-    record's 4.6 % lies 19.8 points below the paper's, within the record's band."""
+    record's 7.3 % lies 17.1 points below the paper's, within the record's band."""
     rec = QUICK_RECORD["designs"]
     recorded = _reduction(rec["traditional"]["peak_contact_pressure_mpa"], rec["conjugate"]["peak_contact_pressure_mpa"])
     assert load_case(PAPER).paper["stress_reduction_percent"] == PAPER_REDUCTION  # the case states it
