@@ -49,9 +49,6 @@ def engaged_flanks(design: Design, analysis: MeshingAnalysis, clearance_um: floa
     return out
 
 
-FAR_ROUND_GRADING = 3.0  # size growth around the rounds of teeth far from engagement: they only need sound elements
-
-
 def _threshold(f, curves: list[int], size: float, dist_min: float, rate: float, coarse: float,
                sampling: int) -> int:
     """Size ``size`` (mm) within ``dist_min`` of the curves, then growing by ``rate`` (size per
@@ -106,16 +103,15 @@ def _size_field(gmsh, design: Design, topo: RingTopology, settings: MeshSettings
                 h = min(2.0 * np.pi * radius / per_turn, settings.far_flank_size_um * um)
                 curves = [t for (b, i, s_, n), t in topo.pieces.items()
                           if b == body and n == name and ((i, s_) in engaged_set) == near]
-                if name == "tip_round" and h > piece_len / 3.0:
+                if name == "tip_round":
                     # two edges on a round of a few um let gmsh close a triangle with all three
-                    # vertices on the arc (SICN 0.005 once curved): a round the curvature rule
-                    # gives fewer than three edges gets exactly one (a curved P2 edge)
-                    for c in curves:
+                    # vertices on the arc (SICN 0.005 once curved): at least three where the
+                    # round engages, exactly one (a curved P2 edge) elsewhere
+                    for c in curves if not near else []:
                         gmsh.model.mesh.setTransfiniteCurve(c, 2)
-                    h = piece_len
+                    h = min(h, piece_len / 3.0) if near else piece_len
                 if curves:
-                    rate = settings.grading if near or name != "tip_round" else FAR_ROUND_GRADING
-                    fields.append(_threshold(f, curves, h, 2.0 * h, rate, coarse,
+                    fields.append(_threshold(f, curves, h, 2.0 * h, settings.grading, coarse,
                                              int(np.ceil(piece_len / (0.5 * h))) + 2))
     rim = f.add("Constant")
     f.setNumber(rim, "VIn", design.gear.rim_thickness / settings.rim_layers)
