@@ -36,7 +36,7 @@ run: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest
 
-## regression cases of the paper's comparison at the quick preset (2-4 min; CI runs it after make test)
+## regression cases of the paper's comparison at the quick preset (about 11 min; CI runs it after make test)
 regression: $(STAMP)
 	$(BIN)/python -m pytest -m regression
 

@@ -1,6 +1,6 @@
 """Regression cases for the paper's comparison (cases/paper.toml), both designs.
 
-`-m regression` (CI, 2-4 min): `swg run` at the quick preset, against the quick preset's own
+`-m regression` (CI, about 11 min): `swg run` at the quick preset, against the quick preset's own
 record (docs/results_quick_preset.json, written by benchmarks/record_results.py from a
 `make run`). `-m paper` (opt-in, about 17 min and 7.0 GB): the paper preset, against
 docs/results_paper_preset.json.
