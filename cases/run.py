@@ -323,9 +323,9 @@ def _notes(designs: dict) -> list[str]:
         f = d["fea"]
         if (compare.peak_region(d) or "").startswith(compare.TIP_ROUND):
             notes.append(f"{name}: the peak ({f['peak_contact_pressure_mpa']:.1f} MPa) sits on the FS tip round: "
-                         "a smooth contact, but of a few-um radius, whose band no preset resolves and where Hertz "
-                         "does not hold (its half-width is not small against the radius). It is not a converged "
-                         "figure (docs/results.md).")
+                         "a smooth contact, but of a few-um radius, whose band no preset resolves; the band "
+                         "straddles the round's junction with the addendum, where the curvature jumps, so it has "
+                         "no Hertz figure. It is not a converged figure (docs/results.md).")
         if f.get("edge_contact_teeth"):
             notes.append(f"{name}: FS teeth {f['edge_contact_teeth']} bear on a corner of the tooth (a sharp tip or "
                          f"root edge; [profile] fs_tip_radius_um rounds it): the pressure there is singular and "

@@ -107,9 +107,12 @@ def _size_field(gmsh, design: Design, topo: RingTopology, settings: MeshSettings
                     # two edges on a round of a few um let gmsh close a triangle with all three
                     # vertices on the arc (SICN 0.005 once curved): at least three where the
                     # round engages, exactly one (a curved P2 edge) elsewhere
-                    for c in curves if not near else []:
-                        gmsh.model.mesh.setTransfiniteCurve(c, 2)
-                    h = min(h, piece_len / 3.0) if near else piece_len
+                    if near:
+                        h = min(h, piece_len / 3.0)
+                    else:
+                        h = piece_len
+                        for c in curves:
+                            gmsh.model.mesh.setTransfiniteCurve(c, 2)
                 if curves:
                     fields.append(_threshold(f, curves, h, 2.0 * h, settings.grading, coarse,
                                              int(np.ceil(piece_len / (0.5 * h))) + 2))
