@@ -27,7 +27,7 @@ from synthesis.pipeline import synthesize
 EXIT_INPUT = 2
 EXIT_MODEL = 3  # the FE model cannot be solved as set up (no convergence, unphysical input)
 # names of fea.verify.PROBLEMS (listed here so `swg synth` does not import the FE stage)
-VERIFY_PROBLEMS = ("lame", "patch", "friction", "hertz", "roller", "torsion", "mounting")
+VERIFY_PROBLEMS = ("lame", "patch", "friction", "hertz", "roller", "torsion", "mounting", "submodel")
 
 
 def _progress(quiet: bool):

@@ -398,3 +398,81 @@ def mounting(progress=None) -> list[Check]:
 
 PROBLEMS = {"lame": lame, "patch": patch, "friction": friction, "hertz": hertz, "roller": roller, "torsion": torsion,
             "mounting": mounting}
+
+
+def _hertz_patch(R: float, W: float, H: float) -> "Callable":
+    """The quarter cylinder on block of :func:`fea.shapes.cylinder_on_block` in the OCC kernel, for
+    :func:`meshing.submodel.patch_mesh` (bodies ``cylinder`` and ``block``)."""
+    def build(gmsh):
+        occ = gmsh.model.occ
+        quarter = occ.addRectangle(0.0, 0.0, 0.0, R, R)
+        cyl, _ = occ.intersect([(2, occ.addDisk(0.0, R, 0.0, R, R))], [(2, quarter)])
+        return {"cylinder": [cyl[0][1]], "block": [occ.addRectangle(0.0, -H, 0.0, W, H)]}
+
+    return build
+
+
+def submodel(R: float = 10.0, delta: float = 6e-3, eps: float = 1e7, steel: Material = Material(210_000.0, 0.3),
+             h_global: float = 0.04, radii_b: tuple[float, float] = (4.0, 6.0), progress=None) -> list[Check]:
+    """Submodel of the Hertz problem (:func:`hertz`) driven by a coarse global solution.
+
+    The global quarter model has contact elements of ``h_global`` (b / 4, where :func:`hertz` uses
+    b / 26); half-disks of radius ``radii_b`` times the Hertz half-width about the contact are cut
+    from both bodies, meshed at b / 50 over the band, and driven at their cuts by the global
+    displacement (symmetry u_x = 0 kept on x = 0). Closed form: p0 = sqrt(P E* / (pi R)) of the
+    global model's line load P. Checked: each submodel's peak Gauss-point pressure, 0.5 %; the
+    peak's move between the two cut radii, 0.2 %; the submodel's line load against the global
+    one, 0.5 % (the cut passes the load on).
+    """
+    from meshing.submodel import Patch, PatchSizes, patch_mesh
+
+    from .contact import facet_pressure
+    from .solver import solve_contact
+    from .submodel import PatchBody, probe_matrix, solve_patch
+
+    b_est = 0.16
+    W = H = 40 * b_est
+    g = cylinder_on_block_system(R, W, H, steel, steel, h_global, 1.6 * b_est, 1.0)
+    n = g.K.shape[0]
+    pair = g.pair(eps, 1.6 * b_est)
+    u = np.zeros(n)
+    u[g.top] = -delta
+    u, rep = solve_contact(g.K, np.zeros(n), g.fixed, u, [pair], progress=progress, penetration_tol_mm=1e-5)
+    P = -2.0 * float((g.K @ u)[g.top].sum())
+    Es = steel.contact_modulus(steel, "strain")
+    p0 = float(np.sqrt(P * Es / (np.pi * R)))
+    if progress:
+        progress(f"submodel: global model {n} dofs, peak {rep.states[0]['pressure'].max():.2f} MPa (Hertz {p0:.2f})")
+    b = float(np.sqrt(4 * P * R / (np.pi * Es)))
+    lam, mu = steel.lame("strain")
+    m = g.mesh
+
+    def drive(body):
+        els = m.subdomains[body]
+        return lambda X: (probe_matrix(g.basis, X, els) @ u).reshape(2, -1)
+
+    sizes = PatchSizes(band_size_um=1e3 * b / 50, band_reach_um=1e3 * 1.2 * b, cut_size_um=1e3 * h_global)
+    checks, peaks = [], []
+    for k in radii_b:
+        spots = np.c_[np.linspace(0.0, 1.2 * b, 25), np.zeros(25)]
+        patches = [Patch(body, np.zeros(2), k * b, spots) for body in ("cylinder", "block")]
+        pm = patch_mesh(_hertz_patch(R, W, H), patches, sizes,
+                        classify=lambda body, pts: f"{body}_axis" if np.all(np.abs(pts[:, 0]) < 1e-9) else None)
+        bodies = [PatchBody(body, lam, mu, "small_strain", drive(body)) for body in ("cylinder", "block")]
+        basis = Basis(pm.mesh, ElementVector(ElementTriP2()), intorder=1)
+        axis = np.concatenate([_dofs(basis, pm.mesh.boundaries[f"{body}_axis"], "u^1") for body in ("cylinder", "block")])
+        res = solve_patch(pm, bodies, "cylinder", "block", eps, 1.6 * b_est, penetration_tol_um=0.005,
+                          progress=progress, fixed_extra=axis)
+        peaks.append(res.peak_mpa)
+        if progress:
+            progress(f"submodel, cut at {k:g} b: {res.dofs} dofs, peak {res.peak_mpa:.2f} MPa (Hertz {p0:.2f}), "
+                     f"facet average {facet_pressure(res.state).max():.2f}, line load {2 * res.force_n_per_mm:.2f} "
+                     f"(global {P:.2f}) N/mm, {res.seconds:.1f} s")
+        checks += [Check("submodel", f"cut at {k:g} b: peak Gauss-point pressure (MPa)", res.peak_mpa, p0, 0.5),
+                   Check("submodel", f"cut at {k:g} b: line load (N/mm)", 2 * res.force_n_per_mm, P, 0.5)]
+    checks.append(Check("submodel", f"peak at a {radii_b[1]:g} b cut against a {radii_b[0]:g} b cut (MPa)",
+                        peaks[1], peaks[0], 0.2))
+    return checks
+
+
+PROBLEMS["submodel"] = submodel

@@ -16,14 +16,15 @@ from fea.material import Material
 ROOT = Path(__file__).resolve().parents[1]
 
 
-@pytest.mark.parametrize("name", ["lame", "patch", "hertz", "roller", "torsion"])
+@pytest.mark.parametrize("name", ["lame", "patch", "hertz", "roller", "torsion", "submodel"])
 def test_verification_problem(name):
     checks = verify.PROBLEMS[name]()
     assert checks
     for c in checks:
         # each check carries its own tolerance: Lame 0.5 % (of the peak hoop stress), patch test
         # 0.5 %, Hertz p0 1 % and b 2 %, roller p0 2 % of the published 3585 MPa, torsion 0.1 %
-        # (measured 3e-5 %: P2 on circular arcs)
+        # (measured 3e-5 %: P2 on circular arcs); submodel p0 and line load 0.5 %, its cut-radius
+        # move 0.2 % (the submodel issue; measured -0.02 %, -0.03 % and 0.002 %)
         assert c.passed, c.to_json()
 
 
