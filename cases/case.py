@@ -16,6 +16,7 @@ from typing import Any
 from dataclasses import dataclass, field
 
 from fea.gear_model import FEASettings
+from fea.submodel import SubmodelSettings
 from fea.material import Material
 from meshing.model import MeshSettings
 from postprocess.compare import DESIGN_FIGURES, OVERALL_FIGURES
@@ -74,6 +75,15 @@ class Case:
     def fea_preset(self, preset: str) -> FEASettings:
         """The FE settings of a mesh preset: ``[fea]`` with that preset's ``[fea.<preset>]`` keys."""
         return self.fea_presets.get(preset, self.fea)
+
+    def with_submodels(self) -> "Case":
+        """This case with ``submodels = true`` in [fea] and every [fea.<preset>] (``--submodels``):
+        the solve's content key changes with it, so results with and without submodels never mix."""
+        f = {k: ({**v, "submodels": True} if k in PRESETS and isinstance(v, dict) else v)
+             for k, v in self.data.get("fea", {}).items()}
+        case = parse_case({**self.data, "fea": {**f, "submodels": True}})
+        case.synthesis.designs = self.synthesis.designs
+        return case
 
     def mesh_preset(self, preset: str) -> MeshSettings:
         if preset not in self.mesh:
@@ -211,7 +221,8 @@ def _fea_settings(f: dict, section: str, named: dict | None, materials: dict, ge
             key.name in f else v
     if gear is not None:
         rules.fea(values, gear, where)
-    return FEASettings(**as_fields(FEA, values), **materials)
+    return FEASettings(**as_fields(FEA, values), submodel=SubmodelSettings(**as_fields(FEA, values, SubmodelSettings)),
+                       **materials)
 
 
 def _is_number(v: Any) -> bool:

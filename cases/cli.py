@@ -49,6 +49,8 @@ def _load(args: argparse.Namespace):
         if len(set(args.design)) != len(args.design):
             raise CaseError("--design", f"names a design twice ({', '.join(args.design)}); give each once")
         case.synthesis.designs = tuple(args.design)
+    if getattr(args, "submodels", False):
+        case = case.with_submodels()
     if out is not None:
         clean_stale(out)
     return out, case
@@ -163,7 +165,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     need = resources.check_solve(settings, case.synthesis.gear, f"mesh.{args.preset}")
     resources.check_jobs(args.jobs, need, len(case.synthesis.designs))
     say = _progress(args.quiet)
-    run = run_case(case, args.preset, out, say, case_path=Path(args.case), jobs=args.jobs, quiet=args.quiet)
+    run = run_case(case, args.preset, out, say, case_path=Path(args.case), jobs=args.jobs, quiet=args.quiet,
+                   submodels=args.submodels)
     say(f"report: {out / 'report.html'}")
     if args.json:
         print(json.dumps(run, indent=2))
@@ -300,6 +303,10 @@ def build_parser() -> argparse.ArgumentParser:
                 "renders and the torque sweep. Exit status 3 when the FE model cannot be solved as set up.",
                 "print designs, stress reduction and the paper comparison as one JSON object on stdout",
                 out="write DIR/report.html and DIR/<design>/ here")
+    for name in ("solve", "run"):
+        sub.choices[name].add_argument("--submodels", action="store_true",
+                                       help="resolve every loaded band by a local submodel (fea.submodel); the "
+                                            "headline peak then comes from them (or set fea.submodels in the case)")
     sub.choices["run"].add_argument("--jobs", type=int, default=1, metavar="N",
                                     help="solve N designs at once, one process each (quick preset: 2 on two cores, "
                                          "about 3 GB each; the paper preset needs 6.2 GB per design)")

@@ -104,7 +104,7 @@ def solve_design(case, name: str, design, analysis, preset: str, out: Path, say)
     with staging(out, name) as tmp:
         data = design_mesh(case, name, design, analysis, preset, out, tmp, say)
         with numerical_failures_as_model_errors(name):
-            s = _solve(case, name, data, fea, preset, t0, tmp, say)
+            s = _solve(case, name, design, data, fea, preset, t0, tmp, say)
         publish(tmp, out / name)
     return s
 
@@ -127,11 +127,11 @@ def numerical_failures_as_model_errors(name: str) -> Iterator[None]:
                          "check the [fea] load and contact inputs") from None
 
 
-def _solve(case, name: str, data, fea, preset: str, t0: float, tmp: Path, say) -> dict:
+def _solve(case, name: str, design, data, fea, preset: str, t0: float, tmp: Path, say) -> dict:
     """Mount, load and evaluate one meshed design; write its results into ``tmp``."""
     from fea.gear_model import GearModel
     from meshing.io import to_skfem
-    from postprocess.results import evaluate, level_summary, write_contact_csv, write_vtu
+    from postprocess.results import evaluate, level_summary, submodel_headline, submodels, write_contact_csv, write_vtu
 
     model = GearModel(to_skfem(data), case.synthesis.gear, fea)
     say(f"{name}: {model.dofs} dofs, torque {fea.torque_nm} N m, face width {fea.face_width_mm} mm, "
@@ -146,6 +146,9 @@ def _solve(case, name: str, data, fea, preset: str, t0: float, tmp: Path, say) -
     s["mounting_newton_iterations"] = rep.newton_iterations
     s["preset"] = preset
     s["sweep"] = sweep
+    if fea.submodels:
+        say(f"{name}: submodels of the bands within {100 * fea.submodel.fraction:g} % of the peak")
+        s.update(submodel_headline(s, submodels(model, design, sol, c, fea.submodel, say)))
     say(f"{name}: peak contact pressure {s['peak_contact_pressure_mpa']:.2f} MPa, "
         f"{s['teeth_in_contact']} teeth in contact, writing results")
     write_contact_csv(model, sol.states[1], c, tmp / "contact.csv")
@@ -163,7 +166,8 @@ def solved(case, name: str, preset: str, out: Path) -> dict | None:
     return None
 
 
-def solve_in_parallel(case_path: Path, names: list[str], preset: str, out: Path, say, quiet: bool) -> None:
+def solve_in_parallel(case_path: Path, names: list[str], preset: str, out: Path, say, quiet: bool,
+                      submodels: bool = False) -> None:
     """Solve designs side by side, each in a ``swg solve`` process of its own (one MKL thread
     each: on two cores the single-threaded assembly, contact and line search then overlap).
     Every design that converges is published even when another fails (a rerun reuses it);
@@ -183,7 +187,8 @@ def solve_in_parallel(case_path: Path, names: list[str], preset: str, out: Path,
     for name in names:
         say(f"{name}: solving in a process of its own")
         procs[name] = subprocess.Popen([sys.executable, "-m", "cases.cli", "solve", str(case_path), "--design", name,
-                                        "--preset", preset, "--out", str(out)], stdout=subprocess.DEVNULL,
+                                        "--preset", preset, "--out", str(out), *(["--submodels"] if submodels else [])],
+                                       stdout=subprocess.DEVNULL,
                                        stderr=subprocess.PIPE, text=True, env=env)
         threads.append(threading.Thread(target=relay, args=(name, procs[name].stderr), daemon=True))
         threads[-1].start()
@@ -202,7 +207,7 @@ def solve_in_parallel(case_path: Path, names: list[str], preset: str, out: Path,
 
 
 def run_case(case, preset: str, out: Path, say, case_path: Path | None = None, jobs: int = 1,
-             quiet: bool = False) -> dict:
+             quiet: bool = False, submodels: bool = False) -> dict:
     """Synthesis, mesh and solve of every design of ``case`` (each reused when its inputs are
     unchanged), then the comparison: plots, sector renders and DIR/report.html. Returns the
     ``swg run --json`` object. ``jobs`` > 1 solves that many designs at once (one process each,
@@ -229,7 +234,7 @@ def run_case(case, preset: str, out: Path, say, case_path: Path | None = None, j
         if name not in todo:
             say(f"{name}: reusing the solve in {out / name} (inputs unchanged)")
     if jobs > 1 and len(todo) > 1 and case_path is not None:
-        solve_in_parallel(case_path, todo, preset, out, say, quiet)
+        solve_in_parallel(case_path, todo, preset, out, say, quiet, submodels)
         earlier.update({n: solved(case, n, preset, out) for n in todo})
     designs = {}
     for name, design in result.designs.items():

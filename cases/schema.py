@@ -18,6 +18,7 @@ from typing import Any, Iterable
 
 from fea.gear_model import FEASettings
 from fea.material import STEEL
+from fea.submodel import SubmodelSettings
 from meshing.model import MeshSettings
 from synthesis.errors import InputError
 from synthesis.gear import Gear
@@ -165,6 +166,23 @@ FEA = Table("fea", FEASettings, (
         "the state is not in equilibrium", attr="tol"),
     Key("max_newton_iterations", int, "", 1, 1000, "per load step", attr="max_iter"),
     Key("torque_levels", list, "", why="fractions of torque_nm in (0, 10], 1.0 once, in load order"),
+    Key("submodels", bool, "", why="resolve the loaded bands by local submodels (fea.submodel)"),
+    Key("submodel_radius_um", float, "um", 5.0, 300.0, "far beyond a band (a few um), within a tooth",
+        attr="radius_um", owner=SubmodelSettings),
+    Key("submodel_band_size_um", float, "um", 0.005, 2.0, "elements over the band: five or more across it",
+        attr="band_size_um", owner=SubmodelSettings),
+    Key("submodel_band_reach_um", float, "um", 0.0, 50.0, "the band's fine zone beyond its global extent",
+        attr="band_reach_um", owner=SubmodelSettings),
+    Key("submodel_cut_size_um", float, "um", 0.1, 50.0, "about the global mesh's size at the cut",
+        attr="cut_size_um", owner=SubmodelSettings),
+    Key("submodel_penalty_mpa_per_mm", float, "MPa/mm", 1.0e5, 1.0e12, PENALTY, attr="penalty",
+        owner=SubmodelSettings),
+    Key("submodel_penetration_tol_um", float, "um", 1.0e-4, 0.1, "the converged gap tolerance",
+        attr="penetration_tol_um", owner=SubmodelSettings),
+    Key("submodel_fraction", float, "", 0.0, 1.0, "bands within this fraction of the peak are resolved",
+        attr="fraction", owner=SubmodelSettings, lo_open=True),
+    Key("submodel_match_force", bool, "", why="move the FS cut until the band carries the global band force",
+        attr="match_force", owner=SubmodelSettings),
 ))
 MATERIAL = Table("fea.flexspline", None, (
     Key("E_mpa", float, "MPa", 1.0e3, 1.0e6, "from stiff polymers (a few GPa) to carbide (0.7 TPa)",

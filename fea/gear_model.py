@@ -35,6 +35,7 @@ from .fastasm import small_strain_stiffness
 from .material import STEEL, Material
 from .mounting import guess
 from .solver import ConvergenceError, SolveReport, solve_contact
+from .submodel import SubmodelSettings
 from .system import SystemMatrix
 from .wave_generator import WaveGenerator
 
@@ -79,6 +80,8 @@ class FEASettings:
     # load steps of every solve and the torque sweep of the report; 1.0 is the headline state.
     # A fixed list keeps the friction load history the same whatever else is asked for.
     torque_levels: tuple[float, ...] = (0.25, 0.5, 1.0)
+    submodels: bool = False              # resolve the loaded bands by submodels (fea.submodel)
+    submodel: SubmodelSettings = SubmodelSettings()
 
 
 @dataclass

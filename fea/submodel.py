@@ -26,7 +26,7 @@ from skfem import Basis, ElementTriP2, ElementVector
 from .contact import ContactPair, FacetSet
 from .elasticity import LinearBulk, SumBulk, SVKBulk
 from .fastasm import small_strain_stiffness
-from .solver import solve_contact
+from .solver import ConvergenceError, solve_contact
 
 MIN_FRACTION = 0.02  # a contact point carries more than this fraction of the patch's peak
 
@@ -48,16 +48,16 @@ def _inverse(mapping, x: np.ndarray, cells: np.ndarray, iterations: int = 25) ->
 
 
 def probe_matrix(basis: Basis, x: np.ndarray, elements: np.ndarray, candidates: int = 12,
-                 outside: float = 1e-3) -> coo_matrix:
+                 outside: float = 0.25) -> coo_matrix:
     """Matrix that interpolates a field of the vector P2 ``basis`` (built on every element) at
     points ``x`` (2, P) mm inside the given ``elements`` (one body): ``(M @ u).reshape(2, P)``.
 
     scikit-fem has no element finder for curved triangles: each point is tried in the elements
     whose vertex centroids are nearest (a graded mesh needs a dozen), by inverting the curved
     map, and goes to the element it lies deepest in. A point on the exact boundary may lie just
-    outside the P2 boundary (the chord error of a curved edge, nanometres): up to ``outside`` (in
-    reference coordinates) beyond an element, its field is extrapolated. Raises ValueError
-    for a point farther out.
+    outside the P2 boundary (a curved edge's interpolation error: about 1 % of its element on a
+    4.5 um tip round cut in three, 8 % on one meshed as a single edge): up to ``outside`` (in reference coordinates) beyond an
+    element, its field is extrapolated. Raises ValueError for a point farther out.
     """
     m = basis.mesh
     tree = cKDTree(m.p[:, m.t[:, elements]].mean(axis=1).T)
@@ -75,7 +75,7 @@ def probe_matrix(basis: Basis, x: np.ndarray, elements: np.ndarray, candidates: 
     if np.any(worst > outside):
         i = int(np.argmax(worst))
         raise ValueError(f"{int((worst > outside).sum())} points lie outside the global body, e.g. "
-                         f"({x[0, i]:.5f}, {x[1, i]:.5f}) mm")
+                         f"({x[0, i]:.5f}, {x[1, i]:.5f}) mm, {worst[i]:.3g} of an element out")
     phis = np.array([basis.elem.gbasis(basis.mapping, ref, i, tind=cells)[0] for i in range(basis.Nbfun)]).ravel()
     rows = np.tile(np.arange(2 * P), basis.Nbfun)
     cols = basis.element_dofs[:, np.tile(cells, 2)].ravel()
@@ -84,14 +84,35 @@ def probe_matrix(basis: Basis, x: np.ndarray, elements: np.ndarray, candidates: 
 
 @dataclass
 class PatchBody:
-    """One body of a submodel: its group in the patch mesh, its material (Lame constants, MPa),
-    its formulation and the global field that drives it: ``drive(X (2, P)) -> u (2, P)`` mm."""
+    """One body of a submodel: its group in the patch mesh, its material (Lame constants, MPa)
+    and its formulation ("total_lagrangian" or "small_strain")."""
 
     name: str
     lam: float
     mu: float
-    formulation: str  # "total_lagrangian" or "small_strain"
-    drive: object
+    formulation: str
+
+
+@dataclass
+class PatchProblem:
+    """A submodel ready to solve, in plain arrays (it travels to a worker process).
+
+    ``u0`` is the global field at every patch dof: the cut's values and the start of Newton.
+    """
+
+    data: object              # meshing.io.MeshData of the patch (meshing.submodel.patch_mesh)
+    u0: np.ndarray
+    bodies: list[PatchBody]
+    slave: str
+    master: str
+    eps: float                # penalty (MPa/mm)
+    search_mm: float
+    eps_start: float = 1e7    # the first rung of the penalty ladder (penalty_ladder)
+    weighting: str = "node"   # constraint rows (fea.contact): "node" (mortar) or "point"
+    force_n_per_mm: float | None = None  # the band force to meet by moving the slave's cut (force_match)
+    approach: tuple[float, float] = (0.0, 0.0)  # unit direction of that move (into the master)
+    penetration_tol_um: float = 0.005
+    axis: tuple[str, ...] = ()  # groups held at u_x = 0 (the symmetry axis of a verification patch)
 
 
 @dataclass
@@ -108,54 +129,216 @@ class SubmodelResult:
     newton_iterations: int
     u: np.ndarray
     state: dict
-    basis: Basis
+    driven_force_n_per_mm: float = float("nan")  # before any force match: the check of the cut
+    shift_um: float = 0.0  # the slave cut's move that met the global band force
 
 
-def solve_patch(patch, bodies: list[PatchBody], slave: str, master: str, eps: float, search_mm: float,
-                penetration_tol_um: float = 0.005, tol: float = 1e-9, progress=None,
-                fixed_extra: np.ndarray | None = None) -> SubmodelResult:
-    """Drive the cut of every body with its global field and solve the patch's contact.
-
-    Parameters
-    ----------
-    patch : meshing.io.GearMesh
-        From :func:`meshing.submodel.patch_mesh`: groups ``B``, ``B_cut``, ``B_surface``.
-    bodies : list of PatchBody
-    slave, master : str
-        Body names of the contact pair (the slave's surface against the master's).
-    eps : float
-        Penalty (MPa/mm); the augmented-Lagrangian updates remove its penetration to
-        ``penetration_tol_um``.
-    search_mm : float
-        Contact search distance (mm).
-    fixed_extra : array, optional
-        Further dofs held at their driven values (a symmetry axis of a verification patch).
-    """
-    t0 = time.perf_counter()
+def patch_start(patch, drives: dict) -> np.ndarray:
+    """The global field at every dof of the patch mesh: ``drives[body](X (2, P)) -> u (2, P)``."""
     m = patch.mesh
+    basis = Basis(m, ElementVector(ElementTriP2()), intorder=1)
+    u = np.zeros(basis.N)
+    for name, drive in drives.items():
+        dofs = np.unique(basis.element_dofs[:, m.subdomains[name]])
+        xd = dofs[dofs % 2 == 0]  # vector dofs interleave: x at 2k, y at 2k + 1
+        u[xd], u[xd + 1] = drive(basis.doflocs[:, xd])
+    return u
+
+
+def solve_patch(problem: PatchProblem, tol: float = 1e-9, progress=None) -> SubmodelResult:
+    """Hold every body's cut at the global field and solve the patch's contact (the slave's
+    surface against the master's), the gap enforced to ``penetration_tol_um`` by the
+    augmented-Lagrangian updates."""
+    from meshing.io import to_skfem
+
+    t0 = time.perf_counter()
+    m = to_skfem(problem.data).mesh
     e = ElementVector(ElementTriP2())
     basis = Basis(m, e, intorder=1)
-    u = np.zeros(basis.N)
-    held = []
-    bulks = []
-    for b in bodies:
-        els = m.subdomains[b.name]
-        dofs = np.unique(basis.element_dofs[:, els])
-        xd = dofs[dofs % 2 == 0]  # vector dofs interleave: x at 2k, y at 2k + 1
-        u[xd], u[xd + 1] = b.drive(basis.doflocs[:, xd])
+    held, bulks = [], []
+    for b in problem.bodies:
         held.append(basis.get_dofs(m.boundaries[f"{b.name}_cut"]).all())
-        part = (Basis(m, e, elements=els), b.lam, b.mu)
+        part = (Basis(m, e, elements=m.subdomains[b.name]), b.lam, b.mu)
         bulks.append(SVKBulk([part]) if b.formulation == "total_lagrangian" else
                      LinearBulk(small_strain_stiffness(part[0], b.lam, b.mu)))
-    fixed = np.unique(np.concatenate(held + ([fixed_extra] if fixed_extra is not None else [])))
-    pair = ContactPair(FacetSet.of(basis, m.boundaries[f"{slave}_surface"]),
-                       FacetSet.of(basis, m.boundaries[f"{master}_surface"]), eps, search_mm=search_mm)
+    for g in problem.axis:
+        d = basis.get_dofs(m.boundaries[g])
+        held.append(np.concatenate([d.nodal["u^1"], d.facet["u^1"]]))
+    fixed = np.unique(np.concatenate(held))
+    pair = ContactPair(FacetSet.of(basis, m.boundaries[f"{problem.slave}_surface"]),
+                       FacetSet.of(basis, m.boundaries[f"{problem.master}_surface"]), problem.eps,
+                       search_mm=problem.search_mm, weighting=problem.weighting)
+    pair.geometric_tangent = True
     bulk = bulks[0] if len(bulks) == 1 else SumBulk(bulks)
-    u, rep = solve_contact(bulk, np.zeros(basis.N), fixed, u, [pair], tol=tol,
-                           penetration_tol_mm=penetration_tol_um * 1e-3, progress=progress)
+    u, newton = problem.u0.copy(), 0
+    rungs = penalty_ladder(problem.eps_start, problem.eps)
+    for k, eps in enumerate(rungs):
+        pair.eps = eps
+        last = k == len(rungs) - 1
+        u, rep = solve_contact(bulk, np.zeros(basis.N), fixed, u, [pair], tol=tol, progress=progress,
+                               penetration_tol_mm=problem.penetration_tol_um * 1e-3 if last else np.inf)
+        newton += rep.newton_iterations
+    driven = _force(rep.states[0])
+    shift = 0.0
+    if problem.force_n_per_mm is not None:
+        def solve(v):
+            return solve_contact(bulk, np.zeros(basis.N), fixed, v, [pair], tol=tol, progress=progress,
+                                 penetration_tol_mm=problem.penetration_tol_um * 1e-3)
+
+        dofs = np.unique(basis.element_dofs[:, m.subdomains[problem.slave]])
+        move = np.zeros(basis.N)
+        move[dofs[dofs % 2 == 0]], move[dofs[dofs % 2 == 0] + 1] = problem.approach
+        u, rep, shift, n = force_match(solve, u, rep, move, problem.force_n_per_mm)
+        newton += n
     st = rep.states[0]
     p, w = st["pressure"], st["weight"]
     peak = float(p.max(initial=0.0))
-    return SubmodelResult(peak, float(np.sum(p * w)), 1e3 * float(np.sum(w[p > MIN_FRACTION * peak])),
+    keep = {k: v for k, v in st.items() if k in ("pressure", "weight", "points", "gap", "xi")}
+    return SubmodelResult(peak, _force(st), 1e3 * float(np.sum(w[p > MIN_FRACTION * peak])),
                           rep.max_penetration_mm * 1e3, int(basis.N), int(m.t.shape[1]),
-                          time.perf_counter() - t0, rep.newton_iterations, u, st, basis)
+                          time.perf_counter() - t0, newton, u, keep, driven, 1e3 * shift)
+
+
+def _force(state: dict) -> float:
+    return float(np.sum(state["pressure"] * state["weight"]))
+
+
+def force_match(solve, u: np.ndarray, rep, move: np.ndarray, target: float, rel: float = 1e-4,
+                stiffness: float = 3e4, max_steps: int = 8):
+    """Move the slave body's cut rigidly by t ``move`` until the contact force is ``target``
+    (N/mm, to ``rel``): secant steps on t from the driven state, the first from a contact
+    ``stiffness`` guess (N/mm per mm of approach; a line contact of steel teeth is about
+    E* / 4). Returns (u, report, t in mm, Newton iterations).
+
+    The global model puts a converged force through the band (an integral: quick and paper
+    presets agree to 0.2 %), but its unresolved band is too stiff or too soft locally, so the
+    displacement it imposes at the cut moves that force by about 0.5 % per doubling of the cut
+    radius: matching the force removes the cut radius from the peak.
+    """
+    F, t, prev, newton = _force(rep.states[0]), 0.0, None, 0
+    for _ in range(max_steps):
+        if abs(F - target) <= rel * target:
+            return u, rep, t, newton
+        k = stiffness if prev is None or prev[1] == F else (F - prev[1]) / (t - prev[0])
+        dt = (target - F) / k
+        prev = (t, F)
+        t += dt
+        u, rep = solve(u + dt * move)
+        F, newton = _force(rep.states[0]), newton + rep.newton_iterations
+    raise ConvergenceError(f"the submodel's band force stayed at {F:.5g} N/mm against the global {target:.5g} "
+                           f"after {max_steps} cut moves", [])
+
+
+def penalty_ladder(start: float, end: float) -> list[float]:
+    """Penalties (MPa/mm) from ``start`` up to ``end`` by factors of ten. The driven patch starts
+    from the global field, whose unresolved band penetrates the exact fine flanks by up to a
+    fraction of a um: a stiff penalty from there overshoots the active set and Newton stalls, so
+    each rung starts from the last one's solution."""
+    rungs = [start]
+    while rungs[-1] * 10.0 < end * (1 - 1e-9):
+        rungs.append(rungs[-1] * 10.0)
+    return sorted(set(rungs + [end]))
+
+
+@dataclass(frozen=True)
+class SubmodelSettings:
+    """Inputs of the gear's band submodels (case table ``[fea.submodels]``).
+
+    radius_um : cut radius about the band's peak point, both bodies.
+    band_size_um, band_reach_um, cut_size_um, grading : the patch mesh (meshing.submodel.PatchSizes).
+    penalty : contact penalty (MPa/mm); stiffer than the global model's, so the multiplier
+        updates meet ``penetration_tol_um`` on sub-micron bands in few passes.
+    fraction : bands whose global peak is within this fraction of the design's peak are cut.
+    match_force : move the FS cut until the band carries the global band force (:func:`force_match`).
+    """
+
+    radius_um: float = 40.0
+    band_size_um: float = 0.1
+    band_reach_um: float = 2.0
+    cut_size_um: float = 4.0
+    grading: float = 0.3
+    penalty: float = 1e9
+    penetration_tol_um: float = 0.005
+    fraction: float = 0.5
+    match_force: bool = True
+
+
+@dataclass
+class BandSubmodel:
+    """One band's submodel next to what the global model gave the same band (N/mm, MPa, um)."""
+
+    tooth: int
+    cs_space: int
+    problem: PatchProblem
+    global_peak_mpa: float
+    global_force_n_per_mm: float
+    centre_mm: tuple[float, float]
+
+    def force_difference_percent(self, result: SubmodelResult) -> float:
+        """The band force of the patch driven by the global field alone (before any force match)
+        against the global model's, per cent: the check of the cut."""
+        return 100.0 * (result.driven_force_n_per_mm - self.global_force_n_per_mm) / self.global_force_n_per_mm
+
+
+def _reference(model, u: np.ndarray, x: np.ndarray, body: int, iterations: int = 3) -> np.ndarray:
+    """Reference positions (2, P) of deformed points x (2, P) of body 0 (FS) or 1 (CS):
+    fixed-point X = x - u(X), converged to nanometres in a few passes where u varies slowly.
+    A contact point lies up to the gap tolerance off the other body's surface: its field is
+    extrapolated from the nearest element."""
+    els = model.parts[body][0].tind
+    X = x.copy()
+    for _ in range(iterations):
+        X = x - (probe_matrix(model.basis, X, els, outside=0.1) @ u).reshape(2, -1)
+    return X
+
+
+def band_submodel(model, design, u: np.ndarray, state: dict, mask: np.ndarray,
+                  settings: SubmodelSettings = SubmodelSettings()) -> BandSubmodel:
+    """The submodel of one loaded band of the solved gear model, meshed and driven, ready for
+    :func:`solve_patch`.
+
+    Parameters
+    ----------
+    model : fea.gear_model.GearModel
+    design : synthesis.designs.Design
+        The design the model was meshed from (its exact flank geometry).
+    u : array
+        The global displacement (mm) of the state to resolve.
+    state : dict
+        Its flank contact state (``model.flank_contact``).
+    mask : bool array (F, Q)
+        The band's slave Gauss points.
+    """
+    from meshing.submodel import Patch, PatchSizes, patch_mesh, tooth_builder
+
+    from .contact import _shape
+
+    p, w = state["pressure"], state["weight"]
+    f, q = np.unravel_index(np.argmax(np.where(mask, p, -np.inf)), p.shape)
+    S = model.flank_contact.slave
+    N = _shape(state["xi"])[0]  # (F, Q, 3)
+    X_fs = np.einsum("fqi,fid->fqd", N, S.X)[mask].T
+    x = state["points"][mask].T
+    X_cs = _reference(model, u, x, 1)
+    peak = int(np.argmax(p[mask]))
+    tooth = int(model.slave_tooth[f])
+    z_c = model.gear.z_c
+    c_cs = X_cs[:, peak]
+    space = int(np.round(np.arctan2(c_cs[0], c_cs[1]) * z_c / (2 * np.pi))) % z_c
+    radius = settings.radius_um * 1e-3
+    patches = [Patch("fs_body", X_fs[:, peak], radius, X_fs.T), Patch("cs_body", c_cs, radius, X_cs.T)]
+    sizes = PatchSizes(settings.band_size_um, settings.band_reach_um, settings.cut_size_um, settings.grading)
+    pm = patch_mesh(tooth_builder(design, tooth, space), patches, sizes)
+    bodies, drives = [], {}
+    for k, name in enumerate(("fs_body", "cs_body")):
+        basis_k, lam, mu = model.parts[k]
+        bodies.append(PatchBody(name, lam, mu, model.body_formulation(k)))
+        drives[name] = lambda X, els=basis_k.tind: (probe_matrix(model.basis, X, els) @ u).reshape(2, -1)
+    force = float(np.sum((p * w)[mask]))
+    n = state["normal"][f, q]
+    problem = PatchProblem(pm.data, patch_start(pm, drives), bodies, "fs_body", "cs_body", settings.penalty,
+                           model.settings.search_um * 1e-3, eps_start=min(model.settings.flank_penalty, settings.penalty),
+                           penetration_tol_um=settings.penetration_tol_um,
+                           force_n_per_mm=force if settings.match_force else None,
+                           approach=(-float(n[0]), -float(n[1])))
+    return BandSubmodel(tooth, space, problem, float(p[f, q]), force, (float(X_fs[0, peak]), float(X_fs[1, peak])))

@@ -428,7 +428,7 @@ def submodel(R: float = 10.0, delta: float = 6e-3, eps: float = 1e7, steel: Mate
 
     from .contact import facet_pressure
     from .solver import solve_contact
-    from .submodel import PatchBody, probe_matrix, solve_patch
+    from .submodel import PatchBody, PatchProblem, patch_start, probe_matrix, solve_patch
 
     b_est = 0.16
     W = H = 40 * b_est
@@ -452,17 +452,17 @@ def submodel(R: float = 10.0, delta: float = 6e-3, eps: float = 1e7, steel: Mate
         return lambda X: (probe_matrix(g.basis, X, els) @ u).reshape(2, -1)
 
     sizes = PatchSizes(band_size_um=1e3 * b / 50, band_reach_um=1e3 * 1.2 * b, cut_size_um=1e3 * h_global)
+    names = ("cylinder", "block")
     checks, peaks = [], []
     for k in radii_b:
         spots = np.c_[np.linspace(0.0, 1.2 * b, 25), np.zeros(25)]
-        patches = [Patch(body, np.zeros(2), k * b, spots) for body in ("cylinder", "block")]
-        pm = patch_mesh(_hertz_patch(R, W, H), patches, sizes,
+        pm = patch_mesh(_hertz_patch(R, W, H), [Patch(body, np.zeros(2), k * b, spots) for body in names], sizes,
                         classify=lambda body, pts: f"{body}_axis" if np.all(np.abs(pts[:, 0]) < 1e-9) else None)
-        bodies = [PatchBody(body, lam, mu, "small_strain", drive(body)) for body in ("cylinder", "block")]
-        basis = Basis(pm.mesh, ElementVector(ElementTriP2()), intorder=1)
-        axis = np.concatenate([_dofs(basis, pm.mesh.boundaries[f"{body}_axis"], "u^1") for body in ("cylinder", "block")])
-        res = solve_patch(pm, bodies, "cylinder", "block", eps, 1.6 * b_est, penetration_tol_um=0.005,
-                          progress=progress, fixed_extra=axis)
+        problem = PatchProblem(pm.data, patch_start(pm, {body: drive(body) for body in names}),
+                               [PatchBody(body, lam, mu, "small_strain") for body in names], "cylinder", "block",
+                               eps, 1.6 * b_est, eps_start=eps, penetration_tol_um=0.005,
+                               axis=tuple(f"{body}_axis" for body in names))
+        res = solve_patch(problem, progress=progress)
         peaks.append(res.peak_mpa)
         if progress:
             progress(f"submodel, cut at {k:g} b: {res.dofs} dofs, peak {res.peak_mpa:.2f} MPa (Hertz {p0:.2f}), "

@@ -139,11 +139,11 @@ def _size(gmsh, patches: list[Patch], sizes: PatchSizes) -> None:
 
 def tooth_builder(design: Design, fs_tooth: int, cs_space: int, rim_depth_mm: float = 0.2) -> Callable:
     """A ``build`` for :func:`patch_mesh`: FS teeth ``fs_tooth`` -+ 1 and CS spaces ``cs_space``
-    -+ 1 as in the global mesh (meshing.model), each chunk closed ``rim_depth_mm`` into its rim
-    by two radial lines and a chord. Body groups ``fs_body``, ``cs_body``."""
+    -+ 1 as in the global mesh (meshing.model), each chunk closed ``rim_depth_mm`` beyond its root
+    circle by two radial lines and a chord. Body groups ``fs_body``, ``cs_body``."""
     gear = design.gear
 
-    def chunk(occ, points, splines, body, z, i, depth):
+    def chunk(occ, points, splines, body, z, i, close):
         order = (("right", splines.right), ("left", splines.left))
         if body == "cs":
             order = order[::-1]
@@ -159,16 +159,16 @@ def tooth_builder(design: Design, fs_tooth: int, cs_space: int, rim_depth_mm: fl
         a = first.transformed(rotation(2 * np.pi * (teeth[0] % z) / z)).control[0]
         b = last.transformed(rotation(2 * np.pi * (teeth[-1] % z) / z)).control[-1]
         pa, pb = points.junction(a), points.junction(b)
-        qa = occ.addPoint(*(a * (1 + depth / np.hypot(*a))), 0.0)
-        qb = occ.addPoint(*(b * (1 + depth / np.hypot(*b))), 0.0)
+        qa = occ.addPoint(*(a * (close / np.hypot(*a))), 0.0)
+        qb = occ.addPoint(*(b * (close / np.hypot(*b))), 0.0)
         closing = [occ.addLine(pb, qb), occ.addLine(qb, qa), occ.addLine(qa, pa)]
         return occ.addPlaneSurface([occ.addCurveLoop(curves + closing)])
 
     def build(gmsh):
         occ = gmsh.model.occ
         points = _Points(occ)
-        fs = chunk(occ, points, side_splines(design.fs), "fs", gear.z_f, fs_tooth, -rim_depth_mm)
-        cs = chunk(occ, points, side_splines(design.cs), "cs", gear.z_c, cs_space, rim_depth_mm)
+        fs = chunk(occ, points, side_splines(design.fs), "fs", gear.z_f, fs_tooth, gear.r_ff - rim_depth_mm)
+        cs = chunk(occ, points, side_splines(design.cs), "cs", gear.z_c, cs_space, gear.r_fc + rim_depth_mm)
         return {"fs_body": [fs], "cs_body": [cs]}
 
     return build

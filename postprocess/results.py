@@ -217,3 +217,50 @@ def _status(state: dict, delta: float) -> np.ndarray:
     slip = np.abs(state.get("slip", np.zeros_like(state["gap"])))
     return np.max(state["active"] * (1.0 + (slip >= delta)), axis=1)
 
+
+
+def band_mask(model: GearModel, state: dict, s: np.ndarray, band) -> np.ndarray:
+    """The slave Gauss points (F, Q) of one band: its flank, its s range, pressed."""
+    flank = (model.slave_tooth == band.tooth) & (model.slave_side == SIDES.index(band.side))
+    return flank[:, None] & (s >= band.s_start_mm - 1e-12) & (s <= band.s_end_mm + 1e-12) & (state["pressure"] > 0)
+
+
+def submodels(model: GearModel, design, sol: GearSolution, c: dict, settings, progress=None) -> list[dict]:
+    """Resolve every band within ``settings.fraction`` of the design's peak band by a submodel
+    (:func:`fea.submodel.band_submodel`), most loaded first: one JSON row each, forces in N."""
+    from fea.submodel import band_submodel, solve_patch
+
+    say = progress or (lambda msg: None)
+    state = sol.states[1]
+    thickness = model.settings.face_width_mm if model.settings.plane == "stress" else 1.0
+    top = max((b.peak_mpa for b in c["bands"]), default=0.0)
+    todo = sorted((b for b in c["bands"] if b.peak_mpa >= settings.fraction * top), key=lambda b: -b.peak_mpa)
+    rows = []
+    for k, b in enumerate(todo, 1):
+        say(f"submodel {k}/{len(todo)}: FS tooth {b.tooth} {b.side}, global peak {b.peak_mpa:.1f} MPa")
+        r = band_submodel(model, design, sol.u, state, band_mask(model, state, c["s"], b), settings)
+        res = solve_patch(r.problem)
+        diff = r.force_difference_percent(res)
+        say(f"  {res.dofs} dofs: peak {res.peak_mpa:.1f} MPa, band {res.width_um:.2f} um, force "
+            f"{res.force_n_per_mm * thickness:.3f} N (driven: {diff:+.2f} % from the global; cut moved "
+            f"{1e3 * res.shift_um:.2f} nm), "
+            f"{res.seconds:.1f} s")
+        rows.append({**b.to_json(), "cs_space": r.cs_space, "centre_mm": [round(v, 5) for v in r.centre_mm],
+                     "submodel_peak_mpa": round(res.peak_mpa, 3), "submodel_width_um": round(res.width_um, 4),
+                     "submodel_force_n": round(res.force_n_per_mm * thickness, 5),
+                     "force_difference_percent": round(diff, 3), "cut_shift_um": round(res.shift_um, 5),
+                     "submodel_dofs": res.dofs, "submodel_penetration_um": round(res.max_penetration_um, 5),
+                     "submodel_newton_iterations": res.newton_iterations, "submodel_seconds": round(res.seconds, 2)})
+    return rows
+
+
+def submodel_headline(summary: dict, rows: list[dict]) -> dict:
+    """The summary's updates once the bands are resolved: the headline peak is the largest
+    submodel peak (the global figure kept as ``global_peak_contact_pressure_mpa``)."""
+    if not rows:
+        return {"submodels": []}
+    top = max(rows, key=lambda r: r["submodel_peak_mpa"])
+    return {"submodels": rows, "global_peak_contact_pressure_mpa": summary["peak_contact_pressure_mpa"],
+            "peak_contact_pressure_mpa": top["submodel_peak_mpa"], "peak_contact_source": "submodel",
+            "peak_contact_at": {"tooth": top["tooth"], "side": top["side"], "s_mm": top["s_mm"],
+                                "x_mm": top["centre_mm"][0], "y_mm": top["centre_mm"][1]}}
