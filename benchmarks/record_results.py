@@ -13,7 +13,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-KEYS = ("peak_contact_pressure_mpa", "peak_flank_pressure_mpa", "peak_facet_pressure_mpa", "hertz_peak_mpa",
+KEYS = ("peak_contact_pressure_mpa", "peak_contact_pressure_error_percent", "global_peak_contact_pressure_mpa",
+        "submodels", "peak_flank_pressure_mpa", "peak_facet_pressure_mpa", "hertz_peak_mpa",
         "hertz_peak_at", "teeth_in_contact",
         "two_band_teeth", "two_band_tooth_ids", "edge_contact_teeth", "rotation_urad", "reaction_torque_nm",
         "wave_generator_torque_nm", "dofs", "newton_iterations", "seconds", "preset")

@@ -221,6 +221,13 @@ def _fea_settings(f: dict, section: str, named: dict | None, materials: dict, ge
             key.name in f else v
     if gear is not None:
         rules.fea(values, gear, where)
+    fs, cs = materials["flexspline"], materials["circular_spline"]
+    if values["submodels"] and values["friction"] > 0 and (fs.E, fs.nu) != (cs.E, cs.nu):
+        # elastically alike bodies (Dundurs' beta = 0) keep a contact's normal pressure whatever
+        # its shear traction, so a frictionless patch resolves it; unlike ones do not
+        raise CaseError(f"{where('submodels')}.submodels", "submodels are frictionless, which resolves the "
+                        "pressure of a frictional contact only between bodies of the same E and nu: set "
+                        "fea.submodels = false, fea.friction = 0 or the same material for both bodies")
     return FEASettings(**as_fields(FEA, values), submodel=SubmodelSettings(**as_fields(FEA, values, SubmodelSettings)),
                        **materials)
 

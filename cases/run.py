@@ -9,6 +9,7 @@ picks up at the next design.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import shutil
@@ -148,7 +149,8 @@ def _solve(case, name: str, design, data, fea, preset: str, t0: float, tmp: Path
     s["sweep"] = sweep
     if fea.submodels:
         say(f"{name}: submodels of the bands within {100 * fea.submodel.fraction:g} % of the peak")
-        s.update(submodel_headline(s, submodels(model, design, sol, c, fea.submodel, say)))
+        s.update(submodel_headline(s, submodels(model, design, sol, c, fea.submodel, say, workers=_workers())))
+        s["submodel_settings"] = dataclasses.asdict(fea.submodel)
     say(f"{name}: peak contact pressure {s['peak_contact_pressure_mpa']:.2f} MPa, "
         f"{s['teeth_in_contact']} teeth in contact, writing results")
     write_contact_csv(model, sol.states[1], c, tmp / "contact.csv")
@@ -156,6 +158,14 @@ def _solve(case, name: str, design, data, fea, preset: str, t0: float, tmp: Path
     (tmp / "summary.json").write_text(json.dumps(s, indent=2) + "\n")
     (tmp / "solve.key").write_text(case.key("solve", preset) + "\n")
     return s
+
+
+def _workers() -> int:
+    """Processes for a design's submodels: one where ``swg run --jobs`` already gives every design
+    a core of its own (OMP_NUM_THREADS=1), else the machine's cores, at most two."""
+    if os.environ.get("OMP_NUM_THREADS") == "1":
+        return 1
+    return max(1, min(2, os.cpu_count() or 1))
 
 
 def solved(case, name: str, preset: str, out: Path) -> dict | None:
@@ -258,6 +268,9 @@ def report(case, preset: str, out: Path, designs: dict, say) -> dict:
         run["stress_reduction_percent"] = round(compare.stress_reduction_percent(
             designs["traditional"]["fea"]["peak_contact_pressure_mpa"],
             designs["conjugate"]["fea"]["peak_contact_pressure_mpa"]), 3)
+        err = compare.stress_reduction_error_percent(designs["traditional"]["fea"], designs["conjugate"]["fea"])
+        if err is not None:
+            run["stress_reduction_error_percent"] = round(err, 3)
     run["paper"] = compare.compare(designs, case.paper, z_f=case.synthesis.gear.z_f)
     say("plotting the contact patterns, load shares and torque sweep")
     with staging(out, "report") as tmp:
@@ -326,7 +339,15 @@ def _notes(designs: dict) -> list[str]:
     notes = []
     for name, d in designs.items():
         f = d["fea"]
-        if (compare.peak_region(d) or "").startswith(compare.TIP_ROUND):
+        if f.get("peak_contact_source") == "submodel":
+            sm = f.get("submodel_settings", {})
+            notes.append(f"{name}: the peak ({f['peak_contact_pressure_mpa']:.1f} MPa, global model "
+                         f"{f['global_peak_contact_pressure_mpa']:.1f}) comes from submodels of the "
+                         f"{len(f['submodels'])} bands within {100 * sm.get('fraction', 0.0):g} % of the peak: "
+                         f"{sm.get('band_size_um', 0.0):g} um elements over the band, "
+                         "the cut driven by the global field and moved until the band carries the global band force; "
+                         "its error adds the band's mesh and cut errors and the global drive's (docs/fea.md, Submodels).")
+        elif (compare.peak_region(d) or "").startswith(compare.TIP_ROUND):
             notes.append(f"{name}: the peak ({f['peak_contact_pressure_mpa']:.1f} MPa) sits on the FS tip round: "
                          "a smooth contact, but of a few-um radius, whose band no preset resolves; the band "
                          "straddles the round's junction with the addendum, where the curvature jumps, so it has "

@@ -183,6 +183,8 @@ FEA = Table("fea", FEASettings, (
         attr="fraction", owner=SubmodelSettings, lo_open=True),
     Key("submodel_match_force", bool, "", why="move the FS cut until the band carries the global band force",
         attr="match_force", owner=SubmodelSettings),
+    Key("submodel_error_estimate", bool, "", why="two more solves per band (twice the band size, half the cut "
+        "radius) give the peak's error", attr="error_estimate", owner=SubmodelSettings),
 ))
 MATERIAL = Table("fea.flexspline", None, (
     Key("E_mpa", float, "MPa", 1.0e3, 1.0e6, "from stiff polymers (a few GPa) to carbide (0.7 TPa)",

@@ -5,8 +5,10 @@ Its cut boundaries (meshing.submodel) take the global displacement, interpolated
 global P2 shape functions (:func:`probe_matrix`), and the submodel solves the same
 formulation (total Lagrangian or small strain per body, penalty contact with augmented
 Lagrangian updates) with the gap enforced to ``penetration_tol_um``. Its start is the global
-field interpolated at every patch dof. Frictionless: with friction the contact state depends on
-the load path, which a patch driven in one step does not follow.
+field interpolated at every patch dof. Frictionless: between elastically alike bodies (the steel
+flexspline and circular spline; Dundurs' beta = 0) the shear traction of friction leaves the
+normal pressure unchanged (Johnson, Contact Mechanics, 7.1), so the frictionless patch resolves
+the pressure of the frictional global contact; the case refuses unlike bodies with friction.
 
 Per band it reports the peak pressure, the band width, the band force and the force's
 difference from what the global model put through the same band (the check of the cut: a
@@ -111,7 +113,7 @@ class PatchProblem:
     weighting: str = "node"   # constraint rows (fea.contact): "node" (mortar) or "point"
     force_n_per_mm: float | None = None  # the band force to meet by moving the slave's cut (force_match)
     approach: tuple[float, float] = (0.0, 0.0)  # unit direction of that move (into the master)
-    penetration_tol_um: float = 0.005
+    penetration_tol_um: float = 0.001
     axis: tuple[str, ...] = ()  # groups held at u_x = 0 (the symmetry axis of a verification patch)
 
 
@@ -246,10 +248,13 @@ class SubmodelSettings:
 
     radius_um : cut radius about the band's peak point, both bodies.
     band_size_um, band_reach_um, cut_size_um, grading : the patch mesh (meshing.submodel.PatchSizes).
-    penalty : contact penalty (MPa/mm); stiffer than the global model's, so the multiplier
-        updates meet ``penetration_tol_um`` on sub-micron bands in few passes.
+    penalty : contact penalty (MPa/mm) on mortar rows, reached by a ladder from the global one.
+    penetration_tol_um : the gap enforced on the pressed points; a 2 um band on a 4.5 um round
+        needs 0.001 um (0.005 um leaves its peak 0.5 % low).
     fraction : bands whose global peak is within this fraction of the design's peak are cut.
     match_force : move the FS cut until the band carries the global band force (:func:`force_match`).
+    error_estimate : also solve each band at twice the band size and at half the cut radius
+        (:func:`submodel_error`).
     """
 
     radius_um: float = 40.0
@@ -258,9 +263,10 @@ class SubmodelSettings:
     cut_size_um: float = 4.0
     grading: float = 0.3
     penalty: float = 1e9
-    penetration_tol_um: float = 0.005
+    penetration_tol_um: float = 0.001
     fraction: float = 0.5
     match_force: bool = True
+    error_estimate: bool = True
 
 
 @dataclass
@@ -342,3 +348,44 @@ def band_submodel(model, design, u: np.ndarray, state: dict, mask: np.ndarray,
                            force_n_per_mm=force if settings.match_force else None,
                            approach=(-float(n[0]), -float(n[1])))
     return BandSubmodel(tooth, space, problem, float(p[f, q]), force, (float(X_fs[0, peak]), float(X_fs[1, peak])))
+
+
+def submodel_error(main: SubmodelResult, coarse: SubmodelResult, half_cut: SubmodelResult) -> dict[str, float]:
+    """Error estimate (per cent of the peak) of a band's submodel peak from two more solves:
+    ``coarse`` with twice the band size (its move bounds the mesh error of the finer one) and
+    ``half_cut`` with half the cut radius (the peak moves by a similar amount per doubling of
+    the radius, measured from 10 to 80 um: docs/studies/submodels.md). Both added in quadrature:
+    ``{"mesh": .., "cut": .., "percent": ..}``."""
+    mesh = 100.0 * abs(main.peak_mpa - coarse.peak_mpa) / main.peak_mpa
+    cut = 100.0 * abs(main.peak_mpa - half_cut.peak_mpa) / main.peak_mpa
+    return {"mesh": mesh, "cut": cut, "percent": float(np.hypot(mesh, cut))}
+
+
+def _solve_one(problem: PatchProblem) -> SubmodelResult:
+    res = solve_patch(problem)
+    res.u = np.zeros(0)  # the patch field stays in the worker: the figures travel back
+    return res
+
+
+def solve_patches(problems: list[PatchProblem], workers: int = 1, progress=None) -> list[SubmodelResult]:
+    """Solve independent submodels, in ``workers`` processes (spawned: a forked copy of a
+    process holding MKL threads may hang) or in this one; results in the order given."""
+    say = progress or (lambda msg: None)
+    out: list[SubmodelResult] = []
+
+    def done(res: SubmodelResult) -> None:
+        out.append(res)
+        say(f"  submodel solve {len(out)}/{len(problems)}: peak {res.peak_mpa:.1f} MPa, {res.dofs} dofs, "
+            f"{res.seconds:.1f} s")
+
+    if workers <= 1 or len(problems) <= 1:
+        for p in problems:
+            done(solve_patch(p))
+        return out
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        for f in [pool.submit(_solve_one, p) for p in problems]:
+            done(f.result())
+    return out

@@ -70,9 +70,14 @@ def peak_region(d: dict, **_) -> str | None:
     if s is None:
         return None
     rnd = (d.get("planar", {}).get("flank_pieces_mm") or {}).get("tip_round")
+    on_round = bool(rnd) and rnd[0] - 2e-3 <= s <= rnd[1] + 2e-3
+    if f.get("peak_contact_source") == "submodel":
+        err = f.get("peak_contact_pressure_error_percent")
+        return (f"{TIP_ROUND if on_round else 'flank band'}, s = {s:.4f} mm: resolved by a submodel"
+                + (f" (+- {err:.2f} %)" if err is not None else ""))
     if at.get("side") == "tip":
         return "FS tip land"
-    if rnd and rnd[0] - 2e-3 <= s <= rnd[1] + 2e-3:
+    if on_round:
         return f"{TIP_ROUND}, s = {s:.4f} mm: not resolved, Hertz does not hold"
     if f.get("peak_flank_pressure_mpa", 0.0) < f.get("peak_contact_pressure_mpa", 0.0):
         return f"FS tip corner, s = {s:.4f} mm: edge contact, singular"
@@ -121,6 +126,8 @@ FIGURES: tuple[Figure, ...] = (
            _planar("reentry_count"), statement={"conjugate": "occurs (no number)"}),
     Figure("peak_contact_pressure_mpa", "peak contact pressure", "MPa", "design", "number", 2,
            _fea("peak_contact_pressure_mpa")),
+    Figure("peak_contact_pressure_error_percent", "error of the peak contact pressure", "%", "design", "number", 2,
+           _fea("peak_contact_pressure_error_percent"), swg_only=True),
     Figure("peak_contact_region", "where the peak sits", "", "design", "text", 0, peak_region, swg_only=True),
     Figure("peak_flank_pressure_mpa", "peak contact pressure away from tip-edge contacts", "MPa",
            "design", "number", 2, _fea("peak_flank_pressure_mpa"), swg_only=True),
@@ -143,6 +150,17 @@ FIGURES: tuple[Figure, ...] = (
 DESIGN_FIGURES = tuple(f.name for f in FIGURES if f.scope == "design")
 OVERALL_FIGURES = tuple(f.name for f in FIGURES if f.scope == "overall")
 BASELINE, CANDIDATE = "traditional", "conjugate"
+
+
+def stress_reduction_error_percent(trad: dict, conj: dict) -> float | None:
+    """Error (percentage points) of the stress reduction from the two peaks' relative errors
+    (``peak_contact_pressure_error_percent`` of each FE summary), in quadrature: the reduction
+    is 100 (1 - c / t), so its error is 100 (c / t) sqrt(e_c^2 + e_t^2). None unless both have one."""
+    et, ec = trad.get("peak_contact_pressure_error_percent"), conj.get("peak_contact_pressure_error_percent")
+    if et is None or ec is None:
+        return None
+    ratio = conj["peak_contact_pressure_mpa"] / trad["peak_contact_pressure_mpa"]
+    return float(ratio * (et ** 2 + ec ** 2) ** 0.5)
 
 
 def stress_reduction_percent(trad_peak: float, conj_peak: float) -> float:

@@ -92,10 +92,13 @@ def _summary(run: dict, comparison: dict) -> str:
         return f"No FE stress comparison in this run{paper_text}."
     verb = "below" if computed >= 0 else "above"
     where = [(n, (find(comparison, "peak_contact_region", n) or {}).get("computed")) for n in bc]
-    open_ = [f"{n}: {w.split(',')[0]}" for n, w in where if w and not w.startswith("flank band")]
+    open_ = [f"{n}: {w.split(',')[0]}" for n, w in where if w and not w.startswith("flank band")
+             and "resolved by a submodel" not in w]
     caveat = (f" This is not a converged figure and no error band can be given: the mesh does not resolve "
               f"the peaks ({'; '.join(open_)}; see the first table).") if open_ else ""
-    return (f"The {bc[1]} design's peak contact pressure is {abs(computed):.2f} % {verb} the {bc[0]} "
+    err = run.get("stress_reduction_error_percent")
+    band = f" +- {err:.2f}" if err is not None and not open_ else ""
+    return (f"The {bc[1]} design's peak contact pressure is {abs(computed):.2f}{band} % {verb} the {bc[0]} "
             f"design's (computed, preset {run.get('preset', '?')}){paper_text}.{caveat}")
 
 

@@ -225,42 +225,79 @@ def band_mask(model: GearModel, state: dict, s: np.ndarray, band) -> np.ndarray:
     return flank[:, None] & (s >= band.s_start_mm - 1e-12) & (s <= band.s_end_mm + 1e-12) & (state["pressure"] > 0)
 
 
-def submodels(model: GearModel, design, sol: GearSolution, c: dict, settings, progress=None) -> list[dict]:
+def submodels(model: GearModel, design, sol: GearSolution, c: dict, settings, progress=None,
+              workers: int = 1) -> list[dict]:
     """Resolve every band within ``settings.fraction`` of the design's peak band by a submodel
-    (:func:`fea.submodel.band_submodel`), most loaded first: one JSON row each, forces in N."""
-    from fea.submodel import band_submodel, solve_patch
+    (:func:`fea.submodel.band_submodel`), most loaded first: one JSON row each, forces in N.
+
+    With ``settings.error_estimate`` each band is also solved with elements twice the band size
+    and with half the cut radius; their moves of the peak are the band's mesh and cut errors
+    (:func:`fea.submodel.submodel_error`). The patches are meshed here and solved by ``workers``
+    processes.
+    """
+    from dataclasses import replace
+
+    from fea.submodel import band_submodel, solve_patches, submodel_error
 
     say = progress or (lambda msg: None)
     state = sol.states[1]
     thickness = model.settings.face_width_mm if model.settings.plane == "stress" else 1.0
     top = max((b.peak_mpa for b in c["bands"]), default=0.0)
     todo = sorted((b for b in c["bands"] if b.peak_mpa >= settings.fraction * top), key=lambda b: -b.peak_mpa)
-    rows = []
+    variants = [settings]
+    if settings.error_estimate:
+        variants += [replace(settings, band_size_um=2 * settings.band_size_um),
+                     replace(settings, radius_um=settings.radius_um / 2)]
+    cut = []
     for k, b in enumerate(todo, 1):
-        say(f"submodel {k}/{len(todo)}: FS tooth {b.tooth} {b.side}, global peak {b.peak_mpa:.1f} MPa")
-        r = band_submodel(model, design, sol.u, state, band_mask(model, state, c["s"], b), settings)
-        res = solve_patch(r.problem)
-        diff = r.force_difference_percent(res)
-        say(f"  {res.dofs} dofs: peak {res.peak_mpa:.1f} MPa, band {res.width_um:.2f} um, force "
-            f"{res.force_n_per_mm * thickness:.3f} N (driven: {diff:+.2f} % from the global; cut moved "
-            f"{1e3 * res.shift_um:.2f} nm), "
-            f"{res.seconds:.1f} s")
+        say(f"submodel {k}/{len(todo)}: meshing the patches of FS tooth {b.tooth} {b.side} "
+            f"(global peak {b.peak_mpa:.1f} MPa)")
+        mask = band_mask(model, state, c["s"], b)
+        cut.append([band_submodel(model, design, sol.u, state, mask, v) for v in variants])
+    solved = iter(solve_patches([r.problem for rs in cut for r in rs], workers, say))
+    rows = []
+    for b, rs in zip(todo, cut):
+        res = [next(solved) for _ in rs]
+        r, main = rs[0], res[0]
+        diff = r.force_difference_percent(main)
+        err = submodel_error(main, *res[1:]) if len(res) == 3 else {}
+        say(f"FS tooth {b.tooth} {b.side}: submodel peak {main.peak_mpa:.1f} MPa "
+            + (f"+- {err['percent']:.2f} % " if err else "")
+            + f"(global {b.peak_mpa:.1f}), band {main.width_um:.2f} um, force {main.force_n_per_mm * thickness:.3f} N "
+            f"(driven: {diff:+.2f} % from the global)")
         rows.append({**b.to_json(), "cs_space": r.cs_space, "centre_mm": [round(v, 5) for v in r.centre_mm],
-                     "submodel_peak_mpa": round(res.peak_mpa, 3), "submodel_width_um": round(res.width_um, 4),
-                     "submodel_force_n": round(res.force_n_per_mm * thickness, 5),
-                     "force_difference_percent": round(diff, 3), "cut_shift_um": round(res.shift_um, 5),
-                     "submodel_dofs": res.dofs, "submodel_penetration_um": round(res.max_penetration_um, 5),
-                     "submodel_newton_iterations": res.newton_iterations, "submodel_seconds": round(res.seconds, 2)})
+                     "submodel_peak_mpa": round(main.peak_mpa, 3), "submodel_width_um": round(main.width_um, 4),
+                     "submodel_force_n": round(main.force_n_per_mm * thickness, 5),
+                     "force_difference_percent": round(diff, 3), "cut_shift_um": round(main.shift_um, 5),
+                     **{f"submodel_{k}_error_percent": round(v, 4) for k, v in err.items() if k != "percent"},
+                     **({"submodel_error_percent": round(err["percent"], 4)} if err else {}),
+                     "submodel_dofs": main.dofs, "submodel_penetration_um": round(main.max_penetration_um, 5),
+                     "submodel_newton_iterations": main.newton_iterations,
+                     "submodel_seconds": round(sum(x.seconds for x in res), 2)})
     return rows
+
+
+# The error of a submodel peak that the submodel itself cannot see: the global model's load
+# sharing, which sets the band force it is matched to. Measured as the largest move of a design's
+# submodel peak between a quick and a paper-preset global model (0.7 %, the conjugate design:
+# its band force moved by 1.0 %; docs/studies/submodels.md). The paper preset's own share is not
+# measured (no finer global model was run with the rounds): it is given the same bound.
+GLOBAL_DRIVE_ERROR_PERCENT = 0.7
 
 
 def submodel_headline(summary: dict, rows: list[dict]) -> dict:
     """The summary's updates once the bands are resolved: the headline peak is the largest
-    submodel peak (the global figure kept as ``global_peak_contact_pressure_mpa``)."""
+    submodel peak (the global figure kept as ``global_peak_contact_pressure_mpa``), with its
+    error: the band's mesh and cut errors (fea.submodel.submodel_error) and the global drive's
+    (GLOBAL_DRIVE_ERROR_PERCENT), in quadrature."""
     if not rows:
         return {"submodels": []}
     top = max(rows, key=lambda r: r["submodel_peak_mpa"])
-    return {"submodels": rows, "global_peak_contact_pressure_mpa": summary["peak_contact_pressure_mpa"],
-            "peak_contact_pressure_mpa": top["submodel_peak_mpa"], "peak_contact_source": "submodel",
-            "peak_contact_at": {"tooth": top["tooth"], "side": top["side"], "s_mm": top["s_mm"],
-                                "x_mm": top["centre_mm"][0], "y_mm": top["centre_mm"][1]}}
+    out = {"submodels": rows, "global_peak_contact_pressure_mpa": summary["peak_contact_pressure_mpa"],
+           "peak_contact_pressure_mpa": top["submodel_peak_mpa"], "peak_contact_source": "submodel",
+           "peak_contact_at": {"tooth": top["tooth"], "side": top["side"], "s_mm": top["s_mm"],
+                               "x_mm": top["centre_mm"][0], "y_mm": top["centre_mm"][1]}}
+    if "submodel_error_percent" in top:
+        out["peak_contact_pressure_error_percent"] = round(
+            float(np.hypot(top["submodel_error_percent"], GLOBAL_DRIVE_ERROR_PERCENT)), 3)
+    return out

@@ -1,19 +1,18 @@
 """Regression cases for the paper's comparison (cases/paper.toml), both designs.
 
-`-m regression` (CI, about 11 min): `swg run` at the quick preset, against the quick preset's own
-record (docs/results_quick_preset.json, written by benchmarks/record_results.py from a
-`make run`). `-m paper` (opt-in, about 17 min and 7.0 GB): the paper preset, against
-docs/results_paper_preset.json.
+`-m regression` (CI, about 13 min): `swg run` at the quick preset, against the quick preset's own
+record (docs/results_quick_preset.json) and against the paper preset's converged reduction
+(docs/results_paper_preset.json); both records are written by benchmarks/record_results.py from
+a `swg run`. `-m paper` (opt-in, about 25 min and 7.0 GB): the paper preset against its record.
 
-What the bands rest on. The mesh is deterministic on one machine (one gmsh thread); a fresh
-clone on another machine gave 464 934 dofs against the record's 464 686 and moved the
-traditional peak from 3339.37 to 3339.03 MPa (1e-4 relative). The record is checked to 0.5 %
-per peak (fifty times that spread) and the reduction to 0.5 percentage points: a change of the
-model, the mesh or an input that moves the comparison by more fails. That guards the code's
-figures, not their convergence: with the case's 4.5 um tip rounds the quick preset's headline
-peaks sit on the rounds at the end of the primary interval (docs/results.md), a smooth contact
-no preset resolves, so the record is not a converged figure and the paper's 24.36 % is checked
-as a difference, not as a match.
+What the bands rest on. The headline peaks are the submodels' (fea.submodel): converged figures
+with a stated error (about 0.8 % per peak, 1.0 points on the reduction; docs/studies/submodels.md).
+(a) The quick run against its own record: the mesh is deterministic on one machine (one gmsh
+thread); a fresh clone on another machine moved a global peak by 1e-4 relative. Each peak is
+checked to 0.5 % (fifty times that spread) and the reduction to 0.5 points: a change of the
+model, the mesh or an input that moves the comparison by more fails. (b) The quick run's
+reduction against the paper preset's, within the quick run's own stated error: the converged
+reduction may not move by more than its error. The paper's 24.36 % is checked as a difference.
 """
 
 from __future__ import annotations
@@ -69,17 +68,43 @@ def test_the_quick_preset_reproduces_its_record(quick):
     rec = QUICK_RECORD["designs"]
     for name in ("traditional", "conjugate"):
         f = _fea(quick, name)
-        for key in ("peak_contact_pressure_mpa", "hertz_peak_mpa"):
+        for key in ("peak_contact_pressure_mpa", "global_peak_contact_pressure_mpa", "hertz_peak_mpa"):
             assert f[key] == pytest.approx(rec[name][key], rel=PEAK_REL), (name, key)
         assert abs(f["teeth_in_contact"] - rec[name]["teeth_in_contact"]) <= 1, name
     recorded = _reduction(rec["traditional"]["peak_contact_pressure_mpa"], rec["conjugate"]["peak_contact_pressure_mpa"])
     assert quick["stress_reduction_percent"] == pytest.approx(recorded, abs=REDUCTION_POINTS)
 
 
+RECORDED = json.loads((ROOT / "docs" / "results_paper_preset.json").read_text()) \
+    if (ROOT / "docs" / "results_paper_preset.json").is_file() else None
+
+
+@pytest.mark.regression
+def test_headline_peaks_are_resolved_with_an_error(quick):
+    """Both headline peaks come from submodels, above their unresolved global figure, with an
+    error below 2 % (the study's worst case: 0.7 % drive, 0.3 % mesh and cut)."""
+    for name in ("traditional", "conjugate"):
+        f = _fea(quick, name)
+        assert f["peak_contact_source"] == "submodel" and f["submodels"], name
+        assert f["peak_contact_pressure_mpa"] > f["global_peak_contact_pressure_mpa"], name
+        assert 0.0 < f["peak_contact_pressure_error_percent"] < 2.0, name
+    assert 0.0 < quick["stress_reduction_error_percent"] < 3.0
+
+
+@pytest.mark.regression
+def test_quick_reduction_within_its_error_of_the_paper_preset(quick):
+    """(b) above: the quick run's converged reduction against the paper preset's recorded one."""
+    assert RECORDED is not None, "docs/results_paper_preset.json is missing"
+    rec = RECORDED["designs"]
+    paper = _reduction(rec["traditional"]["peak_contact_pressure_mpa"], rec["conjugate"]["peak_contact_pressure_mpa"])
+    assert "peak_contact_pressure_error_percent" in rec["traditional"], "the paper-preset record has no submodels"
+    assert quick["stress_reduction_percent"] == pytest.approx(paper, abs=quick["stress_reduction_error_percent"])
+
+
 @pytest.mark.regression
 def test_the_difference_from_the_paper_reduction(quick):
-    """swg's reduction against the paper's 24.36 %: the disagreement is itself a figure. The
-    record's 7.3 % lies 17.1 points below the paper's, within the record's band."""
+    """swg's reduction against the paper's 24.36 %: the disagreement is itself a figure, held to
+    the record's band."""
     rec = QUICK_RECORD["designs"]
     recorded = _reduction(rec["traditional"]["peak_contact_pressure_mpa"], rec["conjugate"]["peak_contact_pressure_mpa"])
     assert load_case(PAPER).paper["stress_reduction_percent"] == PAPER_REDUCTION  # the case states it
@@ -138,10 +163,6 @@ def test_equilibrium_of_both_designs(quick):
 
 
 # --- the paper preset: figures recorded in docs/results.md -----------------------------------
-
-RECORDED = json.loads((ROOT / "docs" / "results_paper_preset.json").read_text()) \
-    if (ROOT / "docs" / "results_paper_preset.json").is_file() else None
-
 
 @pytest.mark.paper
 def test_paper_preset_reproduces_the_recorded_figures(tmp_path_factory):

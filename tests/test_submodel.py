@@ -35,3 +35,77 @@ def test_probe_refuses_a_point_outside_the_body(ring):
     m, basis = ring
     with pytest.raises(ValueError, match="outside the global body"):
         probe_matrix(basis, np.array([[0.5], [0.0]]), np.arange(m.t.shape[1]))
+
+
+def test_penalty_ladder_climbs_by_decades_to_the_end():
+    from fea.submodel import penalty_ladder
+
+    assert penalty_ladder(1e7, 1e9) == pytest.approx([1e7, 1e8, 1e9])
+    assert penalty_ladder(1e7, 3e8) == pytest.approx([1e7, 1e8, 3e8])
+    assert penalty_ladder(1e9, 1e9) == [1e9]
+
+
+def test_force_match_meets_a_hardening_contact_force():
+    # a line contact stiffens as it spreads: F(t) = a t^1.5 (t the approach); the secant steps
+    # must meet the target to the relative tolerance in a few solves
+    from fea.submodel import force_match
+
+    class Rep:
+        def __init__(self, F):
+            self.states = [{"pressure": np.array([F]), "weight": np.array([1.0])}]
+            self.newton_iterations = 1
+
+    a, t0 = 2.0e6, 1e-4
+
+    def solve(u):
+        return u, Rep(a * u[0] ** 1.5)
+
+    u0 = np.array([t0])
+    u, rep, t, n = force_match(solve, u0, Rep(a * t0 ** 1.5), np.array([1.0]), target=30.0, rel=1e-6)
+    assert a * u[0] ** 1.5 == pytest.approx(30.0, rel=1e-6)
+    assert t == pytest.approx(u[0] - t0) and n <= 8
+
+
+def test_submodel_error_adds_mesh_and_cut_moves_in_quadrature():
+    from fea.submodel import SubmodelResult, submodel_error
+
+    def res(p):
+        return SubmodelResult(p, 1.0, 1.0, 0.0, 1, 1, 0.0, 0, np.zeros(0), {})
+
+    e = submodel_error(res(1000.0), res(1003.0), res(996.0))
+    assert e["mesh"] == pytest.approx(0.3) and e["cut"] == pytest.approx(0.4)
+    assert e["percent"] == pytest.approx(0.5)
+
+
+def test_reduction_error_from_the_peak_errors():
+    from postprocess.compare import stress_reduction_error_percent
+
+    # r = 100 (1 - c / t): dr = 100 (c / t) sqrt(e_t^2 + e_c^2) with relative errors e (percent / 100)
+    t = {"peak_contact_pressure_mpa": 8000.0, "peak_contact_pressure_error_percent": 0.3}
+    c = {"peak_contact_pressure_mpa": 7600.0, "peak_contact_pressure_error_percent": 0.4}
+    assert stress_reduction_error_percent(t, c) == pytest.approx(0.95 * 0.5)
+    assert stress_reduction_error_percent(t, {"peak_contact_pressure_mpa": 7600.0}) is None
+
+
+def test_hertz_patch_groups_lie_where_they_belong():
+    # the cut of each half-disk patch lies on its circle, the axis on x = 0, the surfaces on the
+    # cylinder arc and the block top: the OCC intersection kept the exact curves
+    from fea.verify import _hertz_patch
+    from meshing.submodel import Patch, PatchSizes, patch_mesh
+
+    R, rc = 10.0, 0.5
+    spots = np.c_[np.linspace(0.0, 0.2, 5), np.zeros(5)]
+    pm = patch_mesh(_hertz_patch(R, 6.4, 6.4), [Patch(b, np.zeros(2), rc, spots) for b in ("cylinder", "block")],
+                    PatchSizes(20.0, 100.0, 100.0),
+                    classify=lambda body, pts: f"{body}_axis" if np.all(np.abs(pts[:, 0]) < 1e-9) else None)
+    m = pm.mesh
+
+    def nodes(group):
+        return m.p[:, np.unique(m.facets[:, m.boundaries[group]])]
+
+    for b in ("cylinder", "block"):
+        np.testing.assert_allclose(np.hypot(*nodes(f"{b}_cut")), rc, rtol=1e-9)
+        np.testing.assert_allclose(nodes(f"{b}_axis")[0], 0.0, atol=1e-12)
+    arc = nodes("cylinder_surface")
+    np.testing.assert_allclose(np.hypot(arc[0], arc[1] - R), R, rtol=1e-9)
+    np.testing.assert_allclose(nodes("block_surface")[1], 0.0, atol=1e-12)
