@@ -35,7 +35,8 @@ def solve(case: Path, preset: str, design: str, out: Path) -> dict:
         return {"preset": preset, "design": design, "error": f"exit {os.waitstatus_to_exitcode(status)}"}
     s = json.loads(text)["designs"][design]
     mounting = s.get("mounting_newton_iterations")
-    return {"preset": preset, "design": design, "dofs": s["dofs"], "newton_iterations": s["newton_iterations"],
+    return {"preset": preset, "design": design, "summary": s, "dofs": s["dofs"],
+            "newton_iterations": s["newton_iterations"],
             "mounting_newton_iterations": mounting, "solve_seconds": s["seconds"], "wall_seconds": round(wall, 1),
             "peak_rss_gb": round(usage.ru_maxrss / 1024 ** 2, 2),  # ru_maxrss is in kB on Linux
             "torque_levels": len(s.get("sweep", []))}
@@ -53,6 +54,7 @@ def main() -> None:
     for preset in args.preset:
         for design in args.design:
             rows.append(solve(Path(args.case), preset, design, Path(args.out) / preset))
+            rows[-1].pop("summary", None)
             print(json.dumps(rows[-1]), flush=True)
     print(json.dumps(rows, indent=2))
 

@@ -451,7 +451,7 @@ def submodel(R: float = 10.0, delta: float = 6e-3, eps: float = 1e7, steel: Mate
         els = m.subdomains[body]
         return lambda X: (probe_matrix(g.basis, X, els) @ u).reshape(2, -1)
 
-    sizes = PatchSizes(band_size_um=1e3 * b / 50, band_reach_um=1e3 * 1.2 * b, cut_size_um=1e3 * h_global)
+    sizes = PatchSizes(band_size_um=1e3 * b / 50, band_reach_um=1e3 * 1.2 * b, cut_size_um=1e3 * h_global, grading=0.3)
     names = ("cylinder", "block")
     checks, peaks = [], []
     for k in radii_b:

@@ -30,12 +30,13 @@ from .model import _add_bspline, _Points
 
 @dataclass(frozen=True)
 class PatchSizes:
-    """Element sizes (um) and grading of a patch mesh."""
+    """Element sizes (um) and grading of a patch mesh (the gear's defaults:
+    fea.submodel.SubmodelSettings)."""
 
-    band_size_um: float = 0.1
-    band_reach_um: float = 2.0
-    cut_size_um: float = 4.0
-    grading: float = 0.3
+    band_size_um: float
+    band_reach_um: float
+    cut_size_um: float
+    grading: float
 
 
 @dataclass
@@ -63,7 +64,7 @@ def _curve_samples(gmsh, tag: int, n: int = 7) -> np.ndarray:
     return np.asarray(gmsh.model.getValue(1, tag, t.tolist())).reshape(-1, 3)[:, :2]
 
 
-def patch_mesh(build: Callable, patches: list[Patch], sizes: PatchSizes = PatchSizes(),
+def patch_mesh(build: Callable, patches: list[Patch], sizes: PatchSizes,
                classify: Callable[[str, np.ndarray], str | None] | None = None, order: int = 2) -> GearMesh:
     """Mesh the patches of the bodies ``build(gmsh)`` creates.
 

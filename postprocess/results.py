@@ -295,7 +295,8 @@ def submodel_headline(summary: dict, rows: list[dict]) -> dict:
     top = max(rows, key=lambda r: r["submodel_peak_mpa"])
     out = {"submodels": rows, "global_peak_contact_pressure_mpa": summary["peak_contact_pressure_mpa"],
            "peak_contact_pressure_mpa": top["submodel_peak_mpa"], "peak_contact_source": "submodel",
-           "peak_contact_at": {"tooth": top["tooth"], "side": top["side"], "s_mm": top["s_mm"],
+           # the band's middle: the submodel's peak lies inside the global band's s range
+           "peak_contact_at": {"tooth": top["tooth"], "side": top["side"], "s_mm": round(sum(top["s_mm"]) / 2, 5),
                                "x_mm": top["centre_mm"][0], "y_mm": top["centre_mm"][1]}}
     if "submodel_error_percent" in top:
         out["peak_contact_pressure_error_percent"] = round(

@@ -96,7 +96,7 @@ def test_hertz_patch_groups_lie_where_they_belong():
     R, rc = 10.0, 0.5
     spots = np.c_[np.linspace(0.0, 0.2, 5), np.zeros(5)]
     pm = patch_mesh(_hertz_patch(R, 6.4, 6.4), [Patch(b, np.zeros(2), rc, spots) for b in ("cylinder", "block")],
-                    PatchSizes(20.0, 100.0, 100.0),
+                    PatchSizes(20.0, 100.0, 100.0, 0.3),
                     classify=lambda body, pts: f"{body}_axis" if np.all(np.abs(pts[:, 0]) < 1e-9) else None)
     m = pm.mesh
 

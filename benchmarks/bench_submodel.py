@@ -1,0 +1,59 @@
+"""The converged headline's cost: global solve plus band submodels, against the `fine` preset.
+
+Per design, `swg solve` at the paper preset with the case's submodels (cases/paper.toml turns
+them on), and optionally (`--fine`) at the fine preset: wall time, peak resident
+memory, the headline peak with its error, and the global peak of the same band (the fine preset
+gets the case's submodels too: its global model is a third drive for them). Each solve runs
+in a process of its own (benchmarks/bench_solve.py). Run:
+`.venv/bin/python benchmarks/bench_submodel.py [--design ...] [--fine]` (the paper preset takes
+about 12 min and 6.2 GB per design, the fine preset about 40 min and 13 GB). Figures quoted in
+docs/studies/submodels.md.
+
+The fine preset (2 um band elements) does not resolve a band on a 4.5 um tip round: its peak is
+a global figure like the paper preset's, not a reference for the submodel's (the reference is
+the submodel's own convergence, docs/studies/submodels.md).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from benchmarks.bench_solve import solve  # noqa: E402
+from benchmarks.machine import describe  # noqa: E402
+
+
+def figures(row: dict) -> dict:
+    """The benchmark's figures of one `bench_solve.solve` row."""
+    s = row.pop("summary", {})
+    subs = s.get("submodels") or []
+    return {**row, "peak_contact_pressure_mpa": s.get("peak_contact_pressure_mpa"),
+            "peak_contact_pressure_error_percent": s.get("peak_contact_pressure_error_percent"),
+            "global_peak_contact_pressure_mpa": s.get("global_peak_contact_pressure_mpa",
+                                                      s.get("peak_contact_pressure_mpa")),
+            "submodels": len(subs), "submodel_seconds": round(sum(r["submodel_seconds"] for r in subs), 1)}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--case", default=str(ROOT / "cases" / "paper.toml"))
+    ap.add_argument("--design", nargs="+", default=["traditional", "conjugate"])
+    ap.add_argument("--fine", action="store_true", help="also solve the fine preset (35 min, 13 GB per design)")
+    ap.add_argument("--out", default=str(ROOT / "out" / "bench_submodel"))
+    args = ap.parse_args()
+    print(json.dumps({"machine": describe()}), flush=True)
+    rows = []
+    for design in args.design:
+        for preset in ("paper", "fine") if args.fine else ("paper",):
+            rows.append(figures(solve(Path(args.case), preset, design, Path(args.out) / preset)))
+            print(json.dumps(rows[-1]), flush=True)
+    print(json.dumps(rows, indent=2))
+
+
+if __name__ == "__main__":
+    main()
