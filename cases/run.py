@@ -357,8 +357,10 @@ def _notes(designs: dict) -> list[str]:
                          f"root edge; [profile] fs_tip_radius_um rounds it): the pressure there is singular and "
                          f"grows with mesh refinement. Away from these edges the peak is "
                          f"{f['peak_flank_pressure_mpa']:.1f} MPa (headline {f['peak_contact_pressure_mpa']:.1f} MPa).")
+        resolved = f.get("peak_contact_source") == "submodel"
+        other = "the global model's other pressures (flank peaks, the torque sweep)" if resolved else "contact pressures"
         if f.get("preset") == "quick":
-            notes.append(f"{name}: quick preset (30 um flank elements): contact pressures are not mesh-converged "
+            notes.append(f"{name}: quick preset (30 um flank elements): {other} are not mesh-converged "
                          "(up to 2x off, docs/fea.md); "
                          "the paper preset's 4 um are not converged either (19 % low at the gap tolerance, docs/fea.md "
                          "'What the peak needs'); the bands' Hertz peak (hertz_peak_mpa) does not need the resolution.")
