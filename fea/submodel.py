@@ -10,9 +10,10 @@ flexspline and circular spline; Dundurs' beta = 0) the shear traction of frictio
 normal pressure unchanged (Johnson, Contact Mechanics, 7.1), so the frictionless patch resolves
 the pressure of the frictional global contact; the case refuses unlike bodies with friction.
 
-Per band it reports the peak pressure, the band width, the band force and the force's
-difference from what the global model put through the same band (the check of the cut: a
-patch too small for the band's field shifts load between the bodies' cuts).
+The FS cut is then moved rigidly until the patch carries the global band force
+(:func:`force_match`): the force is an integral the global model converges, the local stiffness
+of its unresolved band is not. Per band it reports the peak pressure, the band width, the band
+force and the driven patch's force against the global band's (the check of the cut).
 """
 
 from __future__ import annotations
@@ -244,7 +245,7 @@ def penalty_ladder(start: float, end: float) -> list[float]:
 
 @dataclass(frozen=True)
 class SubmodelSettings:
-    """Inputs of the gear's band submodels (case table ``[fea.submodels]``).
+    """Inputs of the gear's band submodels (the case's ``[fea]`` keys ``submodel_*``).
 
     radius_um : cut radius about the band's peak point, both bodies.
     band_size_um, band_reach_um, cut_size_um, grading : the patch mesh (meshing.submodel.PatchSizes).
@@ -361,26 +362,34 @@ def submodel_error(main: SubmodelResult, coarse: SubmodelResult, half_cut: Submo
     return {"mesh": mesh, "cut": cut, "percent": float(np.hypot(mesh, cut))}
 
 
-def _solve_one(problem: PatchProblem) -> SubmodelResult:
-    res = solve_patch(problem)
+SUBMODEL_FAILURES = (ConvergenceError, ValueError, ArithmeticError, RuntimeError, np.linalg.LinAlgError)
+
+
+def _solve_one(problem: PatchProblem) -> SubmodelResult | str:
+    """A patch's result, or the one-line reason it could not be solved."""
+    try:
+        res = solve_patch(problem)
+    except SUBMODEL_FAILURES as e:
+        return f"{type(e).__name__}: {e}"
     res.u = np.zeros(0)  # the patch field stays in the worker: the figures travel back
     return res
 
 
-def solve_patches(problems: list[PatchProblem], workers: int = 1, progress=None) -> list[SubmodelResult]:
+def solve_patches(problems: list[PatchProblem], workers: int = 1, progress=None) -> list[SubmodelResult | str]:
     """Solve independent submodels, in ``workers`` processes (spawned: a forked copy of a
-    process holding MKL threads may hang) or in this one; results in the order given."""
+    process holding MKL threads may hang) or in this one; results in the order given, a
+    patch that failed as the one-line reason."""
     say = progress or (lambda msg: None)
-    out: list[SubmodelResult] = []
+    out: list[SubmodelResult | str] = []
 
-    def done(res: SubmodelResult) -> None:
+    def done(res: SubmodelResult | str) -> None:
         out.append(res)
-        say(f"  submodel solve {len(out)}/{len(problems)}: peak {res.peak_mpa:.1f} MPa, {res.dofs} dofs, "
-            f"{res.seconds:.1f} s")
+        say(f"  submodel solve {len(out)}/{len(problems)}: " + (f"failed: {res}" if isinstance(res, str) else
+            f"peak {res.peak_mpa:.1f} MPa, {res.dofs} dofs, {res.seconds:.1f} s"))
 
     if workers <= 1 or len(problems) <= 1:
         for p in problems:
-            done(solve_patch(p))
+            done(_solve_one(p))
         return out
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor

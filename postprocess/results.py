@@ -237,7 +237,7 @@ def submodels(model: GearModel, design, sol: GearSolution, c: dict, settings, pr
     """
     from dataclasses import replace
 
-    from fea.submodel import band_submodel, solve_patches, submodel_error
+    from fea.submodel import SUBMODEL_FAILURES, band_submodel, solve_patches, submodel_error
 
     say = progress or (lambda msg: None)
     state = sol.states[1]
@@ -248,16 +248,25 @@ def submodels(model: GearModel, design, sol: GearSolution, c: dict, settings, pr
     if settings.error_estimate:
         variants += [replace(settings, band_size_um=2 * settings.band_size_um),
                      replace(settings, radius_um=settings.radius_um / 2)]
-    cut = []
+    cut, failed = [], {}
     for k, b in enumerate(todo, 1):
         say(f"submodel {k}/{len(todo)}: meshing the patches of FS tooth {b.tooth} {b.side} "
             f"(global peak {b.peak_mpa:.1f} MPa)")
         mask = band_mask(model, state, c["s"], b)
-        cut.append([band_submodel(model, design, sol.u, state, mask, v) for v in variants])
+        try:
+            cut.append([band_submodel(model, design, sol.u, state, mask, v) for v in variants])
+        except SUBMODEL_FAILURES as e:
+            failed[k - 1] = f"{type(e).__name__}: {e}"
+            cut.append([])
     solved = iter(solve_patches([r.problem for rs in cut for r in rs], workers, say))
     rows = []
-    for b, rs in zip(todo, cut):
+    for k, (b, rs) in enumerate(zip(todo, cut)):
         res = [next(solved) for _ in rs]
+        why = failed.get(k) or next((x for x in res if isinstance(x, str)), None)
+        if why is not None:
+            say(f"FS tooth {b.tooth} {b.side}: the submodel failed ({why})")
+            rows.append({**b.to_json(), "submodel_failed": why})
+            continue
         r, main = rs[0], res[0]
         diff = r.force_difference_percent(main)
         err = submodel_error(main, *res[1:]) if len(res) == 3 else {}
@@ -292,6 +301,11 @@ def submodel_headline(summary: dict, rows: list[dict]) -> dict:
     (GLOBAL_DRIVE_ERROR_PERCENT), in quadrature."""
     if not rows:
         return {"submodels": []}
+    bad = [r for r in rows if "submodel_failed" in r]
+    if bad:  # a band left unresolved may be the peak: the headline stays the global model's
+        return {"submodels": rows, "warnings": summary.get("warnings", []) + [
+            f"the submodel of FS tooth {r['tooth']} {r['side']} failed ({r['submodel_failed']}): the headline "
+            "peak is the global model's" for r in bad]}
     top = max(rows, key=lambda r: r["submodel_peak_mpa"])
     out = {"submodels": rows, "global_peak_contact_pressure_mpa": summary["peak_contact_pressure_mpa"],
            "peak_contact_pressure_mpa": top["submodel_peak_mpa"], "peak_contact_source": "submodel",

@@ -109,3 +109,19 @@ def test_hertz_patch_groups_lie_where_they_belong():
     arc = nodes("cylinder_surface")
     np.testing.assert_allclose(np.hypot(arc[0], arc[1] - R), R, rtol=1e-9)
     np.testing.assert_allclose(nodes("block_surface")[1], 0.0, atol=1e-12)
+
+
+def test_a_failed_band_submodel_leaves_the_global_headline():
+    # a band the submodel could not resolve may be the peak: the headline stays the global
+    # model's, and the summary says why
+    from postprocess.results import GLOBAL_DRIVE_ERROR_PERCENT, submodel_headline
+
+    rows = [{"tooth": 3, "side": "left", "s_mm": [0.1, 0.2], "centre_mm": [0.0, 1.0], "submodel_peak_mpa": 900.0,
+             "submodel_error_percent": 0.2},
+            {"tooth": 5, "side": "right", "s_mm": [0.1, 0.2], "submodel_failed": "ConvergenceError: stalled"}]
+    out = submodel_headline({"peak_contact_pressure_mpa": 800.0}, rows)
+    assert "peak_contact_pressure_mpa" not in out and "ConvergenceError" in out["warnings"][0]
+    ok = submodel_headline({"peak_contact_pressure_mpa": 800.0}, rows[:1])
+    assert ok["peak_contact_pressure_mpa"] == 900.0 and ok["global_peak_contact_pressure_mpa"] == 800.0
+    assert ok["peak_contact_pressure_error_percent"] == pytest.approx(np.hypot(0.2, GLOBAL_DRIVE_ERROR_PERCENT), abs=1e-3)
+    assert ok["peak_contact_at"]["s_mm"] == pytest.approx(0.15)
