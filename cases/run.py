@@ -262,6 +262,7 @@ def report(case, preset: str, out: Path, designs: dict, say) -> dict:
     from postprocess import compare, plots
     from postprocess.report import write_report
 
+    _like_for_like(designs, say)
     run = {"case": case.name, "preset": preset, "designs": designs}
     names = list(designs)
     if "traditional" in designs and "conjugate" in designs:
@@ -287,6 +288,23 @@ def report(case, preset: str, out: Path, designs: dict, say) -> dict:
         (tmp / "run.json").write_text(json.dumps(run, indent=2) + "\n")
         publish(tmp, out)
     return run
+
+
+def _like_for_like(designs: dict, say) -> None:
+    """Compare like with like: where one design's headline is a submodel's and another's is
+    not (its band's submodel failed), every design's headline goes back to the global model's
+    for the comparison (the submodel peak kept as ``submodel_peak_contact_pressure_mpa``)."""
+    sources = {n: d["fea"].get("peak_contact_source") for n, d in designs.items()}
+    if len(set(sources.values())) < 2:
+        return
+    for name, d in designs.items():
+        f = d["fea"]
+        if f.get("peak_contact_source") == "submodel":
+            d["fea"] = {**f, "peak_contact_pressure_mpa": f["global_peak_contact_pressure_mpa"],
+                        "submodel_peak_contact_pressure_mpa": f["peak_contact_pressure_mpa"],
+                        "peak_contact_source": "global", "peak_contact_pressure_error_percent": None}
+    say("warning: not every design's headline peak was resolved by its submodels: the comparison uses "
+        "the global models' peaks (not converged)")
 
 
 def meshing_zone_deg(design) -> tuple[float, float]:

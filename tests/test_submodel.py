@@ -125,3 +125,15 @@ def test_a_failed_band_submodel_leaves_the_global_headline():
     assert ok["peak_contact_pressure_mpa"] == 900.0 and ok["global_peak_contact_pressure_mpa"] == 800.0
     assert ok["peak_contact_pressure_error_percent"] == pytest.approx(np.hypot(0.2, GLOBAL_DRIVE_ERROR_PERCENT), abs=1e-3)
     assert ok["peak_contact_at"]["s_mm"] == pytest.approx(0.15)
+
+
+def test_a_comparison_mixes_no_submodel_peak_with_a_global_one():
+    from cases.run import _like_for_like
+
+    designs = {"traditional": {"fea": {"peak_contact_pressure_mpa": 8100.0, "global_peak_contact_pressure_mpa": 6400.0,
+                                       "peak_contact_source": "submodel", "peak_contact_pressure_error_percent": 0.7}},
+               "conjugate": {"fea": {"peak_contact_pressure_mpa": 5850.0}}}
+    _like_for_like(designs, lambda msg: None)
+    t = designs["traditional"]["fea"]
+    assert t["peak_contact_pressure_mpa"] == 6400.0 and t["submodel_peak_contact_pressure_mpa"] == 8100.0
+    assert t["peak_contact_pressure_error_percent"] is None
