@@ -6,7 +6,7 @@ turned, plane strain, frictionless, node rows) and turns the rim to ``theta`` ei
 or over levels (theta / 4, theta / 2, theta and theta / 2, theta), starting each level's
 multipliers
 
-* from zero (what GearModel does since 2026-12-17),
+* from zero (what GearModel does),
 * from the last level's multipliers scaled by the ratio of the rotations (the former rule), or
 * from the last level's multipliers unscaled,
 

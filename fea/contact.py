@@ -1,6 +1,6 @@
 """Penalty contact between curved P2 boundaries: slave quadrature points onto master facets.
 
-Segment-to-segment in the sense of DESIGN-NOTES section 7: the gap is taken at the Gauss points
+Segment-to-segment: the gap is taken at the Gauss points
 of every slave facet, each projected (Newton, closest point) onto the curved quadratic master
 facets found by a KD-tree; node-to-segment with quadratic elements is avoided because it gives
 alternating corner and mid-side pressures. Pressure is ``p = max(0, lambda - eps g)``: pure

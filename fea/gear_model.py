@@ -1,6 +1,6 @@
 """The 360 deg gear model: flexspline and circular spline rings, rigid wave generator, torque.
 
-Load path (DESIGN-NOTES section 6):
+Load path:
 
 1. *Mounting.* The FS alone (CS held, FS-CS contact off: the undeformed FS overlaps the CS) is
    pushed onto the rigid generator from the kinematic first guess (:mod:`fea.mounting`); two

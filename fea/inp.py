@@ -13,7 +13,7 @@ What CalculiX does with it (checked on ccx 2.20, docs/calculix.md):
   over penetration (MPa/mm), so in 2D it means what swg's ``eps`` means and does not scale with
   the thickness.
 - Face-to-face penalty contact (``TYPE=SURFACE TO SURFACE``): node-to-surface with quadratic
-  elements gives alternating corner and mid-side pressures (DESIGN-NOTES section 7). All pairs of
+  elements gives alternating corner and mid-side pressures. All pairs of
   one deck must be of one type.
 
 :func:`write_inp` writes a :class:`DeckSpec`; :func:`gear_deck` builds the spec of the full gear

@@ -1,7 +1,7 @@
 """Flexible GMRES, preconditioned on the right: Newton directions from an older factorisation.
 
 A Newton step of the loaded gear changes its tangent only where contact rows switch and by the
-few um the teeth moved (DESIGN-NOTES section 8). The LU of an earlier step is then an almost
+few um the teeth moved. The LU of an earlier step is then an almost
 exact inverse, and a few Krylov iterations with it (one substitution and one product with the
 matrix each) give the new direction to the accuracy a Newton step needs, for less than a new
 factorisation: at the paper preset an iteration costs 0.35 s, an LU and its substitution 1.9 s

@@ -1,6 +1,6 @@
 """Sparse direct solves: MKL PARDISO (pypardiso) when it is installed, SuperLU otherwise.
 
-DESIGN-NOTES section 9 measured PARDISO 4-10x faster than SuperLU on 2D P2 elasticity on this
+benchmarks/bench_linsolve.py measured PARDISO 4-10x faster than SuperLU on 2D P2 elasticity on this
 machine (0.99 M dofs: 7.3 s against 54 s) with a third of the memory; it installs from PyPI as
 a wheel (with MKL). SuperLU stays the fallback so swg runs wherever scipy does.
 
@@ -11,7 +11,7 @@ Symmetric systems (frictionless contact) use PARDISO's symmetric indefinite fact
 PARDISO's symbolic analysis (fill-reducing ordering, phase 11) costs two to four times its
 numerical factorisation on these matrices (342k dofs: 0.68 s against 0.18 s; the solve 0.09 s).
 It depends only on the sparsity pattern, and a Newton step changes the pattern only where
-contact points switch (DESIGN-NOTES section 8). So every matrix is embedded in the union of the
+contact points switch. So every matrix is embedded in the union of the
 patterns analysed so far (:class:`_Pardiso`): the analysis is redone only when a new coupling
 appears, and otherwise a Newton step costs one numerical factorisation and one substitution.
 

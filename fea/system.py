@@ -3,7 +3,7 @@
 At the paper preset (2.3 M dofs, 52 M matrix entries) a Newton step used to sum the bulk and
 contact matrices and slice out the free dofs: four full-size copies per step, 24 s of the step
 (measured: 3 s for the sum, 21 s for ``A[free][:, free]``) and most of its memory
-(DESIGN-NOTES section 8). Here the terms are added into one data array by precomputed slots:
+Here the terms are added into one data array by precomputed slots:
 the bulk's slots are found once per pattern (its matrices keep their pattern), the contact's
 few thousand entries every step. Fixed dofs stay in the system as diagonal rows and columns
 (their right-hand side is zero), so nothing is sliced; and PARDISO sees the same pattern every

@@ -278,7 +278,7 @@ def hertz(R: float = 10.0, delta: float = 6e-3, eps: float = 1e7, steel: Materia
 def roller(eps: float = 1e6, progress=None) -> list[Check]:
     """NAFEMS-style roller: steel cylinder R 50 mm (E 210 GPa) on an aluminium block 200 x 200 mm
     (E 70 GPa), nu 0.3, plane strain, 35 kN/mm, frictionless. Reference p0 = 3585 MPa
-    (DESIGN-NOTES section 7; b = 6.215 mm, b/R = 0.12, so FE codes sit 1-1.5 % above Hertz).
+    (b = 6.215 mm, b/R = 0.12, so FE codes sit 1-1.5 % above Hertz).
 
     The load is reached by a secant iteration on the cylinder's displacement; the remaining load
     error (below 0.1 %) is scaled out with p0 ~ sqrt(P). Tolerance 2 % on p0.
@@ -400,7 +400,7 @@ PROBLEMS = {"lame": lame, "patch": patch, "friction": friction, "hertz": hertz, 
             "mounting": mounting}
 
 
-def _hertz_patch(R: float, W: float, H: float) -> "Callable":
+def _hertz_patch(R: float, W: float, H: float):
     """The quarter cylinder on block of :func:`fea.shapes.cylinder_on_block` in the OCC kernel, for
     :func:`meshing.submodel.patch_mesh` (bodies ``cylinder`` and ``block``)."""
     def build(gmsh):

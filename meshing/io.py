@@ -7,7 +7,7 @@ body ids as cell data) and ``mesh.npz`` (the arrays; the fast way back in).
 
 :func:`to_skfem` builds a :class:`skfem.MeshTri2` whose ``boundaries`` hold every group's facet
 indices and whose ``subdomains`` hold ``fs_body`` and ``cs_body``. scikit-fem's own
-``from_meshio`` loses the line groups of a second-order gmsh mesh (DESIGN-NOTES section 9), so
+``from_meshio`` loses the line groups of a second-order gmsh mesh, so
 :func:`read_msh` rebuilds them from meshio's ``line3`` cell sets by matching facet end nodes.
 """
 

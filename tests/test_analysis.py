@@ -75,7 +75,7 @@ def test_teeth_in_mesh(paper_result):
 
 def test_no_interference(paper_result):
     for name, a in paper_result.analyses.items():
-        # DESIGN-NOTES section 5 / paper: both designs run without interference over [0, 90] deg;
+        # docs/synthesis.md / paper: both designs run without interference over [0, 90] deg;
         # 0.05 um is the pipeline's interference tolerance (geometric error is below 1e-3 um)
         assert a.min_clearance_um > -0.05, name
 

@@ -36,7 +36,7 @@ def test_traditional_dedenda_keep_the_clearance(paper_result, gear):
 @pytest.mark.parametrize("body", ["fs", "cs"])
 def test_conjugate_fit_residual_far_below_a_micron(paper_result, body):
     flank = paper_result.conjugate_flanks[body]
-    # edge-conjugate points are exact; the smoothing spline only regularises (DESIGN-NOTES 4:
+    # edge-conjugate points are exact; the smoothing spline only regularises (docs/synthesis.md:
     # "far below 1 um"): measured 2e-5 um, bound 1e-3 um
     assert flank.fit_residual_um < 1e-3
     assert np.abs(flank.envelope.residual).max() < 1e-10

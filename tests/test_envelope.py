@@ -262,7 +262,7 @@ def test_fit_profile_exact_points_default_lambda():
 def test_fit_profile_default_lambda_far_below_one_micrometre():
     R = np.linspace(9.5, 10.5, 200)
     fit = fit_profile(_polar_points(R))
-    # DESIGN-NOTES section 4: fit residual "must be far below 1 um"; 0.1 um is an order of magnitude below.
+    # docs/synthesis.md: fit residual "must be far below 1 um"; 0.1 um is an order of magnitude below.
     assert fit.residual_um < 0.1
 
 

@@ -2,7 +2,7 @@
 
 - A P2 facet's curvature with its nodes on a circle, to O((h / R)^2), with the sign of the
   body's side (convex +, concave -); a straight facet's is zero.
-- The line-contact formulas against DESIGN-NOTES section 7's Hertz numbers, which swg verify's
+- The line-contact formulas against docs/fea.md's Hertz numbers, which swg verify's
   cylinder on a block meets within 1 % (p0 = sqrt(P E* / (pi R)), b = sqrt(4 P R / (pi E*))),
   and the pair of them: the force they imply, pi b p0 / 2, is the force put in.
 - The FE state of the Hertz verification problem (fea.verify): the band's force and the

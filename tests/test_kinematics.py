@@ -1,7 +1,7 @@
 """Tests for synthesis.kinematics.Kinematics (exact elliptical wave-generator kinematics).
 
 The reference gear is the paper's: m = 0.268 mm, z_f = 160, z_c = 162, w0 = 1.0, h_f* = 0.75, with a
-rim thickness s = 0.43 mm (DESIGN-NOTES section 2: about 0.01 m z_f), so r_m = 21.024 mm, a = 21.292 mm.
+rim thickness s = 0.43 mm (docs/synthesis.md: about 0.01 m z_f), so r_m = 21.024 mm, a = 21.292 mm.
 """
 
 from __future__ import annotations
@@ -52,7 +52,7 @@ def test_b_is_perimeter_preserving(kin):
 
 
 def test_b_offset_from_naive_minor_axis(kin):
-    # DESIGN-NOTES section 2: b = r_m - w0 m - about 1.7 um; computed value is -1.719 um, the band
+    # docs/synthesis.md: b = r_m - w0 m - about 1.7 um; computed value is -1.719 um, the band
     # (-1.8, -1.6) um is a physical plausibility window, not a numerical tolerance.
     diff = kin.b - (R_M - W0 * M_MOD)
     assert -1.8e-3 < diff < -1.6e-3

@@ -175,7 +175,7 @@ def test_msh_loads_with_meshio_and_scikit_fem_and_keeps_tags(meshes):
     m = meshio.read(d / "mesh.msh")  # read once: meshio takes ~10 s on this many groups
     assert "fs_t017_right" in m.cell_sets and "cs_body" in m.cell_sets
     # scikit-fem's own reader (skfem.io.meshio.from_file is this on meshio.read) gives the
-    # MeshTri2 with its two bodies; its line groups are lost (DESIGN-NOTES 9), so swg rebuilds them
+    # MeshTri2 with its two bodies; its line groups are lost, so swg rebuilds them
     sk = skfem_from_meshio(m)
     assert isinstance(sk, MeshTri2) and set(sk.subdomains) == {"fs_body", "cs_body"}
     gm = from_meshio(m)

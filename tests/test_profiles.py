@@ -11,7 +11,7 @@ UM = 1e-3  # mm
 
 
 def _rack(gear, theta):
-    """Unwrapped rack curves of DESIGN-NOTES section 3 (K the pitch point, lambda = 1/2)."""
+    """Unwrapped rack curves of docs/synthesis.md (K the pitch point, lambda = 1/2)."""
     m, k = gear.m, gear.w0
     L = np.stack([0.5 * m * (theta - k * np.sin(theta)), -k * m * (1 - np.cos(theta))], axis=-1)
     F = np.stack([0.25 * m * (np.pi - theta + k * np.sin(theta)), 0.5 * k * m * (1 - np.cos(theta))], axis=-1)
@@ -39,12 +39,12 @@ def test_wrapped_addenda_reach_the_addendum_circles(gear):
     R_cs, _ = polar(cs)
     assert R_fs[0] == pytest.approx(gear.r_pf, abs=1e-12) and R_fs[1] == pytest.approx(gear.r_af, abs=1e-12)
     assert R_cs[0] == pytest.approx(gear.r_pc, abs=1e-12) and R_cs[1] == pytest.approx(gear.r_ac, abs=1e-12)
-    # theta_max = 101.5 deg for ha = 0.6 (DESIGN-NOTES section 3)
+    # theta_max = 101.5 deg for ha = 0.6 (docs/synthesis.md)
     assert np.degrees(gear.theta_max) == pytest.approx(101.54, abs=0.01)
 
 
 def test_unmodified_addenda_interfere_by_microns(gear):
-    # DESIGN-NOTES section 5: 6-8 um of interference over phi1 of about 0-49.5 deg
+    # docs/synthesis.md: 6-8 um of interference over phi1 of about 0-49.5 deg
     th = np.linspace(np.radians(0.2), gear.theta_max, 400)
     fs, cs = rack_addenda(gear, th)
     phi1 = np.radians(np.arange(0.0, 52.0, 0.25))

@@ -1,9 +1,9 @@
 """Regression cases for the paper's comparison (cases/paper.toml), both designs.
 
-`-m regression` (CI, about 13 min): `swg run` at the quick preset, against the quick preset's own
+`-m regression` (CI): `swg run` at the quick preset, against the quick preset's own
 record (docs/results_quick_preset.json) and against the paper preset's converged reduction
 (docs/results_paper_preset.json); both records are written by benchmarks/record_results.py from
-a `swg run`. `-m paper` (opt-in, about 25 min and 7.0 GB): the paper preset against its record.
+a `swg run`. `-m paper` (opt-in, 7.0 GB): the paper preset against its record.
 
 What the bands rest on. The headline peaks are the submodels' (fea.submodel): converged figures
 with a stated error (about 0.8 % per peak, 1.0 points on the reduction; docs/studies/submodels.md).

@@ -1,4 +1,4 @@
-"""The FE solver against closed forms (DESIGN-NOTES section 7); tolerances from the issue."""
+"""The FE solver against closed forms (docs/fea.md); tolerances from the issue."""
 
 import json
 import os
@@ -55,7 +55,7 @@ def test_projection_onto_a_circular_p2_segment():
 
 def test_contact_modulus():
     s, a = Material(210_000.0, 0.3), Material(70_000.0, 0.3)
-    # DESIGN-NOTES section 7: steel on aluminium, plane strain: E* = 57 692 MPa
+    # docs/fea.md: steel on aluminium, plane strain: E* = 57 692 MPa
     assert s.contact_modulus(a, "strain") == pytest.approx(57_692.3, rel=1e-5)
 
 
