@@ -179,6 +179,35 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_study(args: argparse.Namespace) -> int:
+    from cases.study import load_study
+    from cases.study_run import run_study
+    from postprocess.study import write_outputs
+
+    out = check_out(args.out)
+    study = load_study(args.case)
+    if args.workers is not None and args.workers < 1:
+        raise CaseError("--workers", "give 1 or more, or leave it out to fit the cores and memory")
+    clean_stale(out)
+    say = _progress(args.quiet)
+    records, calibration = run_study(study, out, scheduler=args.scheduler, workers=args.workers, say=say)
+    meta = {"name": study.name, "case": str(study.case_path.name), "preset": study.preset,
+            "designs": list(study.designs), "vary": list(study.vary),
+            "inputs": {n: study.base_value(n) for n in dict.fromkeys([*study.vary, *(k for g in study.grids for k in g),
+                                                                      *([study.calibration.input] if study.calibration else [])])},
+            "paper": study.base.paper}
+    with staging(out, "study") as tmp:
+        paths = write_outputs(meta, records, calibration, tmp)
+        publish(tmp, out)
+    failed = [n for n, r in records.items() if r["status"] != "done"]
+    say(f"study: {len(records) - len(failed)} variants solved, {len(failed)} failed; {out / paths['html'].name}")
+    if args.json:
+        print(json.dumps(json.loads((out / "study.json").read_text()), indent=2))
+    else:
+        print(f"{out / 'study.csv'}\n{out / 'study.html'}")
+    return EXIT_MODEL if failed else 0
+
+
 def cmd_export(args: argparse.Namespace) -> int:
     """The gear model as a CalculiX/Abaqus deck (fea/inp.py): DIR/<design>/gear.inp."""
     from fea.inp import gear_deck, write_inp
@@ -266,14 +295,15 @@ class _Parser(argparse.ArgumentParser):
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="swg", description="Strain wave gear S-profile synthesis and contact analysis.")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    def command(name, func, help_, description, json_help, case=True, design=True, out=None):
+    def command(name, func, help_, description, json_help, case=True, design=True, out=None,
+                case_meta=("CASE", "TOML case file, e.g. cases/paper.toml")):
         """A subcommand; ``out`` (help text) adds the required --out DIR and the --preset option."""
         sp = sub.add_parser(name, help=help_, description=description)
         if out is not None:
             sp.add_argument("--out", metavar="DIR", required=True, help=out)
             sp.add_argument("--preset", default="quick", help="mesh preset of the case: quick (default), paper or fine (the paper mesh with 2 um bands)")
         if case:
-            sp.add_argument("case", metavar="CASE", help="TOML case file, e.g. cases/paper.toml")
+            sp.add_argument("case", metavar=case_meta[0], help=case_meta[1])
         sp.add_argument("--json", action="store_true", help=json_help)
         if design:
             sp.add_argument("--design", action="append", choices=DESIGNS, help="only this design (repeatable)")
@@ -310,6 +340,18 @@ def build_parser() -> argparse.ArgumentParser:
     sub.choices["run"].add_argument("--jobs", type=int, default=1, metavar="N",
                                     help="solve N designs at once, one process each (quick preset: 2 on two cores, "
                                          "about 3 GB each; the paper preset needs 6.2 GB per design)")
+    st = command("study", cmd_study, "vary a case's inputs: every variant a swg run, as tasks on Dask",
+                 "Derive one case per variant of a study file (one input at a time around the base case, full "
+                 "grids, a calibration), run each as `swg run` on a Dask cluster (a local one by default) and "
+                 "write DIR/study.csv, study.json and study.html. A rerun solves only the variants whose inputs "
+                 "changed or that never finished. Exit status 3 when a variant failed (its reason is in the outputs).",
+                 "print study.json on stdout", design=False,
+                 case_meta=("STUDY", "TOML study file, e.g. cases/paper_study.toml"))
+    st.add_argument("--out", metavar="DIR", required=True, help="write DIR/study.* and DIR/variants/<variant>/ here")
+    st.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler (tcp://host:8786; or set "
+                                                           "SWG_DASK_SCHEDULER); default: a local cluster")
+    st.add_argument("--workers", type=int, metavar="N", help="local cluster size (default: the cores, as far as "
+                                                               "memory allows)")
     ex = command("export", cmd_export, "write the gear model as a CalculiX/Abaqus input deck",
                  "Mesh each design (or reuse DIR/<design>/mesh.npz) and write DIR/<design>/gear.inp: both rings, "
                  "the wave generator as a driven ring of elements, all flank contact pairs with the case's penalty "

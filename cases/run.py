@@ -132,7 +132,8 @@ def _solve(case, name: str, design, data, fea, preset: str, t0: float, tmp: Path
     """Mount, load and evaluate one meshed design; write its results into ``tmp``."""
     from fea.gear_model import GearModel
     from meshing.io import to_skfem
-    from postprocess.results import evaluate, level_summary, submodel_headline, submodels, write_contact_csv, write_vtu
+    from postprocess.results import evaluate, level_summary, submodel_headline, submodels, torsional_stiffness, \
+        write_contact_csv, write_vtu
 
     model = GearModel(to_skfem(data), case.synthesis.gear, fea)
     say(f"{name}: {model.dofs} dofs, torque {fea.torque_nm} N m, face width {fea.face_width_mm} mm, "
@@ -147,6 +148,7 @@ def _solve(case, name: str, design, data, fea, preset: str, t0: float, tmp: Path
     s["mounting_newton_iterations"] = rep.newton_iterations
     s["preset"] = preset
     s["sweep"] = sweep
+    s.update(torsional_stiffness(sweep, fea.torque_nm))
     if fea.submodels:
         say(f"{name}: submodels of the bands within {100 * fea.submodel.fraction:g} % of the peak")
         s.update(submodel_headline(s, submodels(model, design, sol, c, fea.submodel, say, workers=_workers())))

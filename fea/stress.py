@@ -40,6 +40,14 @@ def element_node_stress(basis_vector, u: np.ndarray, lam: float, mu: float, plan
     return np.stack([sig[0, 0], sig[1, 1], szz, sig[0, 1]])
 
 
+def max_principal(s: np.ndarray) -> np.ndarray:
+    """Largest principal stress (MPa) of stacked components (sxx, syy, szz, sxy) along axis 0:
+    the larger in-plane one, or szz (plane strain) where that is larger."""
+    sxx, syy, szz, sxy = s
+    s1 = 0.5 * (sxx + syy) + np.sqrt(0.25 * (sxx - syy) ** 2 + sxy ** 2)
+    return np.maximum(s1, szz)
+
+
 def von_mises(s: np.ndarray) -> np.ndarray:
     """Von Mises stress (MPa) of stacked components (sxx, syy, szz, sxy) along axis 0."""
     sxx, syy, szz, sxy = s

@@ -136,6 +136,14 @@ FIGURES: tuple[Figure, ...] = (
     Figure("hertz_peak_mpa", "Hertz peak of the most loaded flank band", "MPa", "design", "number", 2,
            _fea("hertz_peak_mpa"), swg_only=True),
     Figure("teeth_in_contact", "teeth in contact (FE)", "teeth", "design", "number", 0, _fea("teeth_in_contact")),
+    # load sharing as a gear designer reads it: teeth carrying >= 1 % of the contact force
+    # (postprocess.results.LOAD_SHARE_THRESHOLD), beside the planar teeth in mesh above
+    Figure("teeth_carrying_load", "teeth carrying 1 % of the load or more (FE)", "teeth", "design", "number", 0,
+           _fea("teeth_carrying_load"), swg_only=True),
+    Figure("root_max_principal_mpa", "peak max principal stress, FS root fillets", "MPa", "design", "number", 1,
+           _fea("root_max_principal_mpa"), swg_only=True),
+    Figure("torsional_stiffness_nm_per_arcmin", "FS torsional stiffness (upper half of the torque)", "N m/arcmin",
+           "design", "number", 2, _fea("torsional_stiffness_nm_per_arcmin"), swg_only=True),
     # "Finite Element Analysis and Contact Stress Validation": "On several teeth in the conjugate design"
     Figure("two_band_teeth", "teeth with two contact bands (FE)", "teeth", "design", "number", 0,
            _fea("two_band_teeth"), statement={"conjugate": "several"}),

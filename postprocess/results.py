@@ -16,10 +16,16 @@ import numpy as np
 
 from fea.contact import facet_pressure
 from fea.gear_model import GearModel, GearSolution
-from fea.stress import element_node_stress, nodal_average, von_mises
+from fea.stress import element_node_stress, max_principal, nodal_average, von_mises
 
 from .contact import SIDES, bands, flank_coordinates, summary as band_summary, tip_corners
 from .hertz import band_peaks
+
+
+# a tooth counts as carrying load from this share of the total contact force (every band acts
+# at about the pitch radius, so it is also its share of the torque)
+LOAD_SHARE_THRESHOLD = 0.01
+ARCMIN_PER_RAD = 180.0 * 60.0 / np.pi
 
 
 def _region(model: GearModel, body: int, r: float) -> str:
@@ -29,8 +35,16 @@ def _region(model: GearModel, body: int, r: float) -> str:
     return "rim" if r > g.r_fc + 1e-3 else ("root fillet" if r > g.r_fc - 0.25 * (g.ha + g.hf) * g.m else "flank")
 
 
+def _root_fillet(model: GearModel, r: np.ndarray) -> np.ndarray:
+    """Whether FS points at radius ``r`` (mm) lie in the root fillets (the region of :func:`_region`)."""
+    g = model.gear
+    return (r >= g.r_ff - 1e-3) & (r < g.r_ff + 0.25 * (g.ha + g.hf) * g.m)
+
+
 def stresses(model: GearModel, u: np.ndarray) -> dict:
-    """Nodal-averaged von Mises field (P2 nodes) and the largest element-node value per body."""
+    """Nodal-averaged von Mises field (P2 nodes), the largest element-node value per body and
+    the largest maximum principal stress in the FS root fillets (where a flexspline fails in
+    fatigue: the rim's elliptical bending plus the tooth load)."""
     nn = model.basis.N // 2
     vm = np.full(nn, np.nan)
     out = {}
@@ -40,13 +54,20 @@ def stresses(model: GearModel, u: np.ndarray) -> dict:
         avg = nodal_average(b, v, nn)
         vm = np.where(np.isnan(avg), vm, avg)
         e, k = np.unravel_index(np.argmax(v), v.shape)
-        node = _p2_nodes(b)[k, e]
+        nodes = _p2_nodes(b)
+        node = nodes[k, e]
         X = model.basis.doflocs[:, 2 * node]
         out[("flexspline", "circular_spline")[body]] = {
             "max_von_mises_mpa": round(float(v[e, k]), 3),
             "at_mm": [round(float(X[0]), 4), round(float(X[1]), 4)],
             "region": _region(model, body, float(np.hypot(*X)))}
-    return {"field": vm, "bodies": out}
+        if body == 0:
+            xy = model.basis.doflocs[:, 2 * nodes.T]  # (2, nel, 6)
+            sp = np.where(_root_fillet(model, np.hypot(*xy)), max_principal(s), -np.inf)
+            e, k = np.unravel_index(np.argmax(sp), sp.shape)
+            root = {"root_max_principal_mpa": round(float(sp[e, k]), 3),
+                    "root_max_principal_at_mm": [round(float(xy[0, e, k]), 4), round(float(xy[1, e, k]), 4)]}
+    return {"field": vm, "bodies": out, "root": root}
 
 
 def _p2_nodes(b) -> np.ndarray:
@@ -131,6 +152,8 @@ def evaluate(model: GearModel, sol: GearSolution, seconds: float) -> tuple[dict,
                                         "peak_flank_at", "hertz_peak_mpa", "hertz_peak_at")},
         "max_von_mises_mpa": vm["max_von_mises_mpa"],
         "von_mises": st["bodies"],
+        **st["root"],
+        "teeth_carrying_load": sum(v >= LOAD_SHARE_THRESHOLD for v in c["summary"]["load_share"].values()),
         "applied_torque_nm": model.settings.torque_nm,
         "reaction_torque_nm": round(reac["cs"], 5),
         "wave_generator_torque_nm": round(reac["wave_generator"], 5),
@@ -151,6 +174,19 @@ def evaluate(model: GearModel, sol: GearSolution, seconds: float) -> tuple[dict,
         "bands": [b.to_json() for b in c["bands"]],
     }
     return summary, c, st
+
+
+def torsional_stiffness(sweep: list[dict], torque_nm: float) -> dict:
+    """The FS torsional stiffness curve from the torque sweep: (torque N m, FS rotation arcmin)
+    per level, and the stiffness (N m/arcmin) as the secant between the last two levels up to the
+    requested ``torque_nm`` (N m), the catalogue's K for the upper half of the load (the first level's
+    rotation includes the rigid turn that closes the backlash)."""
+    curve = [[lv["torque_nm"], round(lv["rotation_urad"] * 1e-6 * ARCMIN_PER_RAD, 5)] for lv in sweep]
+    upto = sorted((p for p in curve if p[0] <= torque_nm * (1 + 1e-9)), key=lambda p: p[0])
+    out = {"torsional_curve_nm_arcmin": curve}
+    if len(upto) >= 2 and upto[-1][1] != upto[-2][1]:
+        out["torsional_stiffness_nm_per_arcmin"] = round((upto[-1][0] - upto[-2][0]) / (upto[-1][1] - upto[-2][1]), 4)
+    return out
 
 
 def level_summary(model: GearModel, sol: GearSolution) -> dict:

@@ -1,0 +1,268 @@
+"""Studies: variants derived from a study file, run as Dask tasks, resumed, calibrated, tabulated.
+
+The end-to-end tests run a small study of the small demonstration gear (quick preset, rated
+level only) on a Dask scheduler and two workers started here as separate processes on
+127.0.0.1, compare its rows with `swg run` of the same derived case, then kill a study mid-way
+and check that the rerun solves only what is missing.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import tomli_w
+
+from cases.calibrate import calibrate
+from cases.case import CaseError
+from cases.study import load_study
+from cases.study_run import PRESET_MEMORY_GB, local_workers, recorded
+from postprocess.study import rows, sensitivity, write_outputs
+
+from conftest import ROOT, run_cli
+
+SMALL = ROOT / "cases" / "small.toml"
+
+
+def _study(tmp_path: Path, body: str, name: str = "s.toml") -> Path:
+    p = tmp_path / name
+    p.write_text(f'name = "t"\ncase = "{SMALL}"\npreset = "quick"\n{body}')
+    return p
+
+
+def test_variants_one_at_a_time_grid_and_set(tmp_path):
+    s = load_study(_study(tmp_path, """
+[set]
+"fea.torque_levels" = [1.0]
+[inputs]
+tip = ["profile.fs_tip_radius_um", "profile.cs_tip_radius_um"]
+[vary]
+"fea.torque_nm" = [1.0, 2.0]
+tip = [3.0]
+[[grid]]
+"fea.friction" = [0.0, 0.1]
+"fea.face_width_mm" = [4.0, 8.0]
+"""))
+    names = [v.name for v in s.variants()]
+    # torque 2.0 and friction 0 / face width 4 are the base case's values: the same derived case
+    assert names == ["base", "fea.torque_nm=1", "tip=3", "fea.friction=0+fea.face_width_mm=8",
+                     "fea.friction=0.1+fea.face_width_mm=4", "fea.friction=0.1+fea.face_width_mm=8"]
+    vs = {v.name: v for v in s.variants()}
+    assert vs["tip=3"].data["profile"]["fs_tip_radius_um"] == vs["tip=3"].data["profile"]["cs_tip_radius_um"] == 3.0
+    assert all(v.data["fea"]["torque_levels"] == [1.0] for v in vs.values())
+    assert len({v.key for v in vs.values()}) == len(vs)
+    assert s.base_value("fea.torque_nm") == 2.0 and s.base_value("fea.torque_levels") == [1.0]
+    # the key is the derived case's content: the same study read again gives the same keys
+    assert [v.key for v in load_study(tmp_path / "s.toml").variants()] == [v.key for v in vs.values()]
+
+
+@pytest.mark.parametrize("body, field", [
+    ('[vary]\n"fea.friction" = [-0.1]\n', "vary.fea.friction"),
+    ('[vary]\n"fea.torq" = [1.0]\n', "vary.fea.torq"),
+    ('[vary]\n"fea.friction" = 0.1\n', "vary.fea.friction"),
+    ('[vary]\n"fea.friction" = [0.1, 0.1]\n', "vary.fea.friction"),
+    ('[vary]\ntorque = [1.0]\n', "vary.torque"),
+    ('[set]\n"fea.torque_levels" = [0.5]\n', "set"),
+    ('[[grid]]\n"gear.rim_thickness_mm" = [0.0]\n', "grid[0].gear.rim_thickness_mm"),
+    ('[calibrate]\ntarget = 100.0\nbracket = [2.0, 1.0]\n', "calibrate.bracket"),
+    ('[calibrate]\nbracket = [0.1, 1.0]\n', "calibrate.target"),  # the small case has no [paper]
+    ('unknown = 1\n', "unknown"),
+    ('preset = "coarse"\n', "preset"),
+])
+def test_bad_study_names_the_field(tmp_path, body, field):
+    p = tmp_path / "s.toml"
+    p.write_text(f'name = "t"\ncase = "{SMALL}"\n{body}')
+    with pytest.raises(CaseError) as e:
+        load_study(p)
+    assert e.value.field == field, str(e.value)
+
+
+def test_bad_study_is_one_line_and_exit_2(tmp_path):
+    p = _study(tmp_path, '[vary]\n"fea.friction" = [-0.1]\n')
+    code, out, err = run_cli(["study", str(p), "--out", str(tmp_path / "o")])
+    assert code == 2 and err.count("\n") == 1 and err.startswith("swg: error: vary.fea.friction:"), err
+    assert not (tmp_path / "o").exists()
+
+
+def test_local_workers_fit_cores_and_memory():
+    assert local_workers("quick", cores=2, available_gb=22.0) == 2
+    assert local_workers("paper", cores=2, available_gb=10.0) == 1  # 6.2 GB each
+    assert local_workers("fine", cores=8, available_gb=4.0) == 1  # never fewer than one
+    assert local_workers("quick", cores=8, available_gb=10.0) == int(10.0 // PRESET_MEMORY_GB["quick"])
+
+
+def _power_law_runner(peak_at, designs=("traditional", "conjugate")):
+    """A stand-in for the cluster: every variant 'solves' to a peak given by peak_at(torque)."""
+    calls = []
+
+    def run(variants):
+        out = {}
+        for v in variants:
+            t = dict(v.settings)["fea.torque_nm"]
+            calls.append((t, v.designs))
+            fea = {d: {"fea": {"peak_contact_pressure_mpa": peak_at(t) * (1.0 if d == "traditional" else 0.8)}}
+                   for d in v.designs}
+            out[v.name] = {"status": "done", "run": {"designs": fea}, "settings": [list(s) for s in v.settings]}
+        return out
+
+    return run, calls
+
+
+def test_calibration_finds_the_torque_of_a_power_law(tmp_path):
+    # p = 600 MPa (T / 2 N m)^0.55: the target 141.82 is at T = 2 (141.82 / 600)^(1 / 0.55)
+    s = load_study(_study(tmp_path, "[calibrate]\ntarget = 141.82\nbracket = [0.02, 2.0]\nrtol = 0.001\n"))
+    run, calls = _power_law_runner(lambda t: 600.0 * (t / 2.0) ** 0.55)
+    records, summary = calibrate(s, run, lambda m: None)
+    exact = 2.0 * (141.82 / 600.0) ** (1 / 0.55)
+    assert summary["converged"]
+    # 1 / 0.55 times the figure's tolerance, plus the iterate's rounding to 4 digits
+    assert math.isclose(summary["value"], exact, rel_tol=0.001 / 0.55 + 5e-4)
+    assert len(summary["iterates"]) <= 4  # a power law is a line in log-log: regula falsi is exact
+    assert all(d == ("traditional",) for _, d in calls[:-1]) and calls[-1][1] == ("traditional", "conjugate")
+    assert summary["variant"] in records
+
+
+def test_calibration_says_when_the_target_is_outside_the_bracket(tmp_path):
+    s = load_study(_study(tmp_path, "[calibrate]\ntarget = 5000.0\nbracket = [0.02, 2.0]\n"))
+    run, calls = _power_law_runner(lambda t: 600.0 * (t / 2.0) ** 0.55)
+    _, summary = calibrate(s, run, lambda m: None)
+    assert summary["value"] is None and "widen calibrate.bracket" in summary["reason"] and len(calls) == 2
+
+
+def _record(name, kind, settings, trad, conj, err=1.0):
+    designs = {"traditional": {"fea": {"peak_contact_pressure_mpa": trad, "peak_contact_pressure_error_percent": err,
+                                       "teeth_in_contact": 40}},
+               "conjugate": {"fea": {"peak_contact_pressure_mpa": conj, "peak_contact_pressure_error_percent": err,
+                                     "teeth_in_contact": 42}}}
+    return {"kind": kind, "status": "done", "settings": settings, "seconds": 1.0,
+            "run": {"designs": designs, "stress_reduction_percent": 100 * (1 - conj / trad),
+                    "stress_reduction_error_percent": 1.4}}
+
+
+def test_rows_sensitivity_and_outputs(tmp_path):
+    recs = {"base": _record("base", "base", [], 100.0, 90.0),
+            "a=1": _record("a=1", "vary", [["a", 1.0]], 50.0, 40.0),
+            "a=3": _record("a=3", "vary", [["a", 3.0]], 150.0, 145.0),
+            "b=0": _record("b=0", "vary", [["b", 0.0]], 100.0, 89.0),
+            "b=1": {"kind": "vary", "status": "failed", "exit": 3, "reason": "no convergence", "settings": [["b", 1.0]]}}
+    inputs = {"a": 2.0, "b": 0.5}
+    table = rows(recs, inputs, ("traditional", "conjugate"))
+    assert [r["a"] for r in table] == [2.0, 1.0, 3.0, 2.0, 2.0]  # the base value where not varied
+    assert table[4]["traditional_peak_mpa"] is None and table[4]["reason"] == "no convergence"
+    sens = sensitivity(table, inputs)
+    # a moves the reduction from 10 % to 20 % (a = 1) and 3.33 % (a = 3); b only to 11 %
+    assert [s["input"] for s in sens] == ["a", "b"]
+    assert math.isclose(sens[0]["at_low"], 10.0) and math.isclose(sens[0]["at_high"], 100 * (1 - 145 / 150) - 10.0)
+    meta = {"name": "t", "case": "small.toml", "preset": "quick", "designs": ["traditional", "conjugate"],
+            "vary": ["a", "b"], "inputs": inputs, "paper": {"stress_reduction_percent": 24.36}}
+    paths = write_outputs(meta, recs, None, tmp_path)
+    with open(paths["csv"]) as f:
+        got = list(csv.DictReader(f))
+    assert len(got) == 5 and float(got[1]["traditional_peak_mpa"]) == 50.0 and got[4]["status"] == "failed"
+    page = paths["html"].read_text()
+    assert page.count("data:image/png;base64,") == 3  # the tornado and one plot per input
+    assert "no convergence" in page
+    assert json.loads(paths["json"].read_text())["sensitivity"][0]["input"] == "a"
+
+
+# -- end to end: a separately started scheduler and workers, a killed study resumed -----------------
+STUDY = """
+[set]
+"fea.torque_levels" = [1.0]
+[vary]
+"fea.friction" = [0.1]
+"fea.torque_nm" = [1.0]
+"""
+
+
+def _dask(*args: str) -> subprocess.Popen:
+    return subprocess.Popen([str(Path(sys.executable).parent / "dask"), *args], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, start_new_session=True)
+
+
+@pytest.fixture(scope="module")
+def scheduled_study(tmp_path_factory):
+    """The small study on `dask scheduler` and two `dask worker` processes on 127.0.0.1:
+    (study file, out folder, swg study's stderr)."""
+    d = tmp_path_factory.mktemp("study")
+    sched_file = d / "scheduler.json"
+    procs = [_dask("scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                   "--scheduler-file", str(sched_file))]
+    try:
+        for _ in range(2):
+            procs.append(_dask("worker", "--scheduler-file", str(sched_file), "--nthreads", "1",
+                               "--no-dashboard", "--host", "127.0.0.1"))
+        t0 = time.time()
+        while not sched_file.is_file() and time.time() - t0 < 60:
+            time.sleep(0.5)
+        address = json.loads(sched_file.read_text())["address"]
+        study = _study(d, STUDY)
+        code, _, err = run_cli(["study", str(study), "--out", str(d / "out"), "--scheduler", address])
+        assert code == 0, err[-3000:]
+        yield study, d / "out", err
+    finally:
+        for p in procs[::-1]:
+            os.killpg(p.pid, signal.SIGTERM)
+            p.wait(timeout=30)
+
+
+def _csv(out: Path) -> dict[str, dict]:
+    with open(out / "study.csv") as f:
+        return {r["variant"]: r for r in csv.DictReader(f)}
+
+
+def test_study_on_a_separate_scheduler_matches_single_runs(scheduled_study, tmp_path):
+    study, out, err = scheduled_study
+    assert "connecting to the Dask scheduler at tcp://127.0.0.1:" in err and "3/3 done" in err
+    table = _csv(out)
+    assert list(table) == ["base", "fea.friction=0.1", "fea.torque_nm=1"]
+    # one variant again as a plain `swg run` of its derived case, written here from the small case
+    import tomllib
+
+    data = tomllib.loads(SMALL.read_text())
+    data["fea"].update(torque_levels=[1.0], friction=0.1)
+    case = tmp_path / "case.toml"
+    case.write_text(tomli_w.dumps(data))
+    code, stdout, err = run_cli(["run", str(case), "--out", str(tmp_path / "run"), "--json", "--quiet"])
+    assert code == 0, err
+    single = json.loads(stdout)
+    row = table["fea.friction=0.1"]
+    for d in ("traditional", "conjugate"):
+        fea = single["designs"][d]["fea"]
+        # the same inputs and code: equal but for the threads' floating-point order (1e-9 of the solver's tolerance)
+        assert math.isclose(float(row[f"{d}_peak_mpa"]), fea["peak_contact_pressure_mpa"], rel_tol=1e-6)
+        assert int(row[f"{d}_teeth_in_contact"]) == fea["teeth_in_contact"]
+    assert math.isclose(float(row["reduction_percent"]), single["stress_reduction_percent"], abs_tol=1e-3)
+
+
+def test_killed_study_resumes_with_only_the_missing_variant(scheduled_study):
+    study, out, _ = scheduled_study
+    more = study.with_name("more.toml")
+    more.write_text(study.read_text().replace('"fea.torque_nm" = [1.0]', '"fea.torque_nm" = [1.0, 3.0]'))
+    new = out / "variants" / "fea.torque_nm=3"
+    p = subprocess.Popen([sys.executable, "-m", "cases.cli", "study", str(more), "--out", str(out), "--workers", "1"],
+                         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        t0 = time.time()
+        while not (new / "run.log").is_file() and time.time() - t0 < 120 and p.poll() is None:
+            time.sleep(0.5)
+        time.sleep(5.0)  # into the variant's run
+    finally:
+        os.killpg(p.pid, signal.SIGKILL)
+        p.wait()
+    assert (new / "run.log").is_file() and not (new / "variant.json").exists()
+    code, _, err = run_cli(["study", str(more), "--out", str(out), "--workers", "1"])
+    assert code == 0, err[-3000:]
+    assert err.count("reusing its result") == 3 and "1 to solve" in err, err
+    table = _csv(out)
+    assert list(table) == ["base", "fea.friction=0.1", "fea.torque_nm=1", "fea.torque_nm=3"]
+    assert all(r["status"] == "done" for r in table.values())
+    assert recorded(new, load_study(more).variants()[-1].key)["status"] == "done"
