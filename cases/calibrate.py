@@ -2,8 +2,11 @@
 
 The paper gives the traditional design's peak contact pressure but not the torque that made it.
 :func:`calibrate` finds the input value (the torque by default) at which the design's computed
-figure equals the target, by regula falsi (Illinois) on log(figure) against log(input): a
-contact pressure grows about as a power of the load, so the iteration is nearly linear there.
+figure equals the target on log(figure) against log(input), where a contact pressure is about
+a power of the load: from the bracket's low end a first step along the power law of
+``calibrate.exponent`` (0.5, Hertz line contact), then secant steps through the last two
+points, regula falsi where a secant would leave the iterates' bracket of the target; every step
+stays inside ``calibrate.bracket``.
 Every evaluation is a variant of the study with that design alone; the last one, at the
 calibrated value, is run with every design of the study, so the others' figures are predictions.
 """
@@ -48,40 +51,47 @@ def calibrate(study: Study, run: Callable[[list[Variant]], dict[str, dict]], say
     def done(y: float) -> bool:
         return abs(y / cal.target - 1.0) <= cal.rtol
 
+    def best(points: list[list[float]]) -> list[float]:
+        return min(points, key=lambda p: abs(math.log(p[1] / cal.target)))
+
     lo, hi = (_rounded(b) for b in cal.bracket)
-    ylo, yhi = figure(lo), None
-    if ylo is not None:
-        yhi = figure(hi)
-    if ylo is None or yhi is None:
+    if figure(lo) is None:
         return records, summary
-    best = min(iterates, key=lambda p: abs(math.log(p[1] / cal.target)))
-    a, fa = math.log(lo), math.log(ylo / cal.target)
-    b, fb = math.log(hi), math.log(yhi / cal.target)
-    if fa * fb > 0 and not done(best[1]):
-        summary["reason"] = (f"the target {cal.target:g} is not between {ylo:g} ({cal.input} = {lo:g}) and "
-                             f"{yhi:g} ({cal.input} = {hi:g}); widen calibrate.bracket")
-        return records, summary
-    while not done(best[1]) and len(iterates) < cal.max_runs:
-        x = _rounded(math.exp(b - fb * (b - a) / (fb - fa)))
-        if any(x == p[0] for p in iterates):  # the rounding is the resolution
-            break
+    below = above = None  # the nearest iterates under and over the target, once there are both
+    while not done(best(iterates)[1]) and len(iterates) < cal.max_runs:
+        (x1, y1), f1 = iterates[-1], math.log(iterates[-1][1] / cal.target)
+        if len(iterates) == 1:  # one point: the power law of cal.exponent through it
+            x = x1 * math.exp(-f1 / cal.exponent)
+        else:  # the secant through the last two points (log-log), towards the target
+            x0, y0 = iterates[-2]
+            slope = math.log(y1 / y0) / math.log(x1 / x0) if x1 != x0 else 0.0
+            x = x1 * math.exp(-f1 / (slope if slope > 0 else cal.exponent))
+        if below and above and not min(below[0], above[0]) < x < max(below[0], above[0]):
+            # a secant out of the bracket: regula falsi between its ends
+            (xa, ya), (xb, yb) = below, above
+            fa, fb = math.log(ya / cal.target), math.log(yb / cal.target)
+            x = math.exp(math.log(xa) - fa * (math.log(xb) - math.log(xa)) / (fb - fa))
+        x = _rounded(min(max(x, lo), hi))
+        if any(x == p[0] for p in iterates):
+            if not (below and above):
+                summary["reason"] = (f"the target {cal.target:g} is not reached within calibrate.bracket "
+                                     f"[{lo:g}, {hi:g}] (the figure is {y1:g} at {x1:g}); widen the bracket")
+                return records, summary
+            break  # the iterates' rounding is the resolution
         y = figure(x)
         if y is None:
             return records, summary
-        fc = math.log(y / cal.target)
-        if fc * fb < 0:
-            a, fa = b, fb
-        else:
-            fa /= 2.0  # Illinois: the retained end's weight halved, so it is not kept for ever
-        b, fb = math.log(x), fc
-        best = min(iterates, key=lambda p: abs(math.log(p[1] / cal.target)))
-    summary["value"] = best[0]
-    summary["converged"] = done(best[1])
+        points = [p for p in iterates if p[1] < cal.target], [p for p in iterates if p[1] >= cal.target]
+        below = max(points[0], key=lambda p: p[1]) if points[0] else None
+        above = min(points[1], key=lambda p: p[1]) if points[1] else None
+    x_best, y_best = best(iterates)
+    summary["value"] = x_best
+    summary["converged"] = done(y_best)
     if not summary["converged"]:
-        summary["reason"] = (f"closest {cal.figure} {best[1]:g} after {len(iterates)} runs, "
-                             f"{100 * (best[1] / cal.target - 1):+.2f} % off the target")
-    say(f"calibration: {cal.input} = {best[0]:g}; every design there")
-    final = study.variant(((cal.input, best[0]),), "calibrated", where="calibrate")
+        summary["reason"] = (f"closest {cal.figure} {y_best:g} after {len(iterates)} runs, "
+                             f"{100 * (y_best / cal.target - 1):+.2f} % off the target")
+    say(f"calibration: {cal.input} = {x_best:g}; every design there")
+    final = study.variant(((cal.input, x_best),), "calibrated", where="calibrate")
     records.update(run([final]))
     summary["variant"] = final.name
     return records, summary

@@ -81,6 +81,7 @@ class Calibration:
     bracket: tuple[float, float]
     rtol: float
     max_runs: int
+    exponent: float = 0.5  # d log(figure) / d log(input) of the first step: p0 ~ sqrt(load), Hertz line contact
 
 
 @dataclass
@@ -206,10 +207,10 @@ def _calibration(t: Any, base: Case) -> Calibration | None:
         return None
     if not isinstance(t, dict):
         raise CaseError("calibrate", "must be a table ([calibrate])")
-    unknown = set(t) - {"input", "design", "figure", "target", "bracket", "rtol", "max_runs"}
+    unknown = set(t) - {"input", "design", "figure", "target", "bracket", "rtol", "max_runs", "exponent"}
     if unknown:
         raise CaseError(f"calibrate.{sorted(unknown)[0]}", "is not a key of [calibrate] (input, design, figure, "
-                                                          "target, bracket, rtol, max_runs)")
+                                                          "target, bracket, rtol, max_runs, exponent)")
     design = t.get("design", "traditional")
     figure = t.get("figure", "peak_contact_pressure_mpa")
     target = t.get("target", base.paper.get(design, {}).get(figure))
@@ -225,10 +226,14 @@ def _calibration(t: Any, base: Case) -> Calibration | None:
         raise CaseError("calibrate.rtol", "give a relative tolerance between 0 and 0.5, e.g. 0.005")
     if not isinstance(runs, int) or isinstance(runs, bool) or not 2 <= runs <= 50:
         raise CaseError("calibrate.max_runs", "give an integer from 2 to 50")
+    exponent = t.get("exponent", 0.5)
+    if not _positive(exponent) or exponent > 10:
+        raise CaseError("calibrate.exponent", "give the figure's power of the input, a positive number "
+                                              "(0.5 for a contact pressure against the load)")
     if not isinstance(t.get("input", "fea.torque_nm"), str):
         raise CaseError("calibrate.input", "name a case key, e.g. fea.torque_nm")
     return Calibration(t.get("input", "fea.torque_nm"), design, figure, float(target),
-                       (float(bracket[0]), float(bracket[1])), float(rtol), runs)
+                       (float(bracket[0]), float(bracket[1])), float(rtol), runs, float(exponent))
 
 
 def _positive(v: Any) -> bool:

@@ -42,6 +42,9 @@ def rows(records: dict[str, dict], inputs: dict[str, Any], designs: tuple[str, .
         for d in designs:
             fea = run.get("designs", {}).get(d, {}).get("fea", {})
             row.update({f"{d}_{col}": fea.get(key) for col, key in DESIGN_COLUMNS})
+            # the rigid teeth's count within 3 um, next to the FE counts
+            row[f"{d}_planar_teeth_in_mesh"] = run.get("designs", {}).get(d, {}).get("planar", {}).get(
+                "teeth_in_mesh_full")
         row["reduction_percent"] = run.get("stress_reduction_percent")
         row["reduction_error_percent"] = run.get("stress_reduction_error_percent")
         row["seconds"] = rec.get("seconds")

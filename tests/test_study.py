@@ -125,16 +125,33 @@ def test_calibration_finds_the_torque_of_a_power_law(tmp_path):
     assert summary["converged"]
     # 1 / 0.55 times the figure's tolerance, plus the iterate's rounding to 4 digits
     assert math.isclose(summary["value"], exact, rel_tol=0.001 / 0.55 + 5e-4)
-    assert len(summary["iterates"]) <= 4  # a power law is a line in log-log: regula falsi is exact
+    # a power law is a line in log-log: the first step (exponent 0.5) lands near, the secant on it
+    assert len(summary["iterates"]) <= 3
     assert all(d == ("traditional",) for _, d in calls[:-1]) and calls[-1][1] == ("traditional", "conjugate")
     assert summary["variant"] in records
+
+
+def test_calibration_brackets_a_figure_that_is_no_power_law(tmp_path):
+    # p = 50 + 300 T^0.8 MPa (an offset: the log-log slope runs from 0 to 0.8): secant steps
+    # bracket the target, regula falsi closes in; the exact root by bisection of the same law
+    s = load_study(_study(tmp_path, "[calibrate]\ntarget = 141.82\nbracket = [0.02, 2.0]\nrtol = 0.001\n"))
+    law = lambda t: 50.0 + 300.0 * t ** 0.8  # noqa: E731
+    run, calls = _power_law_runner(law)
+    _, summary = calibrate(s, run, lambda m: None)
+    lo, hi = 0.02, 2.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if law(mid) < 141.82 else (lo, mid)
+    assert summary["converged"] and abs(law(summary["value"]) / 141.82 - 1) <= 0.001
+    assert math.isclose(summary["value"], lo, rel_tol=0.001 / 0.6 + 5e-4)  # slope there about 0.6
+    assert all(0.02 <= t <= 2.0 for t, _ in calls) and len(summary["iterates"]) <= 6
 
 
 def test_calibration_says_when_the_target_is_outside_the_bracket(tmp_path):
     s = load_study(_study(tmp_path, "[calibrate]\ntarget = 5000.0\nbracket = [0.02, 2.0]\n"))
     run, calls = _power_law_runner(lambda t: 600.0 * (t / 2.0) ** 0.55)
     _, summary = calibrate(s, run, lambda m: None)
-    assert summary["value"] is None and "widen calibrate.bracket" in summary["reason"] and len(calls) == 2
+    assert summary["value"] is None and "widen the bracket" in summary["reason"] and len(calls) == 2
 
 
 def _record(name, kind, settings, trad, conj, err=1.0):
