@@ -5,7 +5,7 @@ mounted state and assembles the tangent of the loaded system (SVK FS + linear CS
 flank contact, CS rim held): the matrix every Newton step of ``swg solve`` factorises. Times one
 factorisation + solve with each available backend, best of ``--repeat``, and the relative
 residual. Run: `.venv/bin/python benchmarks/bench_linsolve.py [--design conjugate]
-[--mesh out/quick/conjugate/mesh.npz]`; figures quoted in docs/fea.md.
+[--mesh out/quick/conjugate/mesh.npz]`; figures quoted in docs/studies/linear_solvers.md.
 """
 
 from __future__ import annotations

@@ -9,8 +9,9 @@ e.g. ``2=2`` for the serial METIS ordering, ``2=0`` for minimum degree), ``--sym
 the symmetric-indefinite factorisation of the symmetrised tangent instead (docs/fea.md, PARDISO's
 settings). This is also the time of one factorisation of the stiffness to set
 against a whole solve. Run: `.venv/bin/python benchmarks/bench_reach.py MESH.npz [--reach 10 20 30]`
-(MESH.npz from `swg mesh` or a run's <design>/mesh.npz; the paper preset needs about 5 GB and
-5 min); figures quoted in docs/fea.md.
+(MESH.npz from `swg mesh` or a run's <design>/mesh.npz; the paper preset needs about 5 GB);
+figures quoted in docs/studies/pardiso_settings.md, docs/studies/reserved_couplings.md and
+docs/studies/amd_machine.md.
 """
 
 from __future__ import annotations

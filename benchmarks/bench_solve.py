@@ -3,7 +3,7 @@
 Each solve runs in a process of its own (its peak resident memory is that process's, from
 os.wait4), reusing BENCH_OUT/<preset>/<design>/mesh.npz when present so the figures are the
 solve's. Run: `.venv/bin/python benchmarks/bench_solve.py [--preset quick paper] [--design ...]`
-(the paper preset takes about 6-7 min and 6.2 GB per design); figures quoted in docs/fea.md.
+(the paper preset takes about 6.2 GB per design); figures quoted in docs/studies/speed.md.
 The time of one factorisation of the same model: `benchmarks/bench_linsolve.py` (quick preset),
 `benchmarks/bench_reach.py` (any mesh).
 """

@@ -7,7 +7,7 @@ plus the time of one factorisation of the loaded tangent for comparison. A Richa
 extrapolation over the three finest sizes estimates the converged peak (order from the data).
 
 Run: `.venv/bin/python benchmarks/convergence.py [--design traditional] [--sizes 30 15 8]
-[--preset quick] [--out out/convergence.json]`. Figures are quoted in docs/fea.md.
+[--preset quick] [--out out/convergence.json]`.
 """
 
 from __future__ import annotations

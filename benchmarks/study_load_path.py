@@ -14,7 +14,8 @@ and reports per final state the largest band's FE peak against its Hertz figure
 (benchmarks/study_tolerance.band_hertz), Newton steps and multiplier updates.
 
 Run: `.venv/bin/python benchmarks/study_load_path.py [--size 1.875] [--penalty 1e7] [--tol-um 0.005]`;
-figures quoted in docs/fea.md (the gear model's load path, and "What the peak needs").
+figures quoted in docs/studies/fine_preset.md ("It was the load path", "The load path on the
+sector, and the rule since").
 """
 
 from __future__ import annotations

@@ -4,7 +4,7 @@ Mounts the FS of the paper's conjugate design (quick mesh) on the inextensible e
 generator with small-strain and with total Lagrangian (St Venant-Kirchhoff) kinematics, and
 measures (1) how far apart the two place the flank nodes of the teeth near the major axis and
 (2) how far each is from the rigid-tooth kinematic placement the synthesis assumes
-(M01: rotation phi1 + mu about the deformed neutral point). Figures go to docs/fea.md.
+(M01: rotation phi1 + mu about the deformed neutral point). Figures go to docs/studies/mounting.md.
 
 Run: `.venv/bin/python benchmarks/study_mounting.py [--steps 3] [--preset quick]`
 """

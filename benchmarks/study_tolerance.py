@@ -11,7 +11,7 @@ for every (penalty, tolerance) pair, pure penalty included (tolerance ``inf``), 
 Hertz peak of the bands (postprocess.hertz), which needs no resolution of the band.
 
 Run: `.venv/bin/python benchmarks/study_tolerance.py [--design traditional] [--sizes 7.5 3.75]`;
-figures quoted in docs/fea.md ("The gap tolerance decides the Gauss-point peaks").
+figures quoted in docs/studies/gap_tolerance.md ("The gap tolerance decides the peaks").
 """
 
 from __future__ import annotations

@@ -381,7 +381,7 @@ def _notes(designs: dict) -> list[str]:
         other = "the global model's other pressures (flank peaks, the torque sweep)" if resolved else "contact pressures"
         if f.get("preset") == "quick":
             notes.append(f"{name}: quick preset (30 um flank elements): {other} are not mesh-converged "
-                         "(up to 2x off, docs/fea.md); "
+                         "(up to 2x off, docs/studies/mesh_convergence.md); "
                          "the paper preset's 4 um are not converged either (19 % low at the gap tolerance, docs/fea.md "
                          "'What the peak needs'); the bands' Hertz peak (hertz_peak_mpa) does not need the resolution.")
         elif f.get("preset") == "paper":

@@ -325,8 +325,8 @@ class ContactPair(_SlaveContact):
         self.pattern_reach_mm = 0.02
         # a later step adds to the reservation only where a pair this close (mm) is missing: the
         # pairs the last reservation left out that drift into the reach without coming near
-        # grew the pattern at the start of every torque level (5-6 s each at the paper preset,
-        # for couplings no level used; docs/fea.md). 5 um is more than the largest torque level
+        # grew the pattern at the start of every torque level (for couplings no level used;
+        # docs/studies/newton.md). 5 um is more than the largest torque level
         # closes (the traditional 200 % level turns the teeth by 4.5 um: 211 urad at 21.5 mm);
         # a pair that does close from farther still enters the pattern, as one growth
         self.pattern_need_mm = 0.005
@@ -335,7 +335,7 @@ class ContactPair(_SlaveContact):
         # the force's change by 11 % without it, 0.01 % with it) and the last steps of a pass
         # quadratic, but the active set then took longer to settle: quick preset, traditional,
         # 25 % level 41 Newton steps against 23 (frictionless) and the 200 % level cut back
-        # after 40 (friction 0.1); conjugate, the same 48 steps (docs/fea.md)
+        # after 40 (friction 0.1); conjugate, the same 48 steps (docs/studies/newton.md)
         self.geometric_tangent = False
         self._pairs = np.zeros(0, dtype=np.int64)  # slave facet * M + master facet, reserved
         self._ref = None  # reference coordinate of every master dof (_dof_reference)
@@ -357,9 +357,9 @@ class ContactPair(_SlaveContact):
         Without them the tangent's error is of the order p / eps against the penalty, but not
         against the stiffness of the soft modes (the gear's rotation under torque): there
         Newton converged linearly, halving the residual per step once the active set held
-        (docs/fea.md). Points clamped to a facet end (eta 0 or 1) keep the frozen tangent; the
-        friction traction's turning tangent vector is left out (mu times smaller). Only with
-        ``geometric_tangent``, which is off (see there)."""
+        (docs/studies/newton.md). Points clamped to a facet end (eta 0 or 1) keep the frozen
+        tangent; the friction traction's turning tangent vector is left out (mu times smaller).
+        Only with ``geometric_tangent``, which is off (see there)."""
         if not self.geometric_tangent:
             return None
         p, w = st["pressure"], st["_wf"]

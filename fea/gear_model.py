@@ -44,8 +44,8 @@ from .wave_generator import WaveGenerator
 # that closes its first flank gap, 0.4 um of approach at the pitch radius. Its teeth press, so
 # the tangent resists the torque; where it is wrong, Newton's line search corrects it. Measured
 # at the paper preset (traditional): the 25 % level in 17 Newton steps from here, against 16
-# steps of a driven-rotation engagement and 8 of the level from its end (docs/fea.md, the load
-# path).
+# steps of a driven-rotation engagement and 8 of the level from its end
+# (docs/studies/load_path.md).
 CLOSURE_PRESS_URAD = 20.0
 
 

@@ -52,13 +52,12 @@ _TINY = 1e-300
 # scale (fea.system) 1e-12; a Newton step accurate to 1e-6 still converges (its error is 1e-6 of
 # a residual that is itself shrinking)
 _REFINE_TOL = 1e-6
-# Krylov iterations on the held LU before a new factorisation: at the paper preset one costs
-# 0.35 s (a substitution 0.22 s, the product with the matrix and the orthogonalisation 0.13 s),
-# an LU and its substitution 1.9 s; and they give up once the residual after iteration j is
-# above KRYLOV_PACE ** j. Measured beside every loaded solve of both quick models (133 histories,
-# docs/fea.md, "Newton directions from the last LU"): the pace stopped 56 of them, 12 of which
-# would have reached 1e-2 within five iterations, 10 of those at four or five (about the
-# break-even), so it saves more than it loses.
+# Krylov iterations on the held LU before a new factorisation (one is a substitution, a product
+# with the matrix and an orthogonalisation: a fraction of an LU and its substitution); and they
+# give up once the residual after iteration j is above KRYLOV_PACE ** j. Measured beside every
+# loaded solve of both quick models (docs/studies/newton.md, "Newton directions from the last
+# LU"): few of the histories the pace stopped would have reached 1e-2 within five iterations, most
+# of those at four or five (about the break-even), so it saves more than it loses.
 KRYLOV_MAXITER = 5
 KRYLOV_PACE = 0.45
 
@@ -92,21 +91,19 @@ class _Pardiso:
         Fortran documentation does) with or without its weighted matching and scaling (iparm 11,
         13), which are meant for saddle-point systems; this tangent is a stiffness with a strong
         diagonal and small unsymmetric friction terms. On the paper-preset model (2.3 M dofs)
-        without them the factorisation took 3.0 s against 5.9 s and the solve 0.9-1.7 s against
-        11.7 s, to the same residual (1.5e-7 against 1.0e-7, with the held dofs as unit rows;
-        1e-12 loaded, at the stiffness scale, in a later run). A solve that misses the residual
-        tolerance anyway is redone with them (:meth:`solve`).
+        without them the factorisation and the solve were faster, to the same residual (1.5e-7
+        against 1.0e-7, with the held dofs as unit rows; 1e-12 loaded, at the stiffness scale). A
+        solve that misses the residual tolerance anyway is redone with them (:meth:`solve`).
 
         The ordering is minimum degree (iparm 2 = 0). On the loaded paper-preset matrix (1.14 M
-        dofs, 27.7 M entries, two threads; docs/fea.md) its analysis took 2.9-3.3 s against
-        7.4-8.3 s for METIS's nested dissection (5.3-5.7 s in parallel), with 9 % fewer factor
-        entries (117.5 M against 128.9 M), the same LU time and residual, and a substitution 0.08
-        s longer. A whole traditional paper-preset solve spent 194 s in its linear solves against
-        226 s with the parallel METIS (the runs one after the other, every figure the same to the
-        digit). (MKL's improved two-level factorisation, iparm 24 = 10, cut the LU from 1.6 s to
-        1.2 s, but it needs nested dissection and it crashed the process twice in nine
-        quick-preset solves with a general protection fault inside MKL, at varying addresses:
-        not used.)"""
+        dofs, 27.7 M entries, two threads; docs/studies/pardiso_settings.md) its analysis was
+        faster than METIS's nested dissection (serial or parallel), with 9 % fewer factor entries
+        (117.5 M against 128.9 M), the same LU time and residual, and a slightly longer
+        substitution. A whole traditional paper-preset solve spent less time in its linear solves
+        than with the parallel METIS (every figure the same to the digit). (MKL's improved
+        two-level factorisation, iparm 24 = 10, shortened the LU, but it needs nested dissection
+        and it crashed quick-preset solves with a general protection fault inside MKL, at varying
+        addresses: not used.)"""
         for i, v in ((1, 1), (2, 0), (10, 13), (11, int(on)), (13, int(on))):
             self.handle.set_iparm(i, v)
         self.matching = on

@@ -17,10 +17,9 @@ from .system import SystemMatrix
 # The relative residual below which a frictional Newton step is taken whole, without the line
 # search: the merit (potential plus a friction term) is not the residual's potential, and near
 # the solution it rejects Newton's step. Below 1e-4 the backtracking ran down to 1e-3 and then took
-# the full step anyway (5-7 s per step at the paper preset); between 1e-4 and 1e-3 the paper
-# preset's 22 N m level accepted steps of 1/16 and less that left the residual at 6.0e-4 for three
-# iterations, until the floor of the backtracking took the full step (docs/fea.md, the load path
-# from the mounted state).
+# the full step anyway; between 1e-4 and 1e-3 the paper preset's 22 N m level accepted steps of
+# 1/16 and less that left the residual at 6.0e-4 for three iterations, until the floor of the
+# backtracking took the full step (docs/studies/load_path.md).
 FRICTION_FULL_STEP = 1e-3
 
 # The largest relative error of a Newton direction from Krylov iterations on an older LU

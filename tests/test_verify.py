@@ -55,7 +55,7 @@ def test_projection_onto_a_circular_p2_segment():
 
 def test_contact_modulus():
     s, a = Material(210_000.0, 0.3), Material(70_000.0, 0.3)
-    # docs/fea.md: steel on aluminium, plane strain: E* = 57 692 MPa
+    # steel on aluminium, plane strain: E* = 57 692 MPa
     assert s.contact_modulus(a, "strain") == pytest.approx(57_692.3, rel=1e-5)
 
 
