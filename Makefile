@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.swg-installed
 OUT    ?= out/paper
 
-.PHONY: run test regression bench clean
+.PHONY: run test regression study bench clean
 
 $(STAMP): pyproject.toml
 	@$(PYTHON) -m venv $(VENV) 2>/dev/null || { \
@@ -31,6 +31,11 @@ JOBS   ?= $(if $(filter quick,$(PRESET)),2,1)
 run: $(STAMP)
 	$(BIN)/swg run cases/paper.toml --preset $(PRESET) --jobs $(JOBS) --out $(OUT)
 	@echo "report: $(OUT)/report.html (per design: $(OUT)/<design>/result.vtu, contact.csv, summary.json)"
+
+## the paper's design study on a local Dask cluster (resumes where it stopped; hours on 2 cores)
+study: $(STAMP)
+	$(BIN)/swg study cases/paper_study.toml --out out/study
+	@echo "study: out/study/study.html (study.csv, study.json; each variant in out/study/variants/)"
 
 ## the test suite (what CI runs)
 test: $(STAMP)

@@ -180,9 +180,11 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_study(args: argparse.Namespace) -> int:
+    import threading
+
     from cases.study import load_study
-    from cases.study_run import run_study
-    from postprocess.study import write_outputs
+    from cases.study_run import run_study, seed
+    from postprocess.study import QUEUED, write_outputs
 
     out = check_out(args.out)
     study = load_study(args.case)
@@ -190,15 +192,29 @@ def cmd_study(args: argparse.Namespace) -> int:
         raise CaseError("--workers", "give 1 or more, or leave it out to fit the cores and memory")
     clean_stale(out)
     say = _progress(args.quiet)
-    records, calibration = run_study(study, out, scheduler=args.scheduler, workers=args.workers, say=say)
-    meta = {"name": study.name, "case": str(study.case_path.name), "preset": study.preset,
-            "designs": list(study.designs), "vary": list(study.vary),
-            "inputs": {n: study.base_value(n) for n in dict.fromkeys([*study.vary, *(k for g in study.grids for k in g),
-                                                                      *([study.calibration.input] if study.calibration else [])])},
-            "paper": study.base.paper}
-    with staging(out, "study") as tmp:
-        paths = write_outputs(meta, records, calibration, tmp)
-        publish(tmp, out)
+    if args.reuse:
+        say(f"study: {seed(out, Path(args.reuse))} variant records taken from {args.reuse}")
+    meta, lock, solved = study.meta(), threading.Lock(), {}
+
+    def write(records: dict, calibration: dict | None) -> dict:
+        with lock, staging(out, "study") as tmp:
+            paths = write_outputs(meta, records, calibration, tmp)
+            publish(tmp, out)
+        return paths
+
+    def on_record(name: str, rec: dict) -> None:
+        """The outputs after every solved variant, the others marked as not solved yet."""
+        solved[name] = rec
+        queued = {v.name: {"kind": v.kind, "settings": [list(x) for x in v.settings], "status": QUEUED,
+                           "reason": "not solved yet"} for v in study.variants() if v.name not in solved}
+        try:
+            write({**solved, **queued}, None)
+        except Exception as e:  # noqa: BLE001 (the outputs of a running study are a convenience)
+            say(f"study: the intermediate outputs were not written ({type(e).__name__}: {e})")
+
+    records, calibration = run_study(study, out, scheduler=args.scheduler, workers=args.workers, say=say,
+                                     on_record=on_record)
+    paths = write(records, calibration)
     failed = [n for n, r in records.items() if r["status"] != "done"]
     say(f"study: {len(records) - len(failed)} variants solved, {len(failed)} failed; {out / paths['html'].name}")
     if args.json:
@@ -352,6 +368,8 @@ def build_parser() -> argparse.ArgumentParser:
                                                            "SWG_DASK_SCHEDULER); default: a local cluster")
     st.add_argument("--workers", type=int, metavar="N", help="local cluster size (default: the cores, as far as "
                                                                "memory allows)")
+    st.add_argument("--reuse", metavar="STUDY_JSON", help="reuse the variants solved in an earlier study.json "
+                                                          "(e.g. another clone's) whose inputs are unchanged")
     ex = command("export", cmd_export, "write the gear model as a CalculiX/Abaqus input deck",
                  "Mesh each design (or reuse DIR/<design>/mesh.npz) and write DIR/<design>/gear.inp: both rings, "
                  "the wave generator as a driven ring of elements, all flank contact pairs with the case's penalty "

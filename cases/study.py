@@ -39,7 +39,7 @@ from typing import Any
 
 from .case import PRESETS, Case, CaseError, parse_case
 
-__all__ = ["Calibration", "Study", "Variant", "load_study"]
+__all__ = ["Calibration", "Study", "Variant", "folder_name", "load_study"]
 
 TOP_LEVEL = ("name", "description", "case", "preset", "designs", "set", "inputs", "vary", "grid", "calibrate")
 PRESET_INPUT = "preset"  # the one varied input that is not a case key
@@ -67,7 +67,12 @@ class Variant:
     @property
     def folder(self) -> str:
         """The variant's folder name under DIR/variants/."""
-        return re.sub(r"[^A-Za-z0-9._=+-]", "_", self.name)[:120]
+        return folder_name(self.name)
+
+
+def folder_name(variant: str) -> str:
+    """The folder of a variant's files under DIR/variants/."""
+    return re.sub(r"[^A-Za-z0-9._=+-]", "_", variant)[:120]
 
 
 @dataclass(frozen=True)
@@ -141,6 +146,14 @@ class Study:
                 seen.add(v.key)
                 unique.append(v)
         return unique
+
+    def meta(self) -> dict:
+        """What the study outputs need besides the records: name, case, preset, designs, the
+        varied inputs with their base values, the base case's [paper] figures."""
+        names = [*self.vary, *(k for g in self.grids for k in g), *([self.calibration.input] if self.calibration else [])]
+        return {"name": self.name, "case": self.case_path.name, "preset": self.preset, "designs": list(self.designs),
+                "vary": list(self.vary), "inputs": {n: self.base_value(n) for n in dict.fromkeys(names)},
+                "paper": self.base.paper}
 
     def base_value(self, name: str) -> Any:
         """The base case's value of a varied input (the first key of a named group)."""

@@ -146,6 +146,32 @@ def _record(folder: Path, variant: Variant, result: dict) -> dict:
     return rec
 
 
+def seed(out: Path, study_json: Path) -> int:
+    """Copy the variant records of an earlier study's study.json into ``out``/variants/ where
+    ``out`` has none with the same key, so those variants are reused (their keys are checked
+    when the study runs: a record of other inputs is ignored then). Returns how many."""
+    from .case import CaseError
+    from .study import folder_name
+
+    try:
+        records = json.loads(Path(study_json).read_text())["records"]
+    except (OSError, json.JSONDecodeError, KeyError, TypeError) as e:
+        raise CaseError("--reuse", f"{study_json} is not a study.json written by swg study ({e})") from None
+    n = 0
+    for name, rec in records.items():
+        folder = out / "variants" / folder_name(name)
+        if not isinstance(rec, dict) or "key" not in rec:
+            continue
+        here = folder / RECORD
+        if here.is_file() and recorded(folder, rec["key"]) is not None:
+            continue
+        with staging(folder, "record") as tmp:
+            (tmp / RECORD).write_text(json.dumps(rec, indent=2) + "\n")
+            publish(tmp, folder)
+        n += 1
+    return n
+
+
 class Progress:
     """Variants done / running / failed with the elapsed time on stderr, on every change and
     every ``every`` seconds while variants run."""
@@ -182,10 +208,11 @@ class Progress:
 
 def run_variants(c, variants: list[Variant], out: Path, threads: int | None, say,
                  progress: Progress | None = None, priority: int = 0,
-                 slots: Callable[[], int] | None = None) -> dict[str, dict]:
+                 slots: Callable[[], int] | None = None,
+                 on_record: Callable[[str, dict], None] | None = None) -> dict[str, dict]:
     """Run every variant without a reusable record on the cluster (tasks of a higher
-    ``priority`` first; at most ``slots()`` of them at once, all when None); returns name ->
-    record, in the order of ``variants``."""
+    ``priority`` first; at most ``slots()`` of them at once, all when None; ``on_record(name,
+    record)`` after each one); returns name -> record, in the order of ``variants``."""
     from distributed import as_completed
 
     records, todo = {}, []
@@ -231,6 +258,8 @@ def run_variants(c, variants: list[Variant], out: Path, threads: int | None, say
             except Exception as e:  # noqa: BLE001 (a lost worker or a task error: record it, go on)
                 result = {"status": "failed", "exit": None, "reason": f"{type(e).__name__}: {e}"[:500]}
             records[v.name] = _record(out / "variants" / v.folder, v, result)
+            if on_record:
+                on_record(v.name, records[v.name])
             ok = result["status"] == "done"
             with progress.lock:
                 progress.done += ok
@@ -244,7 +273,8 @@ def run_variants(c, variants: list[Variant], out: Path, threads: int | None, say
 
 
 def run_study(study: Study, out: Path, scheduler: str | None = None, workers: int | None = None,
-              say: Callable[[str], None] = print) -> tuple[dict[str, dict], dict | None]:
+              say: Callable[[str], None] = print,
+              on_record: Callable[[str, dict], None] | None = None) -> tuple[dict[str, dict], dict | None]:
     """Every variant of ``study`` and its calibration on Dask. The calibration's runs follow one
     another, so while it lasts the variants keep one worker free for it (a task queued behind
     the variants would wait for one of them to end). Returns (name -> record, the calibration
@@ -259,7 +289,7 @@ def run_study(study: Study, out: Path, scheduler: str | None = None, workers: in
         def calibration() -> None:
             try:
                 cal["records"], cal["summary"] = calibrate(
-                    study, lambda vs: run_variants(c, vs, out, threads, say, progress, priority=10), say)
+                    study, lambda vs: run_variants(c, vs, out, threads, say, progress, priority=10, on_record=on_record), say)
             except BaseException as e:  # noqa: BLE001 (raised again in the main thread)
                 cal["error"] = e
 
@@ -267,7 +297,7 @@ def run_study(study: Study, out: Path, scheduler: str | None = None, workers: in
             thread = threading.Thread(target=calibration, daemon=True) if study.calibration else None
             if thread:
                 thread.start()
-            records = run_variants(c, variants, out, threads, say, progress,
+            records = run_variants(c, variants, out, threads, say, progress, on_record=on_record,
                                    slots=lambda: sum(c.nthreads().values()) - bool(thread and thread.is_alive()))
             if thread:
                 thread.join()

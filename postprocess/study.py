@@ -22,6 +22,7 @@ import numpy as np
 
 from synthesis.plots import DESIGN_COLOURS, new_figure, save_png
 
+QUEUED = "queued"  # the status of a variant not solved yet, in the outputs of a running study
 DESIGN_COLUMNS = (("peak_mpa", "peak_contact_pressure_mpa"), ("peak_error_percent", "peak_contact_pressure_error_percent"),
                   ("hertz_peak_mpa", "hertz_peak_mpa"), ("teeth_in_contact", "teeth_in_contact"),
                   ("two_band_teeth", "two_band_teeth"), ("teeth_carrying_load", "teeth_carrying_load"),
@@ -244,8 +245,11 @@ def write_outputs(study: dict, records: dict[str, dict], calibration: dict | Non
     table = rows(records, inputs, designs)
     paths = {"csv": write_csv(table, folder / "study.csv")}
     sens = sensitivity(table, {k: v for k, v in inputs.items() if k in study.get("vary", inputs)})
+    # the records (with their content keys) let another clone reuse these solves: swg study --reuse
+    solved = {n: r for n, r in records.items() if r.get("status") != QUEUED}
     (folder / "study.json").write_text(json.dumps({**study, "rows": table, "sensitivity": sens,
-                                                   "calibration": calibration}, indent=2, default=str) + "\n")
+                                                   "calibration": calibration, "records": solved},
+                                                  indent=2, default=str) + "\n")
     paths["json"] = folder / "study.json"
     figs = []
     base = [r for r in table if r["kind"] == "base" and r["status"] == "done"]
@@ -258,9 +262,11 @@ def write_outputs(study: dict, records: dict[str, dict], calibration: dict | Non
     cal_html = _calibration_html(calibration, table, designs, paper)
     if calibration:
         cal_html += _img(plot_calibration(calibration, folder / "calibration.png"), "Calibration iterates")
-    failed = [r for r in table if r["status"] != "done"]
+    failed = [r for r in table if r["status"] not in ("done", QUEUED)]
+    queued = sum(r["status"] == QUEUED for r in table)
     summary = (f"Base case {_e(study['case'])}, {_e(study['preset'])} preset: {len(table)} variants, "
-               f"{len(table) - len(failed)} solved, {len(failed)} failed"
+               f"{len(table) - len(failed) - queued} solved, {len(failed)} failed"
+               + (f", {queued} not solved yet (the study is running or was stopped)" if queued else "")
                + "".join(f'<br><span class="bad">{_e(r["variant"])}: {_e(r["reason"])}</span>' for r in failed))
     page = _PAGE.substitute(name=_e(study["name"]), summary=summary, calibration=cal_html,
                             figures="<h2>Inputs</h2>\n" + "\n".join(f for f in figs if f) if any(figs) else "",

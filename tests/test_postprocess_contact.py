@@ -122,3 +122,20 @@ def test_a_tip_end_is_an_edge_only_at_a_corner(turn_deg, corner):
     w = np.full((2, 6), 0.2 / 12)
     bl = bands(s, p, w, tooth[:2], side[:2], 100.0, thickness=1.0, lengths={0: 0.2}, corners=corners)
     assert [b.edge for b in bl] == [corner]
+
+
+def test_torsional_stiffness_is_the_secant_of_the_upper_half_in_nm_per_arcmin():
+    """A sweep whose rotation is an offset (the backlash closure) plus T / K: the secant between
+    the last two levels up to the rated torque returns K exactly, in N m per arcmin (1 arcmin =
+    pi / 10800 rad), and a level above the rated torque is not used."""
+    from postprocess.results import torsional_stiffness
+
+    k_nm_per_rad, offset_urad = 4.0e4, 50.0
+    levels = [5.5, 11.0, 22.0, 44.0]
+    rot = {t: offset_urad + 1e6 * t / k_nm_per_rad for t in levels[:3]}
+    rot[44.0] = rot[22.0] + 1e6 * 22.0 / (3 * k_nm_per_rad)  # stiffer above the rated torque
+    out = torsional_stiffness([{"torque_nm": t, "rotation_urad": rot[t]} for t in levels], 22.0)
+    assert out["torsional_stiffness_nm_per_arcmin"] == pytest.approx(k_nm_per_rad * np.pi / 10800, rel=1e-4)
+    assert [p[0] for p in out["torsional_curve_nm_arcmin"]] == levels
+    assert "torsional_stiffness_nm_per_arcmin" not in torsional_stiffness([{"torque_nm": 22.0, "rotation_urad": 9.0}],
+                                                                          22.0)

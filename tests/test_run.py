@@ -167,3 +167,40 @@ def test_a_preset_mesh_table_enters_only_its_own_keys():
     for stage in ("mesh", "solve"):
         assert a.key(stage, "paper") == b.key(stage, "paper") and a.key(stage, "quick") == b.key(stage, "quick")
         assert a.key(stage, "fine") != b.key(stage, "fine")
+
+
+def test_load_share_is_the_same_in_both_wave_zones(small_run):
+    """The double-wave generator loads two zones half a turn apart alike: tooth k and tooth
+    k + z_f / 2 carry the same share of the torque (within 0.002, ten times the mesh's own
+    asymmetry measured on this run); the shares add up to the whole torque, and the teeth
+    carrying load are those with at least LOAD_SHARE_THRESHOLD of it."""
+    from postprocess.results import LOAD_SHARE_THRESHOLD
+
+    _, run, _ = small_run
+    z_f = load_case(SMALL).synthesis.gear.z_f
+    for name, d in run["designs"].items():
+        share = {int(k): v for k, v in d["fea"]["load_share"].items()}
+        assert sum(share.values()) == pytest.approx(1.0, abs=1e-5 * len(share)), name
+        for k, v in share.items():
+            assert share.get((k + z_f // 2) % z_f, 0.0) == pytest.approx(v, abs=0.002), (name, k)
+        assert d["fea"]["teeth_carrying_load"] == sum(v >= LOAD_SHARE_THRESHOLD for v in share.values())
+
+
+def test_fs_root_stress_is_at_least_the_rims_bending_at_the_major_axis(small_run):
+    """A thin ring bent into the generator's cos 2 theta shape of amplitude w = w0 m gains the
+    curvature 3 w / r_m^2 at the ends of the major axis (Y), so its outer fibre, where the FS
+    root fillets are, carries E (s / 2) 3 w / r_m^2 in tension (plane stress); the fillets'
+    concentration and the tooth loads only add to it. The peak sits in the fillets, within 30 deg
+    of the major axis (beyond it the bending term is below half its peak)."""
+    import math
+
+    case = load_case(SMALL)
+    g = case.synthesis.gear
+    nominal = case.fea.flexspline.E * 0.5 * g.rim_thickness * 3.0 * g.w0 * g.m / g.r_m**2
+    for name, d in small_run[1]["designs"].items():
+        fea = d["fea"]
+        x, y = fea["root_max_principal_at_mm"]
+        assert fea["root_max_principal_mpa"] >= nominal, (name, fea["root_max_principal_mpa"], nominal)
+        assert g.r_ff - 1e-3 <= math.hypot(x, y) < g.r_ff + 0.25 * (g.ha + g.hf) * g.m
+        assert abs(math.degrees(math.atan2(abs(x), abs(y)))) < 30.0, (name, x, y)
+

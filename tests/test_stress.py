@@ -62,3 +62,14 @@ def test_nodal_average_of_a_constant_is_the_constant():
     b, _ = _field(np.zeros((2, 2)))
     v = nodal_average(b, np.full((b.mesh.t.shape[1], 6), 3.5), b.N // 2)
     assert np.allclose(v, 3.5)
+
+
+def test_max_principal_is_the_largest_eigenvalue():
+    """(sxx, syy, szz, sxy) is a 3 x 3 tensor with szz a principal value: the largest
+    eigenvalue of that tensor, to roundoff."""
+    from fea.stress import max_principal
+
+    rng = np.random.default_rng(7)
+    s = rng.normal(0.0, 100.0, (4, 50))
+    ref = [np.linalg.eigvalsh(np.array([[a, d, 0], [d, b, 0], [0, 0, c]])).max() for a, b, c, d in s.T]
+    assert np.allclose(max_principal(s), ref, rtol=1e-12, atol=1e-10)

@@ -283,3 +283,20 @@ def test_killed_study_resumes_with_only_the_missing_variant(scheduled_study):
     assert list(table) == ["base", "fea.friction=0.1", "fea.torque_nm=1", "fea.torque_nm=3"]
     assert all(r["status"] == "done" for r in table.values())
     assert recorded(new, load_study(more).variants()[-1].key)["status"] == "done"
+
+
+def test_another_clone_reuses_the_solved_variants_of_a_study_json(scheduled_study, tmp_path):
+    """study.json carries every record with its content key: a fresh DIR seeded from it
+    (--reuse) solves nothing and tabulates the same figures."""
+    study, out, _ = scheduled_study
+    fresh = tmp_path / "fresh"
+    code, _, err = run_cli(["study", str(study), "--out", str(fresh), "--workers", "1",
+                            "--reuse", str(out / "study.json")])
+    assert code == 0, err[-3000:]
+    # out may hold a fourth variant (the resumption test's): it is seeded but not this study's
+    assert "variant records taken from" in err and err.count("reusing its result") == 3 and "to solve" not in err
+    table, earlier = _csv(fresh), _csv(out)
+    assert list(table) == ["base", "fea.friction=0.1", "fea.torque_nm=1"]
+    assert all(table[n] == earlier[n] for n in table)
+    code, _, err = run_cli(["study", str(study), "--out", str(tmp_path / "x"), "--reuse", str(study)])
+    assert code == 2 and "--reuse" in err and "Traceback" not in err
