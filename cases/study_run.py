@@ -5,8 +5,9 @@ written there), executed by :func:`run_variant` on a Dask worker. The client rec
 finished variant in ``variant.json`` under its content key (:attr:`cases.study.Variant.key`); a
 rerun submits only the variants without a matching record, and inside a variant ``swg run``
 reuses every stage it finished before an interruption. Inputs the model refuses (exit 2) or
-cannot solve (exit 3) are recorded with their one-line reason and reused as such: the same
-inputs fail the same way. Anything else (a killed worker) is reported and tried again next time.
+cannot solve (exit 3, each with swg's one-line error) are recorded with their reason and reused
+as such: the same inputs fail the same way. Anything else (a killed worker, a library that
+failed to load) is reported and tried again next time.
 """
 
 from __future__ import annotations
@@ -65,7 +66,10 @@ def run_variant(case_toml: str, preset: str, folder: str, threads: int | None = 
     lines = [ln.strip() for ln in (out / "run.log").read_text().splitlines() if ln.strip()]
     errors = [ln for ln in lines if ln.startswith("swg: error:")]
     reason = (errors or lines or [f"swg run exited with status {p.returncode}"])[-1].removeprefix("swg: error: ")
-    return {"status": "failed", "exit": p.returncode, "seconds": seconds, "reason": reason[:500]}
+    # refused: swg's own verdict on these inputs (its one-line error), not a library or the
+    # system failing on the way (MKL, for one, exits 2 when it cannot load)
+    refused = p.returncode in REUSED_FAILURES and any(ln.startswith("swg: error:") for ln in lines)
+    return {"status": "failed", "exit": p.returncode, "refused": refused, "seconds": seconds, "reason": reason[:500]}
 
 
 def local_workers(preset: str, cores: int | None = None, available_gb: float | None = None) -> int:
@@ -132,7 +136,7 @@ def recorded(folder: Path, key: str) -> dict | None:
         return None
     if rec.get("key") != key:
         return None
-    if rec.get("status") == "done" or rec.get("exit") in REUSED_FAILURES:
+    if rec.get("status") == "done" or rec.get("refused"):
         return rec
     return None
 

@@ -300,3 +300,18 @@ def test_another_clone_reuses_the_solved_variants_of_a_study_json(scheduled_stud
     assert all(table[n] == earlier[n] for n in table)
     code, _, err = run_cli(["study", str(study), "--out", str(tmp_path / "x"), "--reuse", str(study)])
     assert code == 2 and "--reuse" in err and "Traceback" not in err
+
+
+def test_only_swgs_own_refusals_are_reused(tmp_path):
+    """A variant swg refuses (exit 2 with its one-line error) is recorded as refused and reused;
+    a failure without swg's error line (a library that exits 2, a killed worker) is tried again."""
+    from cases.study_run import RECORD, run_variant
+
+    bad = run_variant('name = "x"\n', "quick", str(tmp_path / "bad"))  # a case without its tables
+    assert bad["status"] == "failed" and bad["exit"] == 2 and bad["refused"], bad
+    for folder, rec in (("bad", bad), ("mkl", {"status": "failed", "exit": 2, "refused": False,
+                                               "reason": "Intel oneMKL FATAL ERROR: Cannot load libmkl_rt.so"})):
+        (tmp_path / folder).mkdir(exist_ok=True)
+        (tmp_path / folder / RECORD).write_text(json.dumps({"key": "k", **rec}))
+    assert recorded(tmp_path / "bad", "k")["reason"] == bad["reason"]
+    assert recorded(tmp_path / "mkl", "k") is None and recorded(tmp_path / "bad", "other") is None
