@@ -34,7 +34,7 @@ __all__ = ["Case", "CaseError", "PRESETS", "load_case", "parse_case", "parse_fea
 
 PRESETS = ("quick", "paper", "fine")
 # Bump a stage's version when its code changes what it computes from the same inputs.
-KEY_VERSION = {"synth": 2, "mesh": 3, "solve": 5}
+KEY_VERSION = {"synth": 2, "mesh": 3, "solve": 6}
 
 
 @dataclass

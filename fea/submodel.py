@@ -32,6 +32,11 @@ from .fastasm import small_strain_stiffness
 from .solver import ConvergenceError, solve_contact
 
 MIN_FRACTION = 0.02  # a contact point carries more than this fraction of the patch's peak
+# The gap enforced at most to this fraction of the band's elastic deformation (its peak times its
+# half-width over E*): at light loads the penalty alone presses less than the case's absolute
+# tolerance, and its compliance, a fifth of the elastic one on a 1 um band at 1e9 MPa/mm, then
+# flattens the band (docs/studies/paper_study.md, "Light loads").
+BAND_TOLERANCE = 0.01
 
 
 def _inverse(mapping, x: np.ndarray, cells: np.ndarray, iterations: int = 25) -> tuple[np.ndarray, np.ndarray]:
@@ -175,18 +180,26 @@ def solve_patch(problem: PatchProblem, tol: float = 1e-9, progress=None) -> Subm
     bulk = bulks[0] if len(bulks) == 1 else SumBulk(bulks)
     u, newton = problem.u0.copy(), 0
     rungs = penalty_ladder(problem.eps_start, problem.eps)
+    gap_tol_um = problem.penetration_tol_um
     for k, eps in enumerate(rungs):
         pair.eps = eps
         last = k == len(rungs) - 1
         u, rep = solve_contact(bulk, np.zeros(basis.N), fixed, u, [pair], tol=tol, progress=progress,
-                               penetration_tol_mm=problem.penetration_tol_um * 1e-3 if last else np.inf)
+                               penetration_tol_mm=gap_tol_um * 1e-3 if last else np.inf)
+        newton += rep.newton_iterations
+    peak = float(rep.states[0]["pressure"].max(initial=0.0))
+    band_tol_um = BAND_TOLERANCE * band_deformation_um(problem.bodies, peak, _width_um(rep.states[0], peak))
+    if 0.0 < band_tol_um < gap_tol_um:
+        gap_tol_um = band_tol_um
+        u, rep = solve_contact(bulk, np.zeros(basis.N), fixed, u, [pair], tol=tol, progress=progress,
+                               penetration_tol_mm=gap_tol_um * 1e-3)
         newton += rep.newton_iterations
     driven = _force(rep.states[0])
     shift = 0.0
     if problem.force_n_per_mm is not None:
         def solve(v):
             return solve_contact(bulk, np.zeros(basis.N), fixed, v, [pair], tol=tol, progress=progress,
-                                 penetration_tol_mm=problem.penetration_tol_um * 1e-3)
+                                 penetration_tol_mm=gap_tol_um * 1e-3)
 
         dofs = np.unique(basis.element_dofs[:, m.subdomains[problem.slave]])
         move = np.zeros(basis.N)
@@ -194,16 +207,29 @@ def solve_patch(problem: PatchProblem, tol: float = 1e-9, progress=None) -> Subm
         u, rep, shift, n = force_match(solve, u, rep, move, problem.force_n_per_mm)
         newton += n
     st = rep.states[0]
-    p, w = st["pressure"], st["weight"]
-    peak = float(p.max(initial=0.0))
+    peak = float(st["pressure"].max(initial=0.0))
     keep = {k: v for k, v in st.items() if k in ("pressure", "weight", "points", "gap", "xi")}
-    return SubmodelResult(peak, _force(st), 1e3 * float(np.sum(w[p > MIN_FRACTION * peak])),
+    return SubmodelResult(peak, _force(st), _width_um(st, peak),
                           rep.max_penetration_mm * 1e3, int(basis.N), int(m.t.shape[1]),
                           time.perf_counter() - t0, newton, u, keep, driven, 1e3 * shift)
 
 
 def _force(state: dict) -> float:
     return float(np.sum(state["pressure"] * state["weight"]))
+
+
+def _width_um(state: dict, peak: float) -> float:
+    """The band's width (um): the length of its points above MIN_FRACTION of ``peak``."""
+    return 1e3 * float(np.sum(state["weight"][state["pressure"] > MIN_FRACTION * peak]))
+
+
+def band_deformation_um(bodies: list[PatchBody], peak_mpa: float, width_um: float) -> float:
+    """The elastic deformation that shapes a band (um): peak pressure times half-width over the
+    contact modulus of the first two bodies, 1 / E* = 1 / E1' + 1 / E2' with the plane modulus
+    E' = 4 mu (lam + mu) / (lam + 2 mu) (E / (1 - nu^2) in plane strain, E in plane stress)."""
+    plane = [4.0 * b.mu * (b.lam + b.mu) / (b.lam + 2.0 * b.mu) for b in bodies[:2]]
+    e_star = 1.0 / sum(1.0 / e for e in plane)
+    return peak_mpa * 0.5 * width_um / e_star
 
 
 def force_match(solve, u: np.ndarray, rep, move: np.ndarray, target: float, rel: float = 1e-4,

@@ -422,7 +422,9 @@ def submodel(R: float = 10.0, delta: float = 6e-3, eps: float = 1e7, steel: Mate
     displacement (symmetry u_x = 0 kept on x = 0). Closed form: p0 = sqrt(P E* / (pi R)) of the
     global model's line load P. Checked: each submodel's peak Gauss-point pressure, 0.5 %; the
     peak's move between the two cut radii, 0.2 %; the submodel's line load against the global
-    one, 0.5 % (the cut passes the load on).
+    one, 0.5 % (the cut passes the load on); and with a penalty as soft as the gear's light-load
+    bands see, the peak against the Hertz p0 of the patch's own line load, 0.5 %
+    (:data:`fea.submodel.BAND_TOLERANCE`).
     """
     from meshing.submodel import Patch, PatchSizes, patch_mesh
 
@@ -453,16 +455,20 @@ def submodel(R: float = 10.0, delta: float = 6e-3, eps: float = 1e7, steel: Mate
 
     sizes = PatchSizes(band_size_um=1e3 * b / 50, band_reach_um=1e3 * 1.2 * b, cut_size_um=1e3 * h_global, grading=0.3)
     names = ("cylinder", "block")
-    checks, peaks = [], []
-    for k in radii_b:
+    bodies = [PatchBody(body, lam, mu, "small_strain") for body in names]
+
+    def patch(k: float, eps_patch: float, tol_um: float):
         spots = np.c_[np.linspace(0.0, 1.2 * b, 25), np.zeros(25)]
         pm = patch_mesh(_hertz_patch(R, W, H), [Patch(body, np.zeros(2), k * b, spots) for body in names], sizes,
                         classify=lambda body, pts: f"{body}_axis" if np.all(np.abs(pts[:, 0]) < 1e-9) else None)
-        problem = PatchProblem(pm.data, patch_start(pm, {body: drive(body) for body in names}),
-                               [PatchBody(body, lam, mu, "small_strain") for body in names], "cylinder", "block",
-                               eps, 1.6 * b_est, eps_start=eps, penetration_tol_um=0.005,
-                               axis=tuple(f"{body}_axis" for body in names))
-        res = solve_patch(problem, progress=progress)
+        problem = PatchProblem(pm.data, patch_start(pm, {body: drive(body) for body in names}), bodies,
+                               "cylinder", "block", eps_patch, 1.6 * b_est, eps_start=eps_patch,
+                               penetration_tol_um=tol_um, axis=tuple(f"{body}_axis" for body in names))
+        return solve_patch(problem, progress=progress)
+
+    checks, peaks = [], []
+    for k in radii_b:
+        res = patch(k, eps, 0.005)
         peaks.append(res.peak_mpa)
         if progress:
             progress(f"submodel, cut at {k:g} b: {res.dofs} dofs, peak {res.peak_mpa:.2f} MPa (Hertz {p0:.2f}), "
@@ -472,6 +478,18 @@ def submodel(R: float = 10.0, delta: float = 6e-3, eps: float = 1e7, steel: Mate
                    Check("submodel", f"cut at {k:g} b: line load (N/mm)", 2 * res.force_n_per_mm, P, 0.5)]
     checks.append(Check("submodel", f"peak at a {radii_b[1]:g} b cut against a {radii_b[0]:g} b cut (MPa)",
                         peaks[1], peaks[0], 0.2))
+    # The gear's light-load bands in the same numbers: a penalty compliance a fifth of the elastic
+    # one (E* / (eps b) = 0.2) and an absolute gap tolerance above the band's deformation
+    # (1.5 p0 b / E*), so the penalty alone meets it. The band tolerance must still return Hertz:
+    # p0 of the patch's own line load (the drive is not the point here).
+    deformation_um = 1e3 * p0 * b / Es
+    res = patch(radii_b[0], Es / (0.2 * b), 1.5 * deformation_um)
+    own = float(np.sqrt(2 * res.force_n_per_mm * Es / (np.pi * R)))
+    if progress:
+        progress(f"submodel, soft penalty: peak {res.peak_mpa:.2f} MPa (Hertz {own:.2f}), "
+                 f"penetration {res.max_penetration_um:.2g} um")
+    checks.append(Check("submodel", "penalty compliance 0.2 of the elastic: peak Gauss-point pressure (MPa)",
+                        res.peak_mpa, own, 0.5))
     return checks
 
 
