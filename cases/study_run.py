@@ -32,6 +32,7 @@ PRESET_MEMORY_GB = {"quick": 3.0, "paper": 6.2, "fine": 13.0}
 REUSED_FAILURES = (2, 3)  # bad input, a model that cannot be solved: deterministic
 SCHEDULER_ENV = "SWG_DASK_SCHEDULER"
 RECORD = "variant.json"
+POLL_SECONDS = 5.0  # how often a study looks for a free slot or a finished variant
 
 
 def _die_with_parent() -> None:
@@ -238,14 +239,13 @@ def run_variants(c, variants: list[Variant], out: Path, threads: int | None, say
     if not todo:
         return records
     import tomli_w
+    from distributed import wait
 
-
-    def submit(v: Variant):
+    def submit(v: Variant) -> None:
         folder = (out / "variants" / v.folder).resolve()
         fut = c.submit(run_variant, tomli_w.dumps(v.data), v.preset, str(folder), threads,
                        key=f"swg-{v.folder}-{v.key}", pure=False, priority=priority)
         futures[fut] = v
-        return fut
 
     futures: dict = {}
     queue = list(todo)
@@ -253,26 +253,32 @@ def run_variants(c, variants: list[Variant], out: Path, threads: int | None, say
         progress.running += len(todo)
     with progress if own else contextlib.nullcontext():
         progress.line(f"{len(todo)} to solve")
-        first = [submit(queue.pop(0)) for _ in range(min(len(queue), max(1, slots()) if slots else len(queue)))]
-        pending = as_completed(first)
-        for fut in pending:
-            v = futures.pop(fut)
+        while queue or futures:
+            while queue and (slots is None or len(futures) < slots()):
+                submit(queue.pop(0))
+            if not futures:  # every slot taken by the calibration: wait for one
+                time.sleep(POLL_SECONDS)
+                continue
             try:
-                result = fut.result()
-            except Exception as e:  # noqa: BLE001 (a lost worker or a task error: record it, go on)
-                result = {"status": "failed", "exit": None, "reason": f"{type(e).__name__}: {e}"[:500]}
-            records[v.name] = _record(out / "variants" / v.folder, v, result)
-            if on_record:
-                on_record(v.name, records[v.name])
-            ok = result["status"] == "done"
-            with progress.lock:
-                progress.done += ok
-                progress.failed += not ok
-                progress.running -= 1
-            progress.line(f"{v.name} {'done' if ok else 'failed: ' + result.get('reason', '')}"
-                          f" ({result.get('seconds', 0):.0f} s)")
-            while queue and (slots is None or len(futures) < max(1, slots())):
-                pending.add(submit(queue.pop(0)))
+                finished, _ = wait(list(futures), timeout=POLL_SECONDS, return_when="FIRST_COMPLETED")
+            except TimeoutError:
+                continue
+            for fut in finished:
+                v = futures.pop(fut)
+                try:
+                    result = fut.result()
+                except Exception as e:  # noqa: BLE001 (a lost worker or a task error: record it, go on)
+                    result = {"status": "failed", "exit": None, "reason": f"{type(e).__name__}: {e}"[:500]}
+                records[v.name] = _record(out / "variants" / v.folder, v, result)
+                if on_record:
+                    on_record(v.name, records[v.name])
+                ok = result["status"] == "done"
+                with progress.lock:
+                    progress.done += ok
+                    progress.failed += not ok
+                    progress.running -= 1
+                progress.line(f"{v.name} {'done' if ok else 'failed: ' + result.get('reason', '')}"
+                              f" ({result.get('seconds', 0):.0f} s)")
     return {v.name: records[v.name] for v in variants}
 
 
@@ -281,7 +287,7 @@ def run_study(study: Study, out: Path, scheduler: str | None = None, workers: in
               on_record: Callable[[str, dict], None] | None = None) -> tuple[dict[str, dict], dict | None]:
     """Every variant of ``study`` and its calibration on Dask. The calibration's runs follow one
     another, so while it lasts the variants keep one worker free for it (a task queued behind
-    the variants would wait for one of them to end). Returns (name -> record, the calibration
+    the variants would wait for one of them to end; on a one-worker cluster they wait for it). Returns (name -> record, the calibration
     summary of :func:`cases.calibrate.calibrate` or None)."""
     from .calibrate import calibrate
 

@@ -190,6 +190,55 @@ def test_rows_sensitivity_and_outputs(tmp_path):
     assert json.loads(paths["json"].read_text())["sensitivity"][0]["input"] == "a"
 
 
+_SPANS: list = []  # (variant folder, start, end) of the stand-in solves, in this process
+
+
+def _fake_run(case_toml, preset, folder, threads=None):
+    """A stand-in for run_variant: the peak of a power law of the torque, after 0.3 s."""
+    import tomllib
+
+    t0 = time.perf_counter()
+    data = tomllib.loads(case_toml)
+    time.sleep(0.3)
+    peak = 600.0 * (data["fea"]["torque_nm"] / 2.0) ** 0.55
+    _SPANS.append((Path(folder).name, t0, time.perf_counter()))
+    return {"status": "done", "exit": 0, "seconds": 0.3,
+            "run": {"designs": {d: {"fea": {"peak_contact_pressure_mpa": peak}} for d in data["designs"]}}}
+
+
+def test_on_one_worker_the_variants_wait_for_the_calibration(tmp_path, monkeypatch):
+    """The calibration's solves follow one another; with one worker the variants may not take it
+    between them (they would hold it for a whole variant): no variant overlaps a calibration
+    solve, and every variant is solved once. The solves are stand-ins (a power law) on an
+    in-process cluster."""
+    import contextlib
+
+    from distributed import Client, LocalCluster
+
+    import cases.study_run as study_run
+
+    @contextlib.contextmanager
+    def one_worker(scheduler, preset, workers, say):
+        with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cl, \
+                Client(cl) as c:
+            yield c, 1
+
+    _SPANS.clear()
+    monkeypatch.setattr(study_run, "run_variant", _fake_run)
+    monkeypatch.setattr(study_run, "client", one_worker)
+    monkeypatch.setattr(study_run, "POLL_SECONDS", 0.1)
+    s = load_study(_study(tmp_path, '[vary]\n"fea.friction" = [0.05, 0.2]\n'
+                                    "[calibrate]\ntarget = 141.82\nbracket = [0.02, 2.0]\nrtol = 0.001\n"))
+    records, summary = study_run.run_study(s, tmp_path / "out", say=lambda m: None)
+    assert summary["converged"] and {"base", "fea.friction=0.05", "fea.friction=0.2"} <= set(records)
+    spans = list(_SPANS)
+    cal = [(a, b) for n, a, b in spans if n.startswith("calibrate")]
+    for n, a, b in spans:
+        if not n.startswith("calibrate"):
+            assert a >= max(e for _, e in cal) - 1e-3, (n, spans)  # after the last calibration solve
+    assert len(spans) == len({n for n, _, _ in spans})
+
+
 # -- end to end: a separately started scheduler and workers, a killed study resumed -----------------
 STUDY = """
 [set]
