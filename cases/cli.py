@@ -194,7 +194,7 @@ def cmd_study(args: argparse.Namespace) -> int:
     say = _progress(args.quiet)
     if args.reuse:
         say(f"study: {seed(out, Path(args.reuse))} variant records taken from {args.reuse}")
-    meta, lock, solved = study.meta(), threading.Lock(), {}
+    meta, lock, solved, variants = study.meta(), threading.Lock(), {}, study.variants()
 
     def write(records: dict, calibration: dict | None) -> dict:
         with lock, staging(out, "study") as tmp:
@@ -206,7 +206,7 @@ def cmd_study(args: argparse.Namespace) -> int:
         """The outputs after every solved variant, the others marked as not solved yet."""
         solved[name] = rec
         queued = {v.name: {"kind": v.kind, "settings": [list(x) for x in v.settings], "status": QUEUED,
-                           "reason": "not solved yet"} for v in study.variants() if v.name not in solved}
+                           "reason": "not solved yet"} for v in variants if v.name not in solved}
         try:
             write({**solved, **queued}, None)
         except Exception as e:  # noqa: BLE001 (the outputs of a running study are a convenience)
