@@ -8,12 +8,14 @@ a power of the load: from the bracket's low end a first step along the power law
 points, regula falsi where a secant would leave the iterates' bracket of the target; every step
 stays inside ``calibrate.bracket``.
 Every evaluation is a variant of the study with that design alone; the last one, at the
-calibrated value, is run with every design of the study, so the others' figures are predictions.
+calibrated value, is run with every design of the study, so the others' figures are predictions;
+it starts from the calibrating design's solve at that value instead of repeating it.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Callable
 
 from .study import Study, Variant
@@ -33,6 +35,7 @@ def calibrate(study: Study, run: Callable[[list[Variant]], dict[str, dict]], say
     cal = study.calibration
     records: dict[str, dict] = {}
     iterates: list[list[float]] = []
+    names: dict[float, str] = {}  # iterate value -> its variant
     summary = {"input": cal.input, "design": cal.design, "figure": cal.figure, "target": cal.target,
                "iterates": iterates, "value": None, "converged": False, "reason": ""}
 
@@ -40,6 +43,7 @@ def calibrate(study: Study, run: Callable[[list[Variant]], dict[str, dict]], say
         v = study.variant(((cal.input, x),), "calibrate", designs=(cal.design,), where="calibrate")
         rec = run([v])[v.name]
         records[v.name] = rec
+        names[x] = v.name
         if rec["status"] != "done":
             summary["reason"] = f"{cal.input} = {x:g}: {rec.get('reason', 'failed')}"
             return None
@@ -91,7 +95,7 @@ def calibrate(study: Study, run: Callable[[list[Variant]], dict[str, dict]], say
         summary["reason"] = (f"closest {cal.figure} {y_best:g} after {len(iterates)} runs, "
                              f"{100 * (y_best / cal.target - 1):+.2f} % off the target")
     say(f"calibration: {cal.input} = {x_best:g}; every design there")
-    final = study.variant(((cal.input, x_best),), "calibrated", where="calibrate")
+    final = replace(study.variant(((cal.input, x_best),), "calibrated", where="calibrate"), start_from=names[x_best])
     records.update(run([final]))
     summary["variant"] = final.name
     return records, summary

@@ -55,6 +55,8 @@ class Variant:
     preset: str
     designs: tuple[str, ...]
     data: dict = field(compare=False, hash=False, repr=False)
+    # a variant whose design folders this one starts from (swg run reuses those whose keys match)
+    start_from: str = field(default="", compare=False)
 
     @property
     def key(self) -> str:

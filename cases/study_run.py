@@ -15,6 +15,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -24,7 +25,7 @@ from pathlib import Path
 from typing import Callable, Iterator
 
 from .run import publish, staging
-from .study import Study, Variant
+from .study import Study, Variant, folder_name
 
 # memory of one design's `swg run` at each preset (GB; benchmarks/bench_solve.py): a worker runs
 # one variant at a time and a variant one design at a time
@@ -46,12 +47,41 @@ def _die_with_parent() -> None:
         pass
 
 
-def run_variant(case_toml: str, preset: str, folder: str, threads: int | None = None) -> dict:
+def start_from(source: Path, out: Path) -> list[str]:
+    """Copy the solved design folders of ``source`` (those with a solve.key) that ``out`` does
+    not have into ``out``; ``swg run`` there reuses each whose keys match its case. Files are
+    hard-linked where the file system allows it (swg replaces files, it never writes into
+    one). Returns the designs copied."""
+    copied = []
+    for d in sorted(source.glob("*/solve.key")) if source.is_dir() else []:
+        dst = out / d.parent.name
+        if dst.exists():
+            continue
+        tmp = out / f".{d.parent.name}.copy"
+        shutil.rmtree(tmp, ignore_errors=True)
+        shutil.copytree(d.parent, tmp, copy_function=_link_or_copy)
+        os.replace(tmp, dst)
+        copied.append(d.parent.name)
+    return copied
+
+
+def _link_or_copy(src: str, dst: str) -> None:
+    try:
+        os.link(src, dst)
+    except OSError:
+        shutil.copy2(src, dst)
+
+
+def run_variant(case_toml: str, preset: str, folder: str, threads: int | None = None,
+                start: str | None = None) -> dict:
     """One variant on a worker: write ``folder``/case.toml, run ``swg run`` on it there (its
     progress in run.log) and return the record: status "done" with the ``swg run --json``
-    object, or "failed" with the exit status and the run's last error line."""
+    object, or "failed" with the exit status and the run's last error line. ``start``: the
+    folder of a variant whose solved designs this one starts from (:func:`start_from`)."""
     out = Path(folder)
     out.mkdir(parents=True, exist_ok=True)
+    if start:
+        start_from(Path(start), out)
     (out / "case.toml").write_text(case_toml)
     env = dict(os.environ)
     if threads:
@@ -156,7 +186,6 @@ def seed(out: Path, study_json: Path) -> int:
     ``out`` has none with the same key, so those variants are reused (their keys are checked
     when the study runs: a record of other inputs is ignored then). Returns how many."""
     from .case import CaseError
-    from .study import folder_name
 
     try:
         records = json.loads(Path(study_json).read_text())["records"]
@@ -243,7 +272,8 @@ def run_variants(c, variants: list[Variant], out: Path, threads: int | None, say
 
     def submit(v: Variant) -> None:
         folder = (out / "variants" / v.folder).resolve()
-        fut = c.submit(run_variant, tomli_w.dumps(v.data), v.preset, str(folder), threads,
+        start = str((out / "variants" / folder_name(v.start_from)).resolve()) if v.start_from else None
+        fut = c.submit(run_variant, tomli_w.dumps(v.data), v.preset, str(folder), threads, start,
                        key=f"swg-{v.folder}-{v.key}", pure=False, priority=priority)
         futures[fut] = v
 

@@ -107,7 +107,7 @@ def _power_law_runner(peak_at, designs=("traditional", "conjugate")):
         out = {}
         for v in variants:
             t = dict(v.settings)["fea.torque_nm"]
-            calls.append((t, v.designs))
+            calls.append((t, v.designs, v.start_from))
             fea = {d: {"fea": {"peak_contact_pressure_mpa": peak_at(t) * (1.0 if d == "traditional" else 0.8)}}
                    for d in v.designs}
             out[v.name] = {"status": "done", "run": {"designs": fea}, "settings": [list(s) for s in v.settings]}
@@ -127,8 +127,31 @@ def test_calibration_finds_the_torque_of_a_power_law(tmp_path):
     assert math.isclose(summary["value"], exact, rel_tol=0.001 / 0.55 + 5e-4)
     # a power law is a line in log-log: the first step (exponent 0.5) lands near, the secant on it
     assert len(summary["iterates"]) <= 3
-    assert all(d == ("traditional",) for _, d in calls[:-1]) and calls[-1][1] == ("traditional", "conjugate")
+    assert all(d == ("traditional",) for _, d, _ in calls[:-1]) and calls[-1][1] == ("traditional", "conjugate")
     assert summary["variant"] in records
+    # the calibrated variant starts from the calibrating design's solve at the value found
+    best = next(n for n, r in records.items() if r["settings"] == [["fea.torque_nm", summary["value"]]]
+                and n.startswith("calibrate-"))
+    assert calls[-1][2] == best
+
+
+def test_a_variant_starts_from_the_solved_designs_of_another(tmp_path):
+    """start_from copies the design folders with a solve.key (hard links where possible), never
+    over a folder the variant has, and nothing of a design that was not solved."""
+    from cases.study_run import start_from
+
+    src, out = tmp_path / "src", tmp_path / "out"
+    (src / "traditional").mkdir(parents=True)
+    (src / "traditional" / "solve.key").write_text("abc\n")
+    (src / "traditional" / "summary.json").write_text("{}")
+    (src / "conjugate").mkdir()
+    (src / "conjugate" / "mesh.npz").write_text("half-done")
+    assert start_from(src, out) == ["traditional"]
+    assert (out / "traditional" / "solve.key").read_text() == "abc\n" and not (out / "conjugate").exists()
+    (out / "traditional" / "summary.json").unlink()
+    assert start_from(src, out) == []  # the variant's own folder is never replaced
+    assert not (out / "traditional" / "summary.json").exists()
+    assert start_from(tmp_path / "missing", out) == []
 
 
 def test_calibration_brackets_a_figure_that_is_no_power_law(tmp_path):
@@ -144,7 +167,7 @@ def test_calibration_brackets_a_figure_that_is_no_power_law(tmp_path):
         lo, hi = (mid, hi) if law(mid) < 141.82 else (lo, mid)
     assert summary["converged"] and abs(law(summary["value"]) / 141.82 - 1) <= 0.001
     assert math.isclose(summary["value"], lo, rel_tol=0.001 / 0.6 + 5e-4)  # slope there about 0.6
-    assert all(0.02 <= t <= 2.0 for t, _ in calls) and len(summary["iterates"]) <= 6
+    assert all(0.02 <= t <= 2.0 for t, _, _ in calls) and len(summary["iterates"]) <= 6
 
 
 def test_calibration_says_when_the_target_is_outside_the_bracket(tmp_path):
@@ -193,7 +216,7 @@ def test_rows_sensitivity_and_outputs(tmp_path):
 _SPANS: list = []  # (variant folder, start, end) of the stand-in solves, in this process
 
 
-def _fake_run(case_toml, preset, folder, threads=None):
+def _fake_run(case_toml, preset, folder, threads=None, start=None):
     """A stand-in for run_variant: the peak of a power law of the torque, after 0.3 s."""
     import tomllib
 
