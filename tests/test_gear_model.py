@@ -30,12 +30,20 @@ def solved(small_run):
     return d, run["designs"]["conjugate"]["fea"], err
 
 
-def test_summary_has_the_issue_keys(solved):
-    _, s, _ = solved
-    for k in ("peak_contact_pressure_mpa", "teeth_in_contact", "two_band_teeth", "max_von_mises_mpa",
-              "reaction_torque_nm", "max_penetration_um", "newton_iterations", "converged", "dofs", "seconds"):
-        assert k in s
-    assert s["converged"] is True and s["dofs"] > 10_000 and s["newton_iterations"] > 0
+def test_summary_agrees_with_the_mesh_and_contact_it_writes(solved):
+    """summary.json against the files of the same solve: 2 dofs per P2 node of mesh.npz, the teeth
+    and the peak of contact.csv, the Newton iterations of the load steps, the two-band teeth
+    among the teeth in contact."""
+    d, s, _ = solved
+    assert s["converged"] is True
+    assert s["dofs"] == 2 * np.load(d / "conjugate" / "mesh.npz")["points"].shape[0]
+    rows = list(csv.DictReader(open(d / "conjugate" / "contact.csv")))
+    assert s["teeth_in_contact"] == len({int(r["tooth"]) for r in rows})
+    # the small case runs without submodels: the headline is the global peak, written to 4 decimals
+    assert s["peak_contact_pressure_mpa"] == pytest.approx(max(float(r["pressure_mpa"]) for r in rows), abs=1e-3)
+    assert s["newton_iterations"] == sum(st["newton_iterations"] for st in s["load_steps"]) > 0
+    assert len(s["two_band_tooth_ids"]) == s["two_band_teeth"]
+    assert set(s["two_band_tooth_ids"]) <= {int(r["tooth"]) for r in rows}
 
 
 def test_torque_balance(solved):
@@ -61,12 +69,14 @@ def test_contact_moment_is_the_transmitted_torque(solved):
     assert len(teeth) >= s["teeth_in_contact"] >= 2
 
 
-def test_penetration_and_pressure_are_physical(solved):
+def test_peak_is_near_the_hertz_peak_of_its_band(solved):
+    """The flank peak against Hertz's p0 of the most loaded band (its FE force, the profiles'
+    curvatures). The small case's quick flank elements (60 um) are wider than these bands, which
+    smears them below p0 (by 13 % and 18 % for this gear's two designs); 25 % below, or an
+    overshoot past 5 %, means the contact or the Hertz figure broke."""
     _, s, _ = solved
-    # a 2 N m torque on 4 mm of 60 teeth: tens to a few hundred MPa (Hertz with b of some um)
-    assert 10.0 < s["peak_contact_pressure_mpa"] < 2000.0
+    assert 0.75 * s["hertz_peak_mpa"] < s["peak_flank_pressure_mpa"] < 1.05 * s["hertz_peak_mpa"]
     assert s["peak_contact_pressure_mpa"] >= s["peak_facet_pressure_mpa"]  # a facet averages its points
-    assert s["max_von_mises_mpa"] > 0
     assert s["rotation_urad"] > 0  # a positive torque turns the FS counter-clockwise
 
 
@@ -83,10 +93,39 @@ def test_result_vtu_fields(solved):
     assert np.nanmax(np.hypot(u[:, 0], u[:, 1])) == pytest.approx(0.5, rel=0.1)
 
 
-def test_mesh_is_reused_when_inputs_are_unchanged(solved, tmp_path):
-    d, _, err = solved
-    assert "reusing" not in err
-    assert (d / "conjugate" / "mesh.key").is_file() and (d / "conjugate" / "mesh.npz").is_file()
+def test_mesh_is_reused_unless_a_mesh_input_changes(solved, tmp_path, monkeypatch):
+    """cases.run.design_mesh loads out/<design>/mesh.npz when the mesh key matches (also when only
+    [fea] changed) and meshes again when a [mesh] input changed."""
+    import cases.run as run
+
+    d, _, _ = solved
+    calls, said = [], []
+
+    def mesh_alone(*args, **kw):
+        calls.append(args)
+        raise RuntimeError("meshed")
+
+    monkeypatch.setattr("meshing.pipeline.mesh_alone", mesh_alone)
+    case = load_case(SMALL)
+    for text in (SMALL.read_text(), _case_with(tmp_path, "friction = 0.3").read_text()):
+        p = tmp_path / "reuse.toml"
+        p.write_text(text)
+        data = run.design_mesh(load_case(p), "conjugate", None, None, "quick", d, tmp_path, said.append)
+        assert data.points.shape == np.load(d / "conjugate" / "mesh.npz")["points"].shape
+    assert not calls and all("reusing" in m for m in said)
+    changed = SMALL.read_text().replace("flank_size_um = 60.0", "flank_size_um = 59.0", 1)
+    assert changed != SMALL.read_text() and case.key("mesh", "quick") != load_case(_write(tmp_path, changed)).key(
+        "mesh", "quick")
+    with pytest.raises(RuntimeError, match="meshed"):
+        run.design_mesh(load_case(_write(tmp_path, changed)), "conjugate", None, None, "quick", d, tmp_path,
+                        said.append)
+    assert len(calls) == 1
+
+
+def _write(tmp_path: Path, text: str) -> Path:
+    p = tmp_path / "changed.toml"
+    p.write_text(text)
+    return p
 
 
 def _case_with(tmp_path: Path, extra: str) -> Path:
