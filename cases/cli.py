@@ -17,10 +17,11 @@ from pathlib import Path
 from cases import resources
 from cases.case import CaseError, load_case
 from cases.paths import check_out, clean_stale
-from cases.run import design_mesh, publish, run_case, solve_design, staging, write_synthesis
+from cases.run import design_mesh, run_case, solve_design, write_synthesis
 from cases.stages import summary as synth_summary, synthesize_case, warnings as synth_warnings
+from common.errors import InputError
+from common.files import publish, staging
 from fea.gear_model import ModelError
-from synthesis.errors import InputError
 from synthesis.designs import DESIGNS
 from synthesis.pipeline import synthesize
 

@@ -1,6 +1,6 @@
 """Paths the CLI is given, checked before any work: the case file and the output folder.
 
-The stages stage their files in ``DIR/.<name>.tmp-<pid>-*`` folders (:func:`cases.run.staging`)
+The stages stage their files in ``DIR/.<name>.tmp-<pid>-*`` folders (:func:`common.files.staging`)
 and remove them at the end; a run killed hard (SIGKILL, out of memory) leaves them behind, so the
 next run over the same folder removes those whose process is gone (:func:`clean_stale`).
 """

@@ -1,10 +1,10 @@
 """The stages of a case run one after another, each reused when its inputs did not change.
 
 ``swg run`` = synthesis -> mesh -> solve per design -> postprocess (plots, renders, report).
-Every stage writes into a temporary folder and publishes it whole (:func:`publish`), with a
-``*.key`` file holding the content key of its inputs (:meth:`cases.case.Case.key`); a rerun
-reuses every stage whose key file matches, so a run interrupted after one design's solve
-picks up at the next design.
+Every stage writes into a temporary folder (:func:`common.files.staging`) and publishes it whole
+(:func:`common.files.publish`), with a ``*.key`` file holding the content key of its inputs
+(:meth:`cases.case.Case.key`); a rerun reuses every stage whose key file matches, so a run
+interrupted after one design's solve picks up at the next design.
 """
 
 from __future__ import annotations
@@ -12,40 +12,16 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
-import shutil
 import subprocess
 import sys
-import tempfile
 import threading
 import time
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterator
 
+from common.files import publish, staging
 from synthesis.pipeline import SynthesisResult
-
-
-def publish(tmp: Path, out: Path) -> None:
-    """Move every file of ``tmp`` into ``out`` (created if needed), replacing same-named files."""
-    out.mkdir(parents=True, exist_ok=True)
-    for src in sorted(tmp.rglob("*")):
-        if src.is_file():
-            dst = out / src.relative_to(tmp)
-            dst.parent.mkdir(parents=True, exist_ok=True)
-            os.replace(src, dst)
-
-
-@contextmanager
-def staging(out: Path, name: str) -> Iterator[Path]:
-    """A temporary folder beside ``out`` (same file system: renames are atomic), removed at
-    the end; publish it with :func:`publish` before leaving the block to keep its files. Its name
-    carries the process id, so a later run can tell one left by a killed run (cases.paths)."""
-    out.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{name}.tmp-{os.getpid()}-", dir=out))
-    try:
-        yield tmp
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
 
 
 def matches(folder: Path, stage: str, key: str, *needed: str) -> bool:

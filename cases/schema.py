@@ -16,11 +16,11 @@ import math
 from dataclasses import dataclass
 from typing import Any, Iterable
 
+from common.errors import InputError
 from fea.gear_model import FEASettings
 from fea.material import STEEL
 from fea.submodel import SubmodelSettings
 from meshing.model import MeshSettings
-from synthesis.errors import InputError
 from synthesis.gear import Gear
 from synthesis.pipeline import AnalysisSettings, SynthesisInputs
 from synthesis.profiles import Modification

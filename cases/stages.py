@@ -1,7 +1,7 @@
 """The synthesis stage as the CLI runs it: numerical failures as input errors, warnings for
 designs that cannot carry load.
 
-:func:`synthesis.pipeline.synthesize` raises :class:`synthesis.errors.InputError` for what it
+:func:`synthesis.pipeline.synthesize` raises :class:`common.errors.InputError` for what it
 foresees. The case rules (cases.rules) keep the inputs inside the domain where it works; what
 still fails numerically (a ValueError from a curve that cannot be built, a non-finite figure) is
 the inputs together not describing a gear, so it is a CaseError on the tables that set the
@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from synthesis.errors import InputError
+from common.errors import InputError
 from synthesis.pipeline import SynthesisInputs, SynthesisResult, synthesize
 
 from .schema import CaseError

@@ -24,7 +24,8 @@ import time
 from pathlib import Path
 from typing import Callable, Iterator
 
-from .run import publish, staging
+from common.files import publish, staging
+
 from .study import Study, Variant, folder_name
 
 # memory of one design's `swg run` at each preset (GB; benchmarks/bench_solve.py): a worker runs

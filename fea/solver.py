@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -158,146 +159,189 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
     return u, report
 
 
+class Terms(NamedTuple):
+    """Everything a Newton iteration needs at one u (:func:`_terms`)."""
+
+    fc: np.ndarray      # contact force
+    Kc: list            # the pairs' contact tangents
+    states: list        # the pairs' contact states
+    f_int: np.ndarray   # internal force
+    K: object           # internal tangent (terms)
+    potential: float    # the line search's merit, less the constraint's work
+
+
 def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, report, say, potential, floor=0.0,
             krylov=None, resumed=False):
     """Newton iterations with backtracking until the residual is below ``tol`` and the active set
-    is stable (a step switched no contact row); returns (u, states).
+    is stable (a step switched no contact row), or it stays on a ``floor``; returns (u, states).
     ``krylov``, the solve's final tolerance, lets directions come from Krylov iterations on the
     held LU (``KRYLOV_ROWS``; ``resumed``: this loop continues an earlier one of the same load)."""
     prev_active = report.last_active  # a converged earlier call counts as a stable active set
-    scale = report.scale
     n, held = system.n, system.fixed
     at = None  # the terms at u, when the line search has evaluated them (its full step)
     seen = []  # the residuals of this call's iterations
-    last = ""  # where the previous step's time went: long steps show why they are long
+    timing = ""  # where the previous step's time went: long steps show why they are long
+    krylov_last = False  # the previous direction came from Krylov iterations on an older LU
     for it in range(max_iter):
         t0 = time.perf_counter()
-        fc, Kc, states, f_int, K, pot = at if at is not None else _terms(bulk, pairs, u, n, f_ext)
+        terms = at if at is not None else _terms(bulk, pairs, u, n, f_ext)
         at = None
-        act = [st["row_active"] for st in states]
-        r = f_ext + fc - f_int
-        if constraint is not None:
-            r = r + constraint[0] * report.reaction  # the constraint's force on the structure
-        # the largest load seen (external, contact, internal, constraint) sets the scale
-        scale = max(scale, np.linalg.norm(f_ext), np.linalg.norm(fc), np.linalg.norm(f_int),
-                    abs(report.reaction) * (np.linalg.norm(constraint[0]) if constraint else 0.0), 1e-30)
-        report.scale = scale
-        res = np.linalg.norm(r[free]) / scale
-        report.history.append(float(res))
-        same = prev_active is not None and _equal(act, prev_active)
+        act = [st["row_active"] for st in terms.states]
+        r, res = _residual(terms, f_ext, free, constraint, report)
         seen.append(res)
-        note = ""
-        if prev_active is not None:  # the contact rows the last step switched (the chatter)
-            report.chatter.append(sum(int(np.count_nonzero(a != b)) for a, b in zip(act, prev_active)))
-            report.switched = [p.row_facets(a != b) for p, a, b in zip(pairs, act, prev_active)]
-            note = f", {report.chatter[-1]} contact rows switched" if report.chatter[-1] else ""
-        say(f"  Newton {it:2d}: residual {res:.3e}{note}{last}")
-        if res < tol and same:
+        stable = prev_active is not None and _equal(act, prev_active)
+        note = _count_switches(report, pairs, act, prev_active)
+        say(f"  Newton {it:2d}: residual {res:.3e}{note}{timing}")
+        if res < tol and stable:
             report.last_active = act
-            return u, states
-        # a floor: the residual below ``floor`` (the loose tolerance every multiplier pass
-        # accepts) and flat to 1 % over four iterations. Newton steps back and forth across a
-        # non-smooth detail of the contact (a point at the kink of max(0, lambda - eps g), or
-        # whose closest master facet alternates) without getting closer: measured on the paper
-        # preset's 200 % level, 35 iterations at 1.624e-6 / 1.625e-6 until the step was cut
-        # back. The state is kept, and the floor reported (SolveReport.floor).
-        if res < floor and len(seen) >= 4 and max(seen[-4:]) <= 1.01 * min(seen[-4:]):
+            return u, terms.states
+        if _on_floor(seen, floor):
             moved = report.chatter[-1] if report.chatter else 0
             say(f"  Newton {it:2d}: the residual stays at {res:.3e} (below {floor:.0e}) over four iterations, "
                 f"{moved} contact points switching: accepted as the floor")
             report.floor = max(report.floor, res)
             report.last_active = act
-            return u, states
-        # all dofs in one system, diagonal at the fixed ones (their right-hand side is zero);
-        # with the couplings the contact expects in this load step already in its pattern
-        grown, size = system.growths, len(system.indices) if system.indices is not None else 0
-        for p in pairs:
-            system.reserve(getattr(p, "reserved", None))
-        A = system.assemble(K + Kc)
-        # a growth costs the linear solver a new analysis: the progress line says so
-        grew = (f", pattern grown by {len(system.indices) - size} entries" if system.growths > grown and size
-                else "")
+            return u, terms.states
+        A, grew = _assemble(system, pairs, terms)
         t1 = time.perf_counter()
-        g = 0.0
         sym = all(getattr(p, "mu", 0.0) == 0.0 for p in pairs)  # friction makes the tangent unsymmetric
-        info, spent = {}, 0
-        near = resumed if it == 0 else ok or (report.chatter[-1] if report.chatter else 0) <= KRYLOV_ROWS
+        near = resumed if it == 0 else krylov_last or (report.chatter[-1] if report.chatter else 0) <= KRYLOV_ROWS
+        lin = _Linear(system, A, np.where(held, 0.0, r), sym, constraint)
         eta = _forcing(res, seen[-2] if len(seen) > 1 else None, krylov) if krylov and near else None
-
-        def lin(M, b):
-            nonlocal spent
-            x = solve(M, b, symmetric=sym, upper=system.upper(M) if sym else None, rtol=eta, info=info)
-            spent += info["krylov"]
-            return x
-
-        rhs = np.where(held, 0.0, r)
         T0 = report.reaction
-
-        def direction():
-            if constraint is None:
-                return lin(A, rhs), 0.0, 0.0
-            c, theta = constraint
-            g = theta - float(c @ u)
-            du, dT = solve_bordered(lin, A, rhs, np.where(held, 0.0, c), g)
-            return du, dT, g
-
-        du, dT, g = direction()
+        du, dT, g = lin.direction(u, eta)
         report.reaction = T0 + dT
-        # backtracking on the total potential (the residual is its negative gradient), less
-        # the constraint's work: the active set cannot cycle when every step lowers it. A step
-        # that still has to meet the constraint (g != 0) is taken whole.
-        def work(v: np.ndarray) -> float:
+
+        def work(v: np.ndarray) -> float:  # the constraint's work, at the current reaction
             return report.reaction * float(constraint[0] @ v) if constraint else 0.0
 
         t2 = time.perf_counter()
         alpha = 1.0
+        # backtracking on the total potential (the residual is its negative gradient), less
+        # the constraint's work: the active set cannot cycle when every step lowers it. A step
+        # that still has to meet the constraint (g != 0) is taken whole.
         if abs(g) < 1e-15:
-            pi0 = pot - work(u)
-            slope = -float(r @ du)
+            pi0, slope = terms.potential - work(u), -float(r @ du)
             # the full step is tried with all the terms of the next iteration: taken (most steps),
             # they are its assembly, and the merit costs no second contact projection
             full = _terms(bulk, pairs, u + du, n, f_ext)
-            trial = full[5] - work(u + du)
             # with friction the merit is not the residual's potential, and near the solution it
             # cannot judge Newton's step: it is taken whole below FRICTION_FULL_STEP
-            if trial <= pi0 + 1e-4 * slope or (not sym and res < FRICTION_FULL_STEP):
+            if full.potential - work(u + du) <= pi0 + 1e-4 * slope or (not sym and res < FRICTION_FULL_STEP):
                 at = full
-            elif not info["factorised"]:
+            elif not lin.info["factorised"]:
                 # an approximate direction the merit rejects: the exact one decides the step
-                eta = None
-                du, dT, g = direction()
+                du, dT, g = lin.direction(u, None)
                 report.reaction = T0 + dT
-                pi0, slope = pot - work(u), -float(r @ du)
+                pi0, slope = terms.potential - work(u), -float(r @ du)
                 full = _terms(bulk, pairs, u + du, n, f_ext)
-                if full[5] - work(u + du) <= pi0 + 1e-4 * slope:
+                if full.potential - work(u + du) <= pi0 + 1e-4 * slope:
                     at = full
-            while at is None:
-                alpha *= 0.5
-                trial = potential(u + alpha * du) - work(u + alpha * du)
-                if trial <= pi0 + 1e-4 * alpha * slope:
-                    break
-                if alpha <= 1e-4 or (not sym and alpha <= 1e-3):
-                    # frictionless: the smallest step (the merit is the exact potential, so this
-                    # only happens at roundoff). With friction the merit is not the residual's
-                    # potential (friction has none) and near the solution Newton's full step is
-                    # right: backtracking further only stalls (measured: 27 steps of 1e-4)
-                    if not sym:
-                        alpha, at = 1.0, full  # the backtracking left its element buffer alone
-                    break
+            if at is None:
+                alpha, at = _backtrack(lambda v: potential(v) - work(v), u, du, pi0, slope, sym, full)
         u = u + alpha * du
-        ok = not info["factorised"]
-        report.krylov_steps += ok
-        how = ("" if not spent else f" by {spent} Krylov iterations on an older LU" if not info["factorised"]
-               else f" after {spent} Krylov iterations")
-        last = (f"  (step {it}: assembly {t1 - t0:.1f} s{grew}, linear solve {t2 - t1:.1f} s{how}, "
-                f"line search and the next terms {time.perf_counter() - t2:.1f} s"
-                + (f", step length {alpha:.4g})" if alpha < 1 else ")"))
+        krylov_last = not lin.info["factorised"]
+        report.krylov_steps += krylov_last
+        timing = _timing(it, t0, t1, t2, grew, lin, alpha)
         report.newton_iterations += 1
         prev_active = act
     err = ConvergenceError(f"Newton did not converge in {max_iter} iterations", report.history)
     err.chatter = report.chatter[-5:]
     err.switched = report.switched  # per pair: slave facets whose contact status switched last
     raise err
+
+
+def _residual(terms: Terms, f_ext, free, constraint, report: SolveReport) -> tuple[np.ndarray, float]:
+    """The residual at the terms' u and its norm over the free dofs relative to the largest
+    load seen (external, contact, internal, constraint: ``report.scale``); kept in the history."""
+    r = f_ext + terms.fc - terms.f_int
+    if constraint is not None:
+        r = r + constraint[0] * report.reaction  # the constraint's force on the structure
+    report.scale = max(report.scale, np.linalg.norm(f_ext), np.linalg.norm(terms.fc), np.linalg.norm(terms.f_int),
+                       abs(report.reaction) * (np.linalg.norm(constraint[0]) if constraint else 0.0), 1e-30)
+    res = np.linalg.norm(r[free]) / report.scale
+    report.history.append(float(res))
+    return r, res
+
+
+def _count_switches(report: SolveReport, pairs, act: list, prev_active: list | None) -> str:
+    """Record the contact rows the last step switched (the chatter); their progress note."""
+    if prev_active is None:
+        return ""
+    report.chatter.append(sum(int(np.count_nonzero(a != b)) for a, b in zip(act, prev_active)))
+    report.switched = [p.row_facets(a != b) for p, a, b in zip(pairs, act, prev_active)]
+    return f", {report.chatter[-1]} contact rows switched" if report.chatter[-1] else ""
+
+
+def _on_floor(seen: list[float], floor: float) -> bool:
+    """A floor: the residual below ``floor`` (the loose tolerance every multiplier pass accepts)
+    and flat to 1 % over four iterations. Newton then steps back and forth across a non-smooth
+    detail of the contact (a point at the kink of max(0, lambda - eps g), or whose closest master
+    facet alternates) without getting closer (docs/studies/newton_steps.md); the state is kept."""
+    return seen[-1] < floor and len(seen) >= 4 and max(seen[-4:]) <= 1.01 * min(seen[-4:])
+
+
+def _assemble(system: SystemMatrix, pairs, terms: Terms):
+    """All dofs in one system, diagonal at the fixed ones (their right-hand side is zero), with
+    the couplings the contact expects in this load step already in its pattern. Returns the
+    matrix and a progress note of a pattern growth (it costs the linear solver a new analysis)."""
+    grown, size = system.growths, len(system.indices) if system.indices is not None else 0
+    for p in pairs:
+        system.reserve(getattr(p, "reserved", None))
+    A = system.assemble(terms.K + terms.Kc)
+    grew = f", pattern grown by {len(system.indices) - size} entries" if system.growths > grown and size else ""
+    return A, grew
+
+
+class _Linear:
+    """The Newton direction of one step: the system ``A`` du = ``rhs``, bordered by the
+    constraint when there is one; ``info`` and ``spent`` (Krylov iterations) of its solves."""
+
+    def __init__(self, system: SystemMatrix, A, rhs: np.ndarray, sym: bool, constraint):
+        self.system, self.A, self.rhs, self.sym, self.constraint = system, A, rhs, sym, constraint
+        self.info: dict = {}
+        self.spent = 0
+
+    def _solve(self, M, b, eta):
+        x = solve(M, b, symmetric=self.sym, upper=self.system.upper(M) if self.sym else None, rtol=eta,
+                  info=self.info)
+        self.spent += self.info["krylov"]
+        return x
+
+    def direction(self, u: np.ndarray, eta: float | None):
+        """(du, the reaction's change dT, the constraint's remaining gap g); ``eta``: the
+        relative accuracy asked of Krylov iterations on an older LU, None for an exact solve."""
+        if self.constraint is None:
+            return self._solve(self.A, self.rhs, eta), 0.0, 0.0
+        c, theta = self.constraint
+        g = theta - float(c @ u)
+        du, dT = solve_bordered(lambda M, b: self._solve(M, b, eta), self.A, self.rhs,
+                                np.where(self.system.fixed, 0.0, c), g)
+        return du, dT, g
+
+
+def _backtrack(merit, u: np.ndarray, du: np.ndarray, pi0: float, slope: float, sym: bool, full: Terms):
+    """Halve the step until the merit falls by Armijo's condition; returns (step length, the
+    terms at the step when they are known, else None). At the smallest step: frictionless, it
+    is taken (the merit is the exact potential, so this only happens at roundoff); with friction
+    the merit is not the residual's potential (friction has none) and near the solution Newton's
+    full step is right: backtracking further only stalls (docs/studies/newton_steps.md)."""
+    alpha = 1.0
+    while True:
+        alpha *= 0.5
+        if merit(u + alpha * du) <= pi0 + 1e-4 * alpha * slope:
+            return alpha, None
+        if alpha <= 1e-4 or (not sym and alpha <= 1e-3):
+            return (1.0, full) if not sym else (alpha, None)
+
+
+def _timing(it: int, t0: float, t1: float, t2: float, grew: str, lin: _Linear, alpha: float) -> str:
+    """Where step ``it``'s time went (assembly, linear solve, line search), for its progress line."""
+    how = ("" if not lin.spent else f" by {lin.spent} Krylov iterations on an older LU" if not lin.info["factorised"]
+           else f" after {lin.spent} Krylov iterations")
+    return (f"  (step {it}: assembly {t1 - t0:.1f} s{grew}, linear solve {t2 - t1:.1f} s{how}, "
+            f"line search and the next terms {time.perf_counter() - t2:.1f} s"
+            + (f", step length {alpha:.4g})" if alpha < 1 else ")"))
 
 
 def _forcing(res: float, previous: float | None, target: float) -> float:
@@ -327,14 +371,12 @@ def _equal(a: list, b: list) -> bool:
     return all(np.array_equal(x, y) for x, y in zip(a, b))
 
 
-def _terms(bulk, pairs, u, n, f_ext):
-    """Everything a Newton iteration needs at u: contact force, tangents and states, internal
-    force and tangent terms, and the potential (the line search's merit, less the constraint's
-    work), from one contact projection and one pass over the elements."""
+def _terms(bulk, pairs, u, n, f_ext) -> Terms:
+    """The :class:`Terms` at u, from one contact projection and one pass over the elements."""
     fc, Kc, states = _contact(pairs, u, n)
     f_int, K, stored = bulk.state(u)
     pot = stored - float(f_ext @ u) + sum(p.state_energy(st) for p, st in zip(pairs, states))
-    return fc, Kc, states, f_int, K, pot
+    return Terms(fc, Kc, states, f_int, K, pot)
 
 
 def _contact(pairs, u, n):

@@ -8,9 +8,9 @@ from pathlib import Path
 
 import numpy as np
 
+from common.errors import InputError
 from synthesis.analysis import MeshingAnalysis
 from synthesis.designs import Design
-from synthesis.errors import InputError
 from synthesis.gear import Gear
 
 from .checks import flank_deviation_um, flank_element_um, group_counts, shared_nodes

@@ -5,11 +5,9 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import LineCollection
-from matplotlib.figure import Figure
 
-from synthesis.export import atomic_target
+from common.plotstyle import new_figure, save_png
 
 COLOURS = ("tab:blue", "tab:red")  # FS, CS
 
@@ -47,8 +45,7 @@ def plot_sector(result, path: str | Path) -> Path:
     """
     data = result.data
     s = result.summary
-    fig = Figure(figsize=(13, 6.5), layout="constrained")
-    FigureCanvasAgg(fig)
+    fig = new_figure(13.0, 6.5)
     ax1, ax2 = fig.subplots(1, 2)
     R = np.hypot(*data.points.T)
     top = float(np.median(R[R > np.percentile(R, 5)]))
@@ -62,7 +59,4 @@ def plot_sector(result, path: str | Path) -> Path:
     fig.suptitle(f"{s['elements']} {s['element_type']} elements, {s['nodes']} nodes, preset {s['preset']}, "
                  f"max flank deviation {s['max_flank_deviation_um']:.2g} um, min SICN {s['min_quality']:.2f}",
                  fontsize=10)
-    path = Path(path)
-    with atomic_target(path) as tmp:
-        fig.savefig(tmp, dpi=150, format="png")
-    return path
+    return save_png(fig, path)

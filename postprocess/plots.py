@@ -2,8 +2,8 @@
 
 Inputs are plain data read from solved designs' output folders (:func:`load_design`), so the
 figures can be redrawn without the FE model. Figures are drawn on matplotlib's Agg canvas
-through :func:`synthesis.plots.new_figure` (no pyplot state, no screen) and written atomically
-by :func:`synthesis.plots.save_png`; every ``plot_*`` function writes one PNG and returns its path.
+through :func:`common.plotstyle.new_figure` (no pyplot state, no screen) and written atomically
+by :func:`common.plotstyle.save_png`; every ``plot_*`` function writes one PNG and returns its path.
 
 Angles: the position of a contact point on the gear is its angle from the wave generator's major
 axis (+y), ``degrees(arctan2(x, y))``, positive towards +x. It is wrapped into
@@ -27,7 +27,7 @@ from matplotlib.colors import LogNorm
 from matplotlib.figure import Figure
 from matplotlib.ticker import MultipleLocator
 
-from synthesis.plots import DESIGN_COLOURS, new_figure, save_png
+from common.plotstyle import DESIGN_COLOURS, new_figure, save_png
 
 from .contact import MIN_FRACTION
 

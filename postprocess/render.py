@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from synthesis.export import atomic_target
+from common.files import atomic_target
 
 PROBE_TIMEOUT_S = 60.0  # whole probe, all window classes: importing VTK on a busy machine takes seconds
 WINDOW_VAR = "VTK_DEFAULT_OPENGL_WINDOW"

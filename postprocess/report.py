@@ -2,8 +2,8 @@
 
 One file, readable offline: no external CSS, scripts or fonts, images embedded as base64 data
 URIs. It is written to a temporary file in the target folder and moved into place at the end
-(``os.replace``), so a failure part way (an unreadable image, a full disk) leaves an earlier
-report untouched. All text from the run is HTML-escaped.
+(:func:`common.files.write_text_atomic`), so a failure part way (an unreadable image, a full
+disk) leaves an earlier report untouched. All text from the run is HTML-escaped.
 """
 
 from __future__ import annotations
@@ -11,11 +11,11 @@ from __future__ import annotations
 import base64
 import datetime as _dt
 import html
-import os
-import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
+
+from common.files import write_text_atomic
 
 from .compare import compare, comparison_rows, find, pair, stress_reduction_percent
 
@@ -387,22 +387,6 @@ def _document(run: dict, images: dict[str, ImageSpec], notes: list[str] | None) 
     yield "</body>\n</html>\n"
 
 
-def _write_atomic(path: Path, chunks: Iterator[str]) -> None:
-    """Stream ``chunks`` into a temporary file beside ``path``, then move it into place."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            for chunk in chunks:
-                f.write(chunk)
-            f.flush()
-            os.fsync(f.fileno())
-        os.chmod(tmp, 0o644)  # mkstemp makes it private; a report is for reading
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def write_report(run: dict, images: dict[str, ImageSpec], path: Path | str,
                  notes: list[str] | None = None) -> Path:
     """Write the run's HTML report.
@@ -431,5 +415,5 @@ def write_report(run: dict, images: dict[str, ImageSpec], path: Path | str,
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    _write_atomic(path, _document(run, images, notes))
+    write_text_atomic(path, _document(run, images, notes))
     return path

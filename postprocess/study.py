@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from synthesis.plots import DESIGN_COLOURS, new_figure, save_png
+from common.plotstyle import DESIGN_COLOURS, new_figure, save_png
 
 QUEUED = "queued"  # the status of a variant not solved yet, in the outputs of a running study
 DESIGN_COLUMNS = (("peak_mpa", "peak_contact_pressure_mpa"), ("peak_error_percent", "peak_contact_pressure_error_percent"),

@@ -14,7 +14,8 @@ from the middle of the CS tooth on its left (-pi/z_c) to the middle of the CS to
 (+pi/z_c).
 
 Every writer writes a temporary file in the target directory and moves it onto the target with
-:func:`os.replace`, so a failure never leaves a half-written file behind.
+:func:`os.replace` (:func:`common.files.atomic_target`), so a failure never leaves a half-written
+file behind.
 
 DXF entities are dense ``LWPOLYLINE`` s rather than ``SPLINE`` s: the vertices are points of the
 design curves themselves (no refit, no reader-dependent interpretation of fit points, knots or
@@ -26,14 +27,14 @@ the chord error stays near 2 nm, far below the micron-level differences between 
 
 from __future__ import annotations
 
-import contextlib
+import itertools
 import os
-import stat
-import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
+
+from common.files import atomic_target, write_text_atomic
 
 from .curves import Curve
 from .designs import Design
@@ -185,35 +186,6 @@ def gear_outline(side: ToothSide, body: str, gear: Gear, *, max_spacing_um: floa
     return np.vstack([body_pts @ _rotation(sense * 2.0 * np.pi * i / z).T for i in range(z)])
 
 
-# -- atomic writing ------------------------------------------------------------------------
-@contextlib.contextmanager
-def atomic_target(path: Path) -> Iterator[Path]:
-    """Yield a temporary path next to ``path``; on success fsync it and move it onto ``path``.
-
-    On any exception the temporary file is removed and ``path`` is left as it was.
-    """
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    tmp = Path(tmp)
-    try:
-        yield tmp
-        with open(tmp, "rb+") as f:
-            os.fsync(f.fileno())
-        # mkstemp creates 0600: keep the mode of a file being replaced, else the usual 0644
-        # (reading the umask would mean setting it, which races with other threads)
-        try:
-            mode = stat.S_IMODE(os.stat(path).st_mode)
-        except FileNotFoundError:
-            mode = 0o644
-        os.chmod(tmp, mode)
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            tmp.unlink()
-        raise
-
-
 # -- CSV -----------------------------------------------------------------------------------
 def _sides(design: Design) -> Iterator[tuple[str, str, ToothSide, float]]:
     """(body, flank, side, Y shift to gear-centred) for both flanks of both gears."""
@@ -253,12 +225,8 @@ def write_profiles_csv(design: Design, path: str | os.PathLike) -> Path:
     Path
         ``path``.
     """
-    path = Path(path)
-    with atomic_target(path) as tmp:
-        with open(tmp, "w", encoding="utf-8", newline="") as f:
-            f.write(",".join(CSV_COLUMNS) + "\n")
-            f.writelines(_csv_lines(design))
-    return path
+    header = ",".join(CSV_COLUMNS) + "\n"
+    return write_text_atomic(path, itertools.chain([header], _csv_lines(design)), newline="")
 
 
 # -- DXF -----------------------------------------------------------------------------------

@@ -5,9 +5,10 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 
+from common.errors import InputError
+
 from .analysis import MeshingAnalysis, analyse
 from .designs import DESIGNS, ConjugateFlank, Design, conjugate, traditional
-from .errors import InputError
 from .gear import Gear
 from .profiles import Modification, ModifiedAddenda, TipRoundError, modify_addenda
 

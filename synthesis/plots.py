@@ -1,9 +1,8 @@
 """Figures of a synthesis result: tooth pairs, clearance over phi1, contact position on the flank.
 
-Figures are drawn on matplotlib's Agg canvas directly (:class:`matplotlib.figure.Figure` with
-:class:`~matplotlib.backends.backend_agg.FigureCanvasAgg`): no screen is needed, pyplot's global
-figure list is not touched and the process-wide backend is not switched. Each function saves a
-PNG (dpi 150, written atomically) and returns its path.
+Figures are drawn on matplotlib's Agg canvas through :func:`common.plotstyle.new_figure` (no
+screen, no pyplot state, the process-wide backend untouched). Each function saves a PNG through
+:func:`common.plotstyle.save_png` (dpi 150, written atomically) and returns its path.
 
 Units: mm for geometry and flank position s, um for clearances and design differences, deg for
 phi1.
@@ -15,17 +14,15 @@ import os
 from pathlib import Path
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
+
+from common.plotstyle import DESIGN_COLOURS, new_figure, save_png
 
 from .analysis import PAIRINGS, MeshingAnalysis
 from .curves import Chain
-from .export import atomic_target, tooth_outline
+from .export import tooth_outline
 from .pipeline import SynthesisResult
 from .profiles import from_polar
 
-DPI = 150
-DESIGN_COLOURS = {"traditional": "tab:blue", "conjugate": "tab:red"}
 PAIRING_COLOURS = {"primary": "tab:purple", "fs_addendum_on_cs_dedendum": "tab:orange",
                    "cs_addendum_on_fs_dedendum": "tab:green", "pitch_zone": "tab:brown",
                    "dedendum_on_dedendum": "tab:gray"}
@@ -46,22 +43,6 @@ def _pairing_colour(pairing: str) -> str:
         return PAIRING_COLOURS[pairing]
     k = PAIRINGS.index(pairing) if pairing in PAIRINGS else len(PAIRINGS)
     return f"C{k % 10}"
-
-
-def new_figure(width: float, height: float) -> Figure:
-    """A constrained-layout figure of ``width`` x ``height`` inches on its own Agg canvas."""
-    fig = Figure(figsize=(width, height), layout="constrained")
-    FigureCanvasAgg(fig)
-    return fig
-
-
-def save_png(fig: Figure, path: str | os.PathLike) -> Path:
-    """Write ``fig`` as a PNG (dpi :data:`DPI`) atomically: a temporary file renamed onto ``path``."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with atomic_target(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=DPI)
-    return path
 
 
 # -- tooth pairs ---------------------------------------------------------------------------

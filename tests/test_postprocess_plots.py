@@ -13,8 +13,8 @@ import pytest
 from matplotlib.collections import PathCollection
 from matplotlib.image import imread
 
+from common.plotstyle import DPI
 from postprocess import plots, render
-from synthesis.plots import DPI
 
 R_FLANK = 21.5  # mm, radius of the fake contact points
 
