@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from cases.case import load_case  # noqa: E402
-from fea.gear_model import GearModel  # noqa: E402
+from fea.gear.gear_model import GearModel  # noqa: E402
 from meshing.io import MeshData, to_skfem  # noqa: E402
 
 

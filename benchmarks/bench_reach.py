@@ -30,9 +30,9 @@ sys.path.insert(0, str(ROOT))
 
 from benchmarks.machine import describe  # noqa: E402
 from cases.case import load_case  # noqa: E402
-from fea import linsolve  # noqa: E402
-from fea.gear_model import GearModel  # noqa: E402
-from fea.system import SystemMatrix  # noqa: E402
+from fea.core import linsolve  # noqa: E402
+from fea.core.system import SystemMatrix  # noqa: E402
+from fea.gear.gear_model import GearModel  # noqa: E402
 from meshing.io import MeshData, to_skfem  # noqa: E402
 
 

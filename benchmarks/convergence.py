@@ -26,8 +26,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from cases.case import load_case  # noqa: E402
-from fea.gear_model import GearModel  # noqa: E402
-from fea.linsolve import solve  # noqa: E402
+from fea.core.linsolve import solve  # noqa: E402
+from fea.gear.gear_model import GearModel  # noqa: E402
 from meshing.io import to_skfem  # noqa: E402
 from meshing.pipeline import mesh_alone  # noqa: E402
 from postprocess.convergence import richardson  # noqa: E402

@@ -2,7 +2,7 @@
 
 The full 360 deg model costs minutes per solve at the quick preset and about an hour at 4 um
 flank elements, so the flank size is first fixed on the reduced model of the CalculiX
-cross-check (fea/reduced.py): five FS teeth (about tooth -11, phi1 near -25 deg, where both
+cross-check (fea/calculix/reduced.py): five FS teeth (about tooth -11, phi1 near -25 deg, where both
 designs mesh on their primary flanks) in their mounted (rigid-tooth) position and the CS teeth beside them, cut out of the gear mesh of each flank size, the FS rim
 turned by ``theta``, CS rim held, plane strain, frictionless, penalty 1e7 MPa/mm with
 augmented-Lagrangian updates until the penetration is below 0.02 um.
@@ -26,7 +26,7 @@ sys.path.insert(0, str(ROOT))
 
 from postprocess.convergence import richardson  # noqa: E402
 from cases.case import load_case  # noqa: E402
-from fea.reduced import build, solve_swg  # noqa: E402
+from fea.calculix.reduced import build, solve_swg  # noqa: E402
 from meshing.pipeline import mesh_alone  # noqa: E402
 from synthesis.pipeline import synthesize  # noqa: E402
 
@@ -40,7 +40,7 @@ def synthesized(case_path: str, design: str):
 
 
 def sector(case, res, design: str, preset: str, h: float, centre: int = -11):
-    """The reduced sector model (fea.reduced) cut out of the gear mesh at engaging-flank size
+    """The reduced sector model (fea.calculix.reduced) cut out of the gear mesh at engaging-flank size
     ``h`` (um): every other input of ``preset``, the refine depth at least 2 h."""
     base = case.mesh_preset(preset)
     settings = replace(base, flank_size_um=h, far_flank_size_um=max(base.far_flank_size_um, h),

@@ -16,13 +16,14 @@ import numpy as np
 from skfem import Basis, ElementTriP2, ElementVector
 
 from cases.case import load_case
-from fea.constraints import mean_rotation
-from fea.contact import ContactPair, FacetSet, RigidContact, facet_pressure
-from fea.elasticity import SVKBulk
-from fea.material import STEEL
-from fea.mounting import guess
-from fea.solver import solve_contact
-from fea.wave_generator import WaveGenerator
+from fea.core.constraints import mean_rotation
+from fea.core.contact import ContactPair, RigidContact, facet_pressure
+from fea.core.elasticity import SVKBulk
+from fea.core.facets import FacetSet
+from fea.core.material import STEEL
+from fea.core.solver import solve_contact
+from fea.gear.mounting import guess
+from fea.gear.wave_generator import WaveGenerator
 from meshing.io import to_skfem
 from meshing.pipeline import mesh_design
 from synthesis.pipeline import synthesize

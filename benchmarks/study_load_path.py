@@ -1,7 +1,7 @@
 """Does the load path enter the band peaks? Multipliers carried between load levels or not.
 
 The gear model applies its torque level by level (``[fea] torque_levels``). This study takes the
-sector of the mesh study (fea/reduced.py: five FS teeth and the CS teeth beside them, FS rim
+sector of the mesh study (fea/calculix/reduced.py: five FS teeth and the CS teeth beside them, FS rim
 turned, plane strain, frictionless, node rows) and turns the rim to ``theta`` either in one step
 or over levels (theta / 4, theta / 2, theta and theta / 2, theta), starting each level's
 multipliers
@@ -34,9 +34,10 @@ sys.path.insert(0, str(ROOT))
 from convergence_sector import sector, synthesized  # noqa: E402
 from study_tolerance import band_hertz  # noqa: E402
 
-from fea.contact import ContactPair, FacetSet  # noqa: E402
-from fea.reduced import sector_system  # noqa: E402
-from fea.solver import solve_contact  # noqa: E402
+from fea.calculix.reduced import sector_system  # noqa: E402
+from fea.core.contact import ContactPair  # noqa: E402
+from fea.core.facets import FacetSet  # noqa: E402
+from fea.core.solver import solve_contact  # noqa: E402
 
 PATHS = [("one step", (1.0,), "zero"), ("levels, from zero", (0.5, 1.0), "zero"),
          ("levels, from zero", (0.25, 0.5, 1.0), "zero"), ("levels, scaled", (0.5, 1.0), "scaled"),

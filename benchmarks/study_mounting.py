@@ -19,12 +19,13 @@ import numpy as np
 from skfem import Basis, ElementTriP2, ElementVector, asm
 
 from cases.case import load_case
-from fea.contact import FacetSet, RigidContact
-from fea.elasticity import LinearBulk, SVKBulk, stiffness
-from fea.material import STEEL
-from fea.mounting import guess
-from fea.solver import solve_contact
-from fea.wave_generator import WaveGenerator
+from fea.core.contact import RigidContact
+from fea.core.elasticity import LinearBulk, SVKBulk, stiffness
+from fea.core.facets import FacetSet
+from fea.core.material import STEEL
+from fea.core.solver import solve_contact
+from fea.gear.mounting import guess
+from fea.gear.wave_generator import WaveGenerator
 from meshing.io import extract, to_skfem
 from meshing.pipeline import mesh_design
 from synthesis.pipeline import synthesize

@@ -5,7 +5,7 @@ teeth (2.6 N/mm of face) and a relative radius near 0.5 mm gives a half-width of
 an elastic approach of a few hundredths of a um. A gap tolerance of 0.05 um (the augmented-
 Lagrangian loop's, ``penetration_tol_um``) is then no longer small against the deformation it
 is meant to leave untouched. This study measures it on the sector model of the mesh convergence
-study (fea/reduced.py: five FS teeth and the CS teeth beside them, FS rim turned by ``theta``,
+study (fea/calculix/reduced.py: five FS teeth and the CS teeth beside them, FS rim turned by ``theta``,
 plane strain, frictionless): per flank size, the peak Gauss-point and facet-averaged pressures
 for every (penalty, tolerance) pair, pure penalty included (tolerance ``inf``), and the largest
 Hertz peak of the bands (postprocess.hertz), which needs no resolution of the band.
@@ -28,9 +28,9 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from convergence_sector import sector, synthesized  # noqa: E402  (the mesh study's sector, benchmarks/)
-from fea.material import STEEL  # noqa: E402
-from fea.reduced import solve_swg  # noqa: E402
-from fea.solver import ConvergenceError  # noqa: E402
+from fea.calculix.reduced import solve_swg  # noqa: E402
+from fea.core.material import STEEL  # noqa: E402
+from fea.core.solver import ConvergenceError  # noqa: E402
 from postprocess.hertz import band_peaks  # noqa: E402
 
 # (penalty MPa/mm, gap tolerance um): the gear case's 1e7 / 0.05 first, then tighter, then stiffer
@@ -70,9 +70,9 @@ def main() -> None:
     ap.add_argument("--sizes", type=float, nargs="+", default=[7.5, 3.75], help="flank element sizes (um)")
     ap.add_argument("--theta-urad", type=float, default=50.0)
     ap.add_argument("--weighting", default="point", choices=("point", "node"),
-                    help="constraint rows: slave nodes (mortar) or Gauss points (fea.contact)")
+                    help="constraint rows: slave nodes (mortar) or Gauss points (fea.core.contact)")
     ap.add_argument("--friction", type=float, default=0.0, help="Coulomb coefficient of the flanks (default 0)")
-    ap.add_argument("--extrapolate", action="store_true", help="extrapolated multiplier updates (fea.solver)")
+    ap.add_argument("--extrapolate", action="store_true", help="extrapolated multiplier updates (fea.core.solver)")
     ap.add_argument("--pairs", type=float, nargs="+", help="penalty tolerance ... (default: the table's)")
     ap.add_argument("--out", default=str(ROOT / "out" / "study_tolerance.json"))
     args = ap.parse_args()

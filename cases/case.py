@@ -15,9 +15,9 @@ from typing import Any
 
 from dataclasses import dataclass, field
 
-from fea.gear_model import FEASettings
-from fea.submodel import SubmodelSettings
-from fea.material import Material
+from fea.core.material import Material
+from fea.gear.gear_model import FEASettings
+from fea.gear.submodel import SubmodelSettings
 from meshing.model import MeshSettings
 from postprocess.compare import DESIGN_FIGURES, OVERALL_FIGURES
 from synthesis.designs import DESIGNS

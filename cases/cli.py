@@ -21,13 +21,13 @@ from cases.run import design_mesh, run_case, solve_design, write_synthesis
 from cases.stages import summary as synth_summary, synthesize_case, warnings as synth_warnings
 from common.errors import InputError
 from common.files import publish, staging
-from fea.gear_model import ModelError
+from fea.gear.gear_model import ModelError
 from synthesis.designs import DESIGNS
 from synthesis.pipeline import synthesize
 
 EXIT_INPUT = 2
 EXIT_MODEL = 3  # the FE model cannot be solved as set up (no convergence, unphysical input)
-# names of fea.verify.PROBLEMS (listed here so `swg synth` does not import the FE stage)
+# names of fea.verification.verify.PROBLEMS (listed here so `swg synth` does not import the FE stage)
 VERIFY_PROBLEMS = ("lame", "patch", "friction", "hertz", "roller", "torsion", "mounting", "submodel")
 
 
@@ -226,8 +226,8 @@ def cmd_study(args: argparse.Namespace) -> int:
 
 
 def cmd_export(args: argparse.Namespace) -> int:
-    """The gear model as a CalculiX/Abaqus deck (fea/inp.py): DIR/<design>/gear.inp."""
-    from fea.inp import gear_deck, write_inp
+    """The gear model as a CalculiX/Abaqus deck (fea/calculix/inp.py): DIR/<design>/gear.inp."""
+    from fea.calculix.inp import gear_deck, write_inp
 
     out, case, _, result, say = _meshable_designs(args)
     inp = case.synthesis
@@ -259,7 +259,7 @@ def cmd_export(args: argparse.Namespace) -> int:
 
 
 def cmd_verify(args: argparse.Namespace) -> int:
-    from fea.verify import PROBLEMS
+    from fea.verification.verify import PROBLEMS
 
     names = list(PROBLEMS) if args.problem == "all" else [args.problem]
     say = _progress(args.quiet)
@@ -352,7 +352,7 @@ def build_parser() -> argparse.ArgumentParser:
                 out="write DIR/report.html and DIR/<design>/ here")
     for name in ("solve", "run"):
         sub.choices[name].add_argument("--submodels", action="store_true",
-                                       help="resolve every loaded band by a local submodel (fea.submodel); the "
+                                       help="resolve every loaded band by a local submodel (fea.gear.submodel); the "
                                             "headline peak then comes from them (or set fea.submodels in the case)")
     sub.choices["run"].add_argument("--jobs", type=int, default=1, metavar="N",
                                     help="solve N designs at once, one process each (quick preset: 2 on two cores, "

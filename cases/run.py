@@ -75,7 +75,7 @@ def design_mesh(case, name: str, design, analysis, preset: str, out: Path, tmp: 
 def solve_design(case, name: str, design, analysis, preset: str, out: Path, say) -> dict:
     """Mesh (or reuse), mount, load and evaluate one design; publish out/<design>/ (result.vtu,
     contact.csv, summary.json with the torque sweep, solve.key). Returns the summary. Raises
-    fea.gear_model.ModelError when the model cannot be solved as set up."""
+    fea.gear.gear_model.ModelError when the model cannot be solved as set up."""
     fea = case.fea_preset(preset)
     t0 = time.perf_counter()
     with staging(out, name) as tmp:
@@ -90,10 +90,10 @@ def solve_design(case, name: str, design, analysis, preset: str, out: Path, say)
 def numerical_failures_as_model_errors(name: str) -> Iterator[None]:
     """A numerical failure inside the FE stage (inputs that passed the case rules, a model that
     still cannot be solved: overflow, a singular matrix, non-finite displacements reaching the
-    contact search) as fea.gear_model.ModelError, exit 3, rather than a traceback."""
+    contact search) as fea.gear.gear_model.ModelError, exit 3, rather than a traceback."""
     import numpy as np
 
-    from fea.gear_model import ModelError
+    from fea.gear.gear_model import ModelError
 
     try:
         yield
@@ -106,7 +106,7 @@ def numerical_failures_as_model_errors(name: str) -> Iterator[None]:
 
 def _solve(case, name: str, design, data, fea, preset: str, t0: float, tmp: Path, say) -> dict:
     """Mount, load and evaluate one meshed design; write its results into ``tmp``."""
-    from fea.gear_model import GearModel
+    from fea.gear.gear_model import GearModel
     from meshing.io import to_skfem
     from postprocess.results import evaluate, level_summary, submodel_headline, submodels, torsional_stiffness, \
         write_contact_csv, write_vtu
@@ -159,8 +159,8 @@ def solve_in_parallel(case_path: Path, names: list[str], preset: str, out: Path,
     """Solve designs side by side, each in a ``swg solve`` process of its own (one MKL thread
     each: on two cores the single-threaded assembly, contact and line search then overlap).
     Every design that converges is published even when another fails (a rerun reuses it);
-    the first failure is raised as fea.gear_model.ModelError with the child's message."""
-    from fea.gear_model import ModelError
+    the first failure is raised as fea.gear.gear_model.ModelError with the child's message."""
+    from fea.gear.gear_model import ModelError
 
     env = {**os.environ, "MKL_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
     procs, last = {}, {}
@@ -285,18 +285,36 @@ def _like_for_like(designs: dict, say) -> None:
         "the global models' peaks (not converged)")
 
 
-def meshing_zone_deg(design) -> tuple[float, float]:
-    """Centre and half-width (deg from the major axis, +y) of the sector the pictures show: from
-    the major axis into the force-weighted meshing zone on the +y half of the gear (the other
-    half repeats it), at most 15 deg either side so the teeth stay large enough to read.
-    ``design``: a :class:`postprocess.plots.DesignResult`."""
+SECTOR_HALF_MAX_DEG = 15.0  # the widest sector whose teeth stay large enough to read
+SECTOR_MARGIN_DEG = 2.0     # beyond the outermost loaded points (about a pitch of the paper's gear)
+
+
+def meshing_zone_deg(*designs) -> tuple[float, float]:
+    """Centre and half-width (deg from the major axis, +y) of the sector the pictures show: the
+    loaded zone of the +y half of the gear (the other half repeats it), from 2 % to 98 % of the
+    contact pressure by angle plus a margin (each design weighted alike), reaching to the major
+    axis when that fits in the widest sector; a zone wider than that is shown about its
+    pressure-weighted centre. ``designs``: :class:`postprocess.plots.DesignResult` objects."""
     import numpy as np
 
-    half = design.y_mm > 0
-    if not half.any():
-        return 0.0, 15.0
-    zone = float(np.average(design.angle_deg[half], weights=design.pressure_mpa[half]))
-    return 0.5 * zone, float(min(15.0, 0.5 * abs(zone) + 4.0))
+    a, w = [], []
+    for d in designs:
+        half = d.y_mm > 0
+        if half.any() and d.pressure_mpa[half].sum() > 0:
+            a.append(d.angle_deg[half])
+            w.append(d.pressure_mpa[half] / d.pressure_mpa[half].sum())
+    if not a:
+        return 0.0, SECTOR_HALF_MAX_DEG
+    a, w = np.concatenate(a), np.concatenate(w)
+    order = np.argsort(a)
+    c = np.cumsum(w[order]) / np.sum(w)
+    lo = float(a[order][np.searchsorted(c, 0.02)]) - SECTOR_MARGIN_DEG
+    hi = float(a[order][min(np.searchsorted(c, 0.98), len(c) - 1)]) + SECTOR_MARGIN_DEG
+    if max(hi, 0.0) - min(lo, 0.0) <= 2 * SECTOR_HALF_MAX_DEG:
+        lo, hi = min(lo, 0.0), max(hi, 0.0)
+    if hi - lo > 2 * SECTOR_HALF_MAX_DEG:
+        return float(np.average(a, weights=w)), SECTOR_HALF_MAX_DEG
+    return 0.5 * (lo + hi), 0.5 * (hi - lo)
 
 
 # the torque's deformation (a few um at the teeth) magnified on the true mounted shape: enough to
@@ -305,12 +323,12 @@ RENDER_EXAGGERATION = 20.0
 
 
 def _renders(out: Path, names: list[str], data: dict, tmp: Path, say) -> dict:
-    """Sector renders of every design on one view and one colour scale (the sector of the first
-    design's meshing zone; ``data``: its DesignResult per name); a design whose picture cannot be
-    made gets (None, reason)."""
+    """Sector renders of every design on one view and one colour scale (the sector of their
+    loaded zones; ``data``: the DesignResult per name); a design whose picture cannot be made
+    gets (None, reason)."""
     from postprocess import render
 
-    centre, half = meshing_zone_deg(data[names[0]])
+    centre, half = meshing_zone_deg(*(data[n] for n in names))
     vtus = [out / n / "result.vtu" for n in names]
     images = {}
     try:

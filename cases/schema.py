@@ -2,7 +2,7 @@
 
 One :class:`Key` per TOML key, one list per table. Defaults are not repeated here: they are read
 from the dataclass the key fills (``owner``: :class:`synthesis.pipeline.SynthesisInputs`,
-:class:`meshing.model.MeshSettings`, :class:`fea.gear_model.FEASettings`, ...), so a key with
+:class:`meshing.model.MeshSettings`, :class:`fea.gear.gear_model.FEASettings`, ...), so a key with
 no default there is required. Adding a key is one line in its table. Ranges that depend on other
 keys (the addendum inside the rim, tolerances in order) are the cross-field rules of
 :mod:`cases.rules`; ``python -m cases.schema`` prints the tables as markdown (docs/case-keys.md).
@@ -17,9 +17,9 @@ from dataclasses import dataclass
 from typing import Any, Iterable
 
 from common.errors import InputError
-from fea.gear_model import FEASettings
-from fea.material import STEEL
-from fea.submodel import SubmodelSettings
+from fea.core.material import STEEL
+from fea.gear.gear_model import FEASettings
+from fea.gear.submodel import SubmodelSettings
 from meshing.model import MeshSettings
 from synthesis.gear import Gear
 from synthesis.pipeline import AnalysisSettings, SynthesisInputs
@@ -166,7 +166,7 @@ FEA = Table("fea", FEASettings, (
         "the state is not in equilibrium", attr="tol"),
     Key("max_newton_iterations", int, "", 1, 1000, "per load step", attr="max_iter"),
     Key("torque_levels", list, "", why="fractions of torque_nm in (0, 10], 1.0 once, in load order"),
-    Key("submodels", bool, "", why="resolve the loaded bands by local submodels (fea.submodel)"),
+    Key("submodels", bool, "", why="resolve the loaded bands by local submodels (fea.gear.submodel)"),
     Key("submodel_radius_um", float, "um", 5.0, 300.0, "far beyond a band (a few um), within a tooth",
         attr="radius_um", owner=SubmodelSettings),
     Key("submodel_band_size_um", float, "um", 0.005, 2.0, "elements over the band: five or more across it",

@@ -31,7 +31,7 @@ from .model import _add_bspline, _Points
 @dataclass(frozen=True)
 class PatchSizes:
     """Element sizes (um) and grading of a patch mesh (the gear's defaults:
-    fea.submodel.SubmodelSettings)."""
+    fea.gear.submodel.SubmodelSettings)."""
 
     band_size_um: float
     band_reach_um: float

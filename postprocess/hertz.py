@@ -12,7 +12,7 @@ two flank curvatures at its peak point,
     p0 = sqrt(P E* / (pi R*)),  b = sqrt(4 P R* / (pi E*)),  1/R* = kappa_FS + kappa_CS,
 
 with P the band's force per unit thickness (N/mm), kappa a flank's curvature (1/mm, positive
-convex), and E* the contact modulus (:meth:`fea.material.Material.contact_modulus`). On the
+convex), and E* the contact modulus (:meth:`fea.core.material.Material.contact_modulus`). On the
 sector's most loaded band it gives 1236-1242 MPa from 7.5 to 1.875 um flank elements and from
 0.05 to 0.001 um of tolerance, where the FE peak ranges from 996 to 2040 MPa; at 1.875 um the
 FE peak of that band is 1242.8 MPa against 1242.2. It is a closed form, not a model: it holds while b is small
@@ -53,7 +53,7 @@ def facet_curvature(X: np.ndarray, xi: float, outward: np.ndarray) -> float:
 
 def band_peaks(pair, state: dict, points: np.ndarray, force_n_per_mm: np.ndarray, estar_mpa: float
                ) -> tuple[np.ndarray, np.ndarray]:
-    """Hertz p0 (MPa) and half-width b (mm) of bands of a :class:`fea.contact.ContactPair` state.
+    """Hertz p0 (MPa) and half-width b (mm) of bands of a :class:`fea.core.contact.ContactPair` state.
 
     ``points`` (B, K, 2): per band the (slave facet, Gauss point) of its peak, then of the
     points across the band where the curvature must hold (its two ends, and where the FE band is

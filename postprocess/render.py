@@ -38,6 +38,10 @@ WINDOW_VAR = "VTK_DEFAULT_OPENGL_WINDOW"
 HEADLESS_WINDOWS = ("vtkEGLRenderWindow", "vtkOSOpenGLRenderWindow")  # EGL, OSMesa
 LIFT_MM = 0.05  # contact facets drawn this far above the triangles (z, towards the camera)
 PRESSURE_CMAP = "autumn_r"  # yellow (low) to red (high): stands out from the von Mises viridis
+# the pressure scale is logarithmic over this ratio below the largest facet pressure: the facet
+# means of one picture's loaded teeth differ by a decade and more, and on a linear scale all but
+# the heaviest showed its bottom colour
+PRESSURE_SPAN = 100.0
 # picture fractions: the sector lies above the colour bars (bottom), below the title (top),
 # clear of the sides
 FRAME = (0.14, 0.93, 0.02)
@@ -195,7 +199,13 @@ def _ranges(tri, lines) -> tuple[tuple[float, float], tuple[float, float]]:
     p = p[np.isfinite(p)]
     vm_hi = float(np.percentile(vm, VM_PERCENTILE)) if vm.size else 1.0
     p_hi = float(p.max()) if p.size else 0.0
-    return (0.0, max(vm_hi, 1e-6)), (0.0, max(p_hi, 1e-6))
+    return (0.0, max(vm_hi, 1e-6)), _pressure_clim(p_hi)
+
+
+def _pressure_clim(p_hi: float) -> tuple[float, float]:
+    """The logarithmic pressure scale's limits (MPa) up to the largest facet pressure ``p_hi``."""
+    hi = max(p_hi, 1e-6)
+    return hi / PRESSURE_SPAN, hi
 
 
 def sector_ranges(vtus: list[str | os.PathLike], *, centre_deg: float = 0.0, half_width_deg: float = 12.0
@@ -214,7 +224,8 @@ def sector_ranges(vtus: list[str | os.PathLike], *, centre_deg: float = 0.0, hal
     (vm_clim, p_clim) : tuple of (float, float)
         von Mises limits (MPa): 0 to the largest over the files of the sector's 99.5th
         percentile of nodal values (a tip-edge contact puts one singular node far above the
-        rest); contact pressure limits (MPa): 0 to the largest facet pressure in the sectors.
+        rest); contact pressure limits (MPa) of a logarithmic scale: :data:`PRESSURE_SPAN`
+        below the largest facet pressure in the sectors, to it.
 
     Raises
     ------
@@ -227,7 +238,7 @@ def sector_ranges(vtus: list[str | os.PathLike], *, centre_deg: float = 0.0, hal
     for vtu in vtus:
         (_, v), (_, p) = _ranges(*_split(_read_sector(Path(vtu), centre_deg, half_width_deg)))
         vm_hi, p_hi = max(vm_hi, v), max(p_hi, p)
-    return (0.0, max(vm_hi, 1e-6)), (0.0, max(p_hi, 1e-6))
+    return (0.0, max(vm_hi, 1e-6)), _pressure_clim(p_hi)
 
 
 def _facet_polylines(lines, points: np.ndarray):
@@ -315,7 +326,8 @@ def render_sector(vtu: str | os.PathLike, path: str | os.PathLike, *, centre_deg
         times their elastic approach). Without that field (older files) the factor applies to
         the whole displacement, where anything but 1 throws the flexspline off its generator.
     clim, pressure_clim : (float, float), optional
-        Colour limits (MPa) of von Mises and of contact pressure; by default this sector's own
+        Colour limits (MPa) of von Mises and of contact pressure (a logarithmic scale, its lower limit
+        above 0); by default this sector's own
         (:func:`sector_ranges`). Pass common ones to compare designs.
     title : str, optional
         Picture title; by default the file's folder name and the sector.
@@ -365,11 +377,12 @@ def render_sector(vtu: str | os.PathLike, path: str | os.PathLike, *, centre_deg
             loaded = facets.extract_cells(np.nonzero(p > 0)[0])
             if loaded.n_cells:
                 plotter.add_mesh(loaded, scalars="contact_pressure", cmap=PRESSURE_CMAP, clim=pressure_clim,
-                                 line_width=8.0, lighting=False,
-                                 scalar_bar_args={**bar, "title": "contact pressure (MPa), facet mean",
-                                                  "position_x": 0.58})
+                                 log_scale=True, line_width=8.0, lighting=False,
+                                 scalar_bar_args={**bar, "title": "contact pressure (MPa, log scale), facet mean",
+                                                  "position_x": 0.58, "fmt": "%.3g"})
                 plotter.add_mesh(_loaded_midpoints(facets), scalars="contact_pressure", cmap=PRESSURE_CMAP,
-                                 clim=pressure_clim, point_size=12.0, lighting=False, show_scalar_bar=False)
+                                 clim=pressure_clim, log_scale=True, point_size=12.0, lighting=False,
+                                 show_scalar_bar=False)
         label = title or (f"{vtu.parent.name}: sector {centre_deg:.1f} +- {half_width_deg:.1f} deg from the "
                           f"major axis, deformation under load x {exaggeration:g}")
         plotter.add_text(label, position="upper_edge", font_size=max(round(12 * font), 6), color="black")

@@ -14,9 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
-from fea.contact import facet_pressure
-from fea.gear_model import GearModel, GearSolution
-from fea.stress import element_node_stress, max_principal, nodal_average, von_mises
+from fea.core.contact import facet_pressure
+from fea.gear.gear_model import GearModel, GearSolution
+from fea.gear.stress import element_node_stress, max_principal, nodal_average, von_mises
 
 from .contact import SIDES, bands, flank_coordinates, summary as band_summary, tip_corners
 from .hertz import band_peaks
@@ -264,16 +264,16 @@ def band_mask(model: GearModel, state: dict, s: np.ndarray, band) -> np.ndarray:
 def submodels(model: GearModel, design, sol: GearSolution, c: dict, settings, progress=None,
               workers: int = 1) -> list[dict]:
     """Resolve every band within ``settings.fraction`` of the design's peak band by a submodel
-    (:func:`fea.submodel.band_submodel`), most loaded first: one JSON row each, forces in N.
+    (:func:`fea.gear.submodel.band_submodel`), most loaded first: one JSON row each, forces in N.
 
     With ``settings.error_estimate`` each band is also solved with elements twice the band size
     and with half the cut radius; their moves of the peak are the band's mesh and cut errors
-    (:func:`fea.submodel.submodel_error`). The patches are meshed here and solved by ``workers``
+    (:func:`fea.gear.submodel.submodel_error`). The patches are meshed here and solved by ``workers``
     processes.
     """
     from dataclasses import replace
 
-    from fea.submodel import SUBMODEL_FAILURES, band_submodel, solve_patches, submodel_error
+    from fea.gear.submodel import SUBMODEL_FAILURES, band_submodel, solve_patches, submodel_error
 
     say = progress or (lambda msg: None)
     state = sol.states[1]
@@ -333,7 +333,7 @@ GLOBAL_DRIVE_ERROR_PERCENT = 0.7
 def submodel_headline(summary: dict, rows: list[dict]) -> dict:
     """The summary's updates once the bands are resolved: the headline peak is the largest
     submodel peak (the global figure kept as ``global_peak_contact_pressure_mpa``), with its
-    error: the band's mesh and cut errors (fea.submodel.submodel_error) and the global drive's
+    error: the band's mesh and cut errors (fea.gear.submodel.submodel_error) and the global drive's
     (GLOBAL_DRIVE_ERROR_PERCENT), in quadrature."""
     if not rows:
         return {"submodels": []}

@@ -30,7 +30,7 @@ def gear(paper_inputs):
 def pardiso_symmetric(request) -> bool:
     """Whether the matrix is symmetric (PARDISO mtype -2, else 11), with that PARDISO handle
     started afresh (no analysis or LU held from earlier tests); skipped without PARDISO's phases."""
-    from fea import linsolve
+    from fea.core import linsolve
 
     if linsolve.BACKEND != "pardiso" or not linsolve._PHASED:
         pytest.skip("PARDISO phases not available")

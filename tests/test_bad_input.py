@@ -138,7 +138,7 @@ def test_numerical_failure_in_the_synthesis_is_an_input_error(monkeypatch):
 
 def test_numerical_failure_in_the_fe_stage_is_a_model_error():
     from cases.run import numerical_failures_as_model_errors
-    from fea.gear_model import ModelError
+    from fea.gear.gear_model import ModelError
 
     with pytest.raises(ModelError, match="conjugate: the FE model cannot be solved as set up .ValueError"):
         with numerical_failures_as_model_errors("conjugate"):

@@ -1,4 +1,4 @@
-"""CalculiX decks (fea/inp.py) and the opt-in cross-check of swg's contact solver against ccx.
+"""CalculiX decks (fea/calculix/inp.py) and the opt-in cross-check of swg's contact solver against ccx.
 
 The deck-structure tests on a two-block mesh run by default (no ccx, about 2 s). The tests that
 need the gear mesh are marked ``calculix`` and run only with ``pytest -m calculix`` (per test, not
@@ -13,9 +13,9 @@ import shutil
 import numpy as np
 import pytest
 
-from fea.inp import Contact, DeckSpec, Step, ccw_triangles, line_faces, mean_rotation_equation, write_inp
-from fea.material import STEEL, Material
-from fea.shapes import mesh, stacked_blocks
+from fea.calculix.inp import Contact, DeckSpec, Step, ccw_triangles, line_faces, mean_rotation_equation, write_inp
+from fea.core.material import STEEL, Material
+from fea.verification.shapes import mesh, stacked_blocks
 
 
 def parse_deck(path) -> dict:
@@ -140,7 +140,7 @@ def quick_mesh(paper_result):
 
 @pytest.fixture(scope="module")
 def reduced(quick_mesh, gear):
-    from fea.reduced import build
+    from fea.calculix.reduced import build
 
     return build(quick_mesh, gear)
 
@@ -148,8 +148,8 @@ def reduced(quick_mesh, gear):
 @pytest.mark.calculix
 def test_full_gear_deck(quick_mesh, gear, tmp_path):
     # no ccx needed, but the mesh takes 10 s: opt-in with the cross-check
-    from fea.inp import gear_deck
-    from fea.wave_generator import WaveGenerator
+    from fea.calculix.inp import gear_deck
+    from fea.gear.wave_generator import WaveGenerator
 
     d = quick_mesh
     spec = gear_deck(d, gear, torque=22_000.0, thickness=10.0)
@@ -181,7 +181,7 @@ THETA, EPS = 50e-6, 1e6  # rad, MPa/mm: peak pressure about 125 MPa
 def test_reduced_model_matches_calculix(reduced, tmp_path):
     if shutil.which("ccx") is None:
         pytest.skip("ccx (CalculiX, Debian package calculix-ccx) is not on PATH")
-    from fea.reduced import solve_ccx, solve_swg
+    from fea.calculix.reduced import solve_ccx, solve_swg
 
     swg = solve_swg(reduced, THETA, EPS)
     ccx = solve_ccx(reduced, THETA, EPS, tmp_path)

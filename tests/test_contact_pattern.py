@@ -1,4 +1,4 @@
-"""The contact's reserved couplings (fea/contact.py ``ContactPair.reserve``, fea/system.py
+"""The contact's reserved couplings (fea/core/contact.py ``ContactPair.reserve``, fea/core/system.py
 ``SystemMatrix.reserve``).
 
 Each coupling the tangent has not had before grows the Newton system's pattern, and each growth
@@ -15,9 +15,10 @@ grow for them; and a later step's reservation grows only where a pair within
 import numpy as np
 from skfem import Basis, ElementTriP2, ElementVector
 
-from fea.contact import ContactPair, FacetSet
-from fea.shapes import mesh, stacked_blocks
-from fea.system import SystemMatrix
+from fea.core.contact import ContactPair
+from fea.core.facets import FacetSet
+from fea.core.system import SystemMatrix
+from fea.verification.shapes import mesh, stacked_blocks
 
 
 def _pattern(K, nonzero_only=False):

@@ -1,4 +1,4 @@
-"""The contact's constraint rows (fea/contact.py): mortar-weighted gaps at the slave nodes.
+"""The contact's constraint rows (fea/core/contact.py): mortar-weighted gaps at the slave nodes.
 
 The rows' discrete potential ``sum_A W_A <lambda_A - eps g_A>^2 / (2 eps)`` must be what the
 assembled force and tangent derive from, or Newton's line search judges a different function
@@ -21,8 +21,9 @@ import numpy as np
 import pytest
 from skfem import Basis, ElementTriP2, ElementVector
 
-from fea.contact import ContactPair, FacetSet, RigidContact
-from fea.shapes import mesh, stacked_blocks
+from fea.core.contact import ContactPair, RigidContact
+from fea.core.facets import FacetSet
+from fea.verification.shapes import mesh, stacked_blocks
 
 EPS = 1e5
 
@@ -104,13 +105,13 @@ def test_the_row_weights_integrate_the_facets_and_a_uniform_row_pressure_is_unif
 
 @pytest.mark.parametrize("eps", [1e7, 1e9])
 def test_mortar_rows_keep_the_patch_uniform_at_a_stiff_penalty(eps):
-    # swg verify patch (fea.verify.patch): uniform pressure across non-matching meshes. The
+    # swg verify patch (fea.verification.verify.patch): uniform pressure across non-matching meshes. The
     # Gauss-point rows over-constrain it as the penalty stiffens (worst facet +1.5 % at 1e7,
     # -2.1 % at 1e9, measured). The node rows, integrated segment by segment between the master's
     # kinks, pass it as a mortar should: a uniform pressure is in their space and the rule is
     # exact on each segment (measured 0.018 % / 0.017 %, the multiplier loop's gap tolerance;
     # 0.6 % with one rule over the whole slave facet). 0.1 % is five times that.
-    from fea.verify import patch
+    from fea.verification.verify import patch
 
     for check in patch(eps=eps, weighting="node"):
         assert abs(check.error_percent) < 0.1, check

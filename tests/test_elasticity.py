@@ -3,7 +3,7 @@
 import numpy as np
 from skfem import Basis, ElementTriP2, ElementVector, MeshTri2, asm
 
-from fea.elasticity import stiffness, svk_energy, svk_internal, svk_tangent
+from fea.core.elasticity import stiffness, svk_energy, svk_internal, svk_tangent
 
 LAM, MU = 1.2e5, 8.0e4
 
@@ -65,10 +65,10 @@ def test_internal_force_is_the_energy_gradient():
 
 
 def test_vectorised_assembly_matches_the_forms():
-    # fea.fastasm builds the same element matrices in one einsum: equal to roundoff
+    # fea.core.fastasm builds the same element matrices in one einsum: equal to roundoff
     from skfem import ElementTriP2
 
-    from fea.fastasm import SVKAssembler
+    from fea.core.fastasm import SVKAssembler
 
     b = _basis()
     rng = np.random.default_rng(2)
@@ -83,7 +83,7 @@ def test_vectorised_assembly_matches_the_forms():
     e = SVKAssembler(b, Basis(b.mesh, ElementTriP2()), LAM, MU).energy(u)
     e0 = svk_energy.assemble(b, u=b.interpolate(u), lam=LAM, mu=MU)
     assert abs(e - e0) < 1e-12 * abs(e0)
-    # the line search's merit comes with the Newton terms (fea.solver._terms): the same energy,
+    # the line search's merit comes with the Newton terms (fea.core.solver._terms): the same energy,
     # force and element matrices from the one pass (bitwise: the same blocks summed in order)
     fs, Ks, es = SVKAssembler(b, None, LAM, MU).element_state(u)
     assert es == e and np.array_equal(fs, f) and abs(Ks.tocsr() - K).max() == 0.0
@@ -93,7 +93,7 @@ def test_element_state_repeated_at_the_same_displacement():
     # a Newton loop that starts where the last one ended asks for the state at the same u again:
     # it is handed back unchanged, and a caller writing into the force it got cannot alter it;
     # at another u (also one changed in place) the state is computed afresh
-    from fea.fastasm import SVKAssembler
+    from fea.core.fastasm import SVKAssembler
 
     b = _basis()
     rng = np.random.default_rng(3)
@@ -113,10 +113,10 @@ def test_element_state_repeated_at_the_same_displacement():
 
 
 def test_the_threaded_element_pass_is_bitwise_the_serial_one(monkeypatch):
-    # fea.fastasm evaluates its element blocks on two threads: each block writes its own rows
+    # fea.core.fastasm evaluates its element blocks on two threads: each block writes its own rows
     # and the energies are summed in block order, so the state is the serial one bit for bit
     # (blocks of 8 elements put this small mesh on the threaded path)
-    import fea.fastasm as fa
+    import fea.core.fastasm as fa
 
     b = _basis()
     u = 1e-2 * np.random.default_rng(4).standard_normal(b.N)
@@ -133,9 +133,9 @@ def test_the_threaded_element_pass_is_bitwise_the_serial_one(monkeypatch):
 
 
 def test_vectorised_small_strain_stiffness_matches_the_form():
-    # fea.fastasm.small_strain_stiffness (the CS bulk of the gear model) is the SVK tangent at
+    # fea.core.fastasm.small_strain_stiffness (the CS bulk of the gear model) is the SVK tangent at
     # rest: equal to scikit-fem's small-strain form to roundoff, on a body of some elements only
-    from fea.fastasm import small_strain_stiffness
+    from fea.core.fastasm import small_strain_stiffness
 
     m = MeshTri2.init_circle(3)
     part = np.nonzero(m.p[0, m.t[:3]].mean(axis=0) > 0.0)[0]
@@ -146,9 +146,9 @@ def test_vectorised_small_strain_stiffness_matches_the_form():
 
 
 def test_entry_slots_are_numpys_unique_and_inverse():
-    """The assembler's sort of its entry keys (fea.fastasm._unique_inverse) gives exactly
+    """The assembler's sort of its entry keys (fea.core.fastasm._unique_inverse) gives exactly
     np.unique's values and inverse, on element-ordered keys with repeats, one key and none."""
-    from fea.fastasm import _unique_inverse
+    from fea.core.fastasm import _unique_inverse
 
     rng = np.random.default_rng(1)
     dofs = np.sort(rng.integers(0, 400, (300, 12)), axis=1)

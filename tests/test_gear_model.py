@@ -163,8 +163,8 @@ def test_bad_fea_input_is_one_line_exit_2(tmp_path, extra, field):
 
 
 def test_non_convergence_diagnosis_names_residuals_and_teeth():
-    from fea.gear_model import _diagnosis
-    from fea.solver import ConvergenceError
+    from fea.core.solver import ConvergenceError
+    from fea.gear.gear_model import _diagnosis
 
     e = ConvergenceError("Newton did not converge in 40 iterations", [1.0, 1e-2, 3e-4, 2e-4, 3e-4, 2e-4])
     e.chatter = [12, 9, 11]
@@ -214,7 +214,7 @@ def test_closure_is_the_rigid_turn_that_closes_the_first_flank(solved, design):
     0.5 urad moves the teeth by 0.007 um (small gear); the linearisation's error (the second-order
     terms of the turn and the flanks' curvature over its slide) left 1e-4 um at the closure here.
     The conjugate design's front flanks overlap when mounted: its closure is negative."""
-    from fea.gear_model import GearModel
+    from fea.gear.gear_model import GearModel
     from meshing.io import MeshData, to_skfem
 
     d, _, _ = solved

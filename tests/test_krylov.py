@@ -1,5 +1,5 @@
-"""Newton directions from an older LU: flexible GMRES (fea/krylov.py) and its use by
-fea.linsolve.solve(rtol=...).
+"""Newton directions from an older LU: flexible GMRES (fea/core/krylov.py) and its use by
+fea.core.linsolve.solve(rtol=...).
 
 GMRES preconditioned with the exact inverse of A0 solves A = A0 + (rank k) in at most k + 1
 iterations: P A = I + (rank k) has a minimal polynomial of degree k + 1 (Saad, Iterative Methods
@@ -16,8 +16,8 @@ import pytest
 import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
-from fea import linsolve
-from fea.krylov import fgmres
+from fea.core import linsolve
+from fea.core.krylov import fgmres
 
 
 def _stiffness(n: int, seed: int) -> sp.csr_matrix:
@@ -70,7 +70,7 @@ def test_a_solve_with_rtol_uses_the_held_lu_until_it_is_too_far_off(pardiso_symm
     A0 = _stiffness(n, 4)
     A0 = ((A0 + A0.T) / 2).tocsr() if symmetric else A0
     change = _rank_k(n, 2, 5, stiffness=1.0)  # a row as stiff as its neighbours: within the pace
-    pattern = (A0 + change + sp.eye(n)).tocsr()  # one pattern for all, as fea.system hands them over
+    pattern = (A0 + change + sp.eye(n)).tocsr()  # one pattern for all, as fea.core.system hands them over
     pattern.sort_indices()
     coo = pattern.tocoo()
     b = np.random.default_rng(6).standard_normal(n)
@@ -97,14 +97,14 @@ def test_a_solve_with_rtol_uses_the_held_lu_until_it_is_too_far_off(pardiso_symm
 
 def test_newton_directions_from_the_held_lu_end_in_the_same_state():
     # The cylinder pushed onto the block in three levels, each with its multiplier updates
-    # (fea.verify.hertz's quarter model, coarse): with Krylov directions on the held LU and with
+    # (fea.verification.verify.hertz's quarter model, coarse): with Krylov directions on the held LU and with
     # an LU in every step. Both stop on the true residual with a settled active set, and the
     # multiplier updates are taken from states solved to the loose tolerance (a relative residual
-    # of 1e-5, fea.solver), so the two paths end in the same state to that: the displacement to
+    # of 1e-5, fea.core.solver), so the two paths end in the same state to that: the displacement to
     # 1e-5 of its largest value, the peak pressure to 1e-5 (measured 3e-8 and 5e-8).
-    from fea.solver import solve_contact
-    from fea.verify import cylinder_on_block_system
-    from fea.material import Material
+    from fea.core.material import Material
+    from fea.core.solver import solve_contact
+    from fea.verification.verify import cylinder_on_block_system
 
     steel = Material(210_000.0, 0.3)
     model = cylinder_on_block_system(10.0, 6.4, 6.4, steel, steel, 0.03, 0.256, 1.0)
@@ -129,7 +129,7 @@ def test_newton_directions_from_the_held_lu_end_in_the_same_state():
 def test_the_forcing_term_asks_for_a_third_of_what_the_step_should_leave():
     # eta r <= 0.3 max(tol, q r): the direction's error stays below a third of the residual the
     # step is expected to leave (q the last contraction), or of the target once that is near
-    from fea.solver import KRYLOV_ETA, _forcing
+    from fea.core.solver import KRYLOV_ETA, _forcing
 
     assert KRYLOV_ETA == 1e-2
     assert _forcing(1e-3, None, 1e-7) == KRYLOV_ETA           # a loop's first step: the cap

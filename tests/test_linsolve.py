@@ -1,4 +1,4 @@
-"""The PARDISO wrapper that keeps its symbolic analysis (fea/linsolve.py) against SuperLU.
+"""The PARDISO wrapper that keeps its symbolic analysis (fea/core/linsolve.py) against SuperLU.
 
 Every solve must match scipy's SuperLU to roundoff (1e-10 relative: both are direct solvers
 on well-conditioned matrices, so they agree to ~1e-14 times the condition number) whether the
@@ -13,7 +13,7 @@ import pytest
 import scipy.sparse as sp
 from scipy.sparse.linalg import spsolve
 
-from fea import linsolve
+from fea.core import linsolve
 
 
 def _matrix(n: int, extra: list[tuple[int, int]], seed: int, symmetric: bool) -> sp.csr_matrix:

@@ -1,5 +1,5 @@
 """Augmented-Lagrangian multipliers: where a load level starts them, multipliers that start too
-large, and the Newton loop's floor (fea/solver.py, fea/gear_model.py).
+large, and the Newton loop's floor (fea/core/solver.py, fea/gear/gear_model.py).
 
 Every torque level of the gear starts its flank multipliers from zero
 (``GearModel._apply_torque``). Until stop 14 it started them from the last level's pressures
@@ -28,12 +28,13 @@ import numpy as np
 import pytest
 from skfem import Basis, ElementTriP2, ElementVector, FacetBasis, asm
 
-from fea.contact import ContactPair, FacetSet, facet_pressure
-from fea.elasticity import pressure
-from fea.material import Material
-from fea.shapes import mesh, stacked_blocks
-from fea.solver import solve_contact
-from fea.verify import _dofs, _two_body_stiffness, cylinder_on_block_system
+from fea.core.contact import ContactPair, facet_pressure
+from fea.core.elasticity import pressure
+from fea.core.facets import FacetSet
+from fea.core.material import Material
+from fea.core.solver import solve_contact
+from fea.verification.shapes import mesh, stacked_blocks
+from fea.verification.verify import _dofs, _two_body_stiffness, cylinder_on_block_system
 
 STEEL = Material(210_000.0, 0.3)
 
@@ -100,7 +101,7 @@ def test_extrapolated_multiplier_updates_reach_the_same_state_in_fewer_updates()
 
 
 def _cylinder(h: float = 0.03):
-    """Steel cylinder R 10 mm pushed onto a steel block (fea.verify.hertz's quarter model) with
+    """Steel cylinder R 10 mm pushed onto a steel block (fea.verification.verify.hertz's quarter model) with
     contact elements h: five across the half-width b = 0.16 mm, as the gear's 2 um facets across
     its 10 um bands."""
     return cylinder_on_block_system(10.0, 6.4, 6.4, STEEL, STEEL, h, 0.256, 1.0)
@@ -111,7 +112,7 @@ def test_a_load_level_from_zero_multipliers_ends_where_one_step_ends():
     # E* / h = 4e6 MPa/mm, and the gap tolerance (0.03 um) is 2 % of the Hertz separation at the
     # band's edge (b^2 / 2R = 1.3 um). Three push levels (1/4, 1/2, 1), each level's multipliers
     # from zero, end where one push ends (measured: the same peak to 1e-5), within the 1 % of
-    # fea.verify.hertz of the closed form (measured -0.17 %). Started from the last level's
+    # fea.verification.verify.hertz of the closed form (measured -0.17 %). Started from the last level's
     # pressures scaled by the push ratio (the former rule) the same levels end 4.8 % high: the
     # last level's band edge stays in the profile. With the gear's own ratios (penalty 0.18 of
     # E* / h, tolerance 8 % of the edge separation: 7e5 MPa/mm, 0.1 um) the carried multipliers
@@ -187,7 +188,7 @@ class _Kinked:
 
 
 def test_a_flat_residual_below_the_loose_tolerance_is_accepted_as_a_floor_and_reported():
-    from fea.solver import ConvergenceError
+    from fea.core.solver import ConvergenceError
 
     f_ext, fixed = np.ones(3), np.zeros(0, dtype=int)
     # a floor near 1.6e-7 of the load: below the loose tolerance (1e-5), the state is kept

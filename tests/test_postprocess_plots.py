@@ -240,10 +240,12 @@ def test_sector_ranges_are_common_to_all_files(tmp_path):
     _can_render()  # sector_ranges checks first that the limits can serve a picture
     a, b = _write_vtu(tmp_path / "a.vtu"), _write_vtu(tmp_path / "b.vtu", scale=2.0)
     vm, p = render.sector_ranges([a, b], centre_deg=0.0, half_width_deg=12.0)
-    # constant fields: the percentile is the value itself; b doubles both
-    assert vm == pytest.approx((0.0, 100.0)) and p == pytest.approx((0.0, 200.0))
+    # constant fields: the percentile is the value itself; b doubles both. The pressure scale is
+    # logarithmic, PRESSURE_SPAN below the largest facet pressure
+    span = render.PRESSURE_SPAN
+    assert vm == pytest.approx((0.0, 100.0)) and p == pytest.approx((200.0 / span, 200.0))
     vm_a, p_a = render.sector_ranges([a], centre_deg=0.0, half_width_deg=12.0)
-    assert vm_a == pytest.approx((0.0, 50.0)) and p_a == pytest.approx((0.0, 100.0))
+    assert vm_a == pytest.approx((0.0, 50.0)) and p_a == pytest.approx((100.0 / span, 100.0))
 
 
 def test_render_sector_draws_bodies_and_contact(tmp_path):

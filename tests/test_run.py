@@ -12,6 +12,7 @@ import re
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from cases.case import load_case
@@ -83,7 +84,7 @@ def test_interrupted_run_resumes_at_the_unfinished_design_and_a_failure_keeps_th
     """The conjugate solve is missing (its key gone, as after an interruption): only it is
     solved again. Here that solve fails (exit 3): the earlier report stays as it was."""
     import cases.run as runner
-    from fea.gear_model import ModelError
+    from fea.gear.gear_model import ModelError
 
     d, _, _ = small_run
     out = tmp_path / "resume"
@@ -204,3 +205,33 @@ def test_fs_root_stress_is_at_least_the_rims_bending_at_the_major_axis(small_run
         assert g.r_ff - 1e-3 <= math.hypot(x, y) < g.r_ff + 0.25 * (g.ha + g.hf) * g.m
         assert abs(math.degrees(math.atan2(abs(x), abs(y)))) < 30.0, (name, x, y)
 
+
+
+def _zone(angles_deg, pressures):
+    from types import SimpleNamespace
+
+    a = np.asarray(angles_deg, float)
+    return SimpleNamespace(y_mm=np.ones_like(a), angle_deg=a, pressure_mpa=np.asarray(pressures, float))
+
+
+@pytest.mark.parametrize("angles, inside", [
+    (np.linspace(-43.0, -36.0, 8), (-43.0, -36.0)),  # light load: flanks 36-43 deg off the axis
+    (np.linspace(10.0, 25.0, 9), (0.0, 25.0)),      # a zone near the axis: shown from the axis on
+    (np.linspace(-2.0, 3.0, 5), (-2.0, 3.0)),       # the conjugate's major-axis teeth
+])
+def test_the_pictures_sector_holds_the_loaded_zone(angles, inside):
+    """The sector of the renders covers every loaded point of the +y half (with the 2 % / 98 %
+    pressure quantiles it may trim a tail, not these equal loads), and is at most 30 deg wide."""
+    from cases.run import SECTOR_HALF_MAX_DEG, meshing_zone_deg
+
+    centre, half = meshing_zone_deg(_zone(angles, np.ones(len(angles))))
+    assert centre - half <= min(inside) and max(inside) <= centre + half
+    assert half <= SECTOR_HALF_MAX_DEG
+
+
+def test_a_zone_wider_than_the_sector_is_shown_about_its_heaviest_pressures():
+    from cases.run import SECTOR_HALF_MAX_DEG, meshing_zone_deg
+
+    a = np.linspace(0.0, 60.0, 601)
+    centre, half = meshing_zone_deg(_zone(a, a))  # pressure rising with the angle: weighted centre 40 deg
+    assert half == SECTOR_HALF_MAX_DEG and abs(centre - 40.0) < 0.1

@@ -1,4 +1,4 @@
-"""Nodal stresses of fea.stress against closed forms of homogeneous deformations.
+"""Nodal stresses of fea.gear.stress against closed forms of homogeneous deformations.
 
 A linear displacement field is reproduced exactly by P2 elements, so the stress at every node
 must equal the closed form to roundoff (tolerance 1e-9 relative).
@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from skfem import Basis, ElementTriP2, ElementVector, MeshTri2
 
-from fea.material import Material
-from fea.stress import element_node_stress, nodal_average, von_mises
+from fea.core.material import Material
+from fea.gear.stress import element_node_stress, nodal_average, von_mises
 
 STEEL = Material(206_000.0, 0.3)
 
@@ -67,7 +67,7 @@ def test_nodal_average_of_a_constant_is_the_constant():
 def test_max_principal_is_the_largest_eigenvalue():
     """(sxx, syy, szz, sxy) is a 3 x 3 tensor with szz a principal value: the largest
     eigenvalue of that tensor, to roundoff."""
-    from fea.stress import max_principal
+    from fea.gear.stress import max_principal
 
     rng = np.random.default_rng(7)
     s = rng.normal(0.0, 100.0, (4, 50))

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from skfem import Basis, ElementTriP2, ElementVector
 
-from fea.shapes import annulus, mesh
-from fea.submodel import probe_matrix
+from fea.gear.submodel import probe_matrix
+from fea.verification.shapes import annulus, mesh
 
 
 @pytest.fixture(scope="module")
@@ -38,7 +38,7 @@ def test_probe_refuses_a_point_outside_the_body(ring):
 
 
 def test_penalty_ladder_climbs_by_decades_to_the_end():
-    from fea.submodel import penalty_ladder
+    from fea.gear.submodel import penalty_ladder
 
     assert penalty_ladder(1e7, 1e9) == pytest.approx([1e7, 1e8, 1e9])
     assert penalty_ladder(1e7, 3e8) == pytest.approx([1e7, 1e8, 3e8])
@@ -48,7 +48,7 @@ def test_penalty_ladder_climbs_by_decades_to_the_end():
 def test_force_match_meets_a_hardening_contact_force():
     # a line contact stiffens as it spreads: F(t) = a t^1.5 (t the approach); the secant steps
     # must meet the target to the relative tolerance in a few solves
-    from fea.submodel import force_match
+    from fea.gear.submodel import force_match
 
     class Rep:
         def __init__(self, F):
@@ -67,7 +67,7 @@ def test_force_match_meets_a_hardening_contact_force():
 
 
 def test_submodel_error_adds_mesh_and_cut_moves_in_quadrature():
-    from fea.submodel import SubmodelResult, submodel_error
+    from fea.gear.submodel import SubmodelResult, submodel_error
 
     def res(p):
         return SubmodelResult(p, 1.0, 1.0, 0.0, 1, 1, 0.0, 0, np.zeros(0), {})
@@ -90,7 +90,7 @@ def test_reduction_error_from_the_peak_errors():
 def test_hertz_patch_groups_lie_where_they_belong():
     # the cut of each half-disk patch lies on its circle, the axis on x = 0, the surfaces on the
     # cylinder arc and the block top: the OCC intersection kept the exact curves
-    from fea.verify import _hertz_patch
+    from fea.verification.verify import _hertz_patch
     from meshing.submodel import Patch, PatchSizes, patch_mesh
 
     R, rc = 10.0, 0.5

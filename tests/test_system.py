@@ -1,4 +1,4 @@
-"""The persistent Newton system (fea/system.py) against the sliced sum it replaces.
+"""The persistent Newton system (fea/core/system.py) against the sliced sum it replaces.
 
 The same entries summed in another order: the filled matrix must equal the sum of its terms on
 the free dofs to roundoff (1e-12 relative) and be a positive multiple of the identity on the
@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from scipy.sparse import random as sprandom, identity
 
-from fea.linsolve import solve
-from fea.system import SystemMatrix
+from fea.core.linsolve import solve
+from fea.core.system import SystemMatrix
 
 
 def _terms(n, seed):
@@ -65,10 +65,10 @@ def test_solve_matches_sliced_system_and_upper_triangle():
 
 
 def test_a_grown_system_is_analysed_on_its_own_pattern_with_its_zeros():
-    # fea.linsolve takes a grown system's matrix as it is (no union with the old pattern, which
+    # fea.core.linsolve takes a grown system's matrix as it is (no union with the old pattern, which
     # would drop the explicit zeros the contact puts in for couplings to come), and reuses the
     # analysis while the pattern stays
-    from fea import linsolve
+    from fea.core import linsolve
 
     if linsolve.BACKEND != "pardiso" or not linsolve._PHASED:
         pytest.skip("PARDISO's phase interface is missing: SuperLU analyses every time")
@@ -103,7 +103,7 @@ def test_element_matrices_scatter_like_their_sum_before_and_after_an_insertion()
     # inserted before some of its entries (the cached composed slots shift with the pattern)
     from skfem import Basis, ElementTriP2, ElementVector, MeshTri2
 
-    from fea.fastasm import SVKAssembler
+    from fea.core.fastasm import SVKAssembler
 
     b = Basis(MeshTri2.init_circle(2), ElementVector(ElementTriP2()))
     n = b.N

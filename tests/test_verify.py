@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fea import verify
-from fea.contact import _project, _shape
-from fea.material import Material
+from fea.core.facets import _project, _shape
+from fea.core.material import Material
+from fea.verification import verify
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -86,9 +86,9 @@ def test_cli_lists_every_problem():
 def test_newton_with_the_driven_rotation_reproduces_the_torsion_torque():
     # the same annulus in torsion through solve_contact's constraint path (Newton, no contact):
     # the reaction must equal the closed-form torque to the discretisation error (3e-7 measured)
-    from fea.constraints import mean_rotation
-    from fea.shapes import annulus
-    from fea.solver import solve_contact
+    from fea.core.constraints import mean_rotation
+    from fea.core.solver import solve_contact
+    from fea.verification.shapes import annulus
 
     a, b, theta = 10.0, 20.0, 1e-3
     mat = Material(210_000.0, 0.3)

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from fea.mounting import kinematic_displacement
-from fea.wave_generator import WaveGenerator
+from fea.gear.mounting import kinematic_displacement
+from fea.gear.wave_generator import WaveGenerator
 from synthesis.kinematics import Kinematics, ellipse_perimeter
 
 R_M, W, S = 21.024, 0.268, 0.43

@@ -3,7 +3,7 @@
 Load path:
 
 1. *Mounting.* The FS alone (CS held, FS-CS contact off: the undeformed FS overlaps the CS) is
-   pushed onto the rigid generator from the kinematic first guess (:mod:`fea.mounting`); two
+   pushed onto the rigid generator from the kinematic first guess (:mod:`fea.gear.mounting`); two
    rim nodes on the major axis hold its rotation and sideways shift.
 2. *Closure.* FS-CS contact on, those holds released. The FS is free to turn until teeth touch,
    so the torque cannot act on the mounted state itself: the rigid rotation that closes its
@@ -28,15 +28,16 @@ from skfem import Basis, ElementTriP2, ElementVector
 
 from synthesis.gear import Gear
 
-from .constraints import mean_rotation
-from .contact import ContactPair, FacetSet, RigidContact
-from .elasticity import LinearBulk, SumBulk, SVKBulk
-from .fastasm import small_strain_stiffness
-from .material import STEEL, Material
+from ..core.constraints import mean_rotation
+from ..core.contact import ContactPair, RigidContact
+from ..core.elasticity import LinearBulk, SumBulk, SVKBulk
+from ..core.facets import FacetSet
+from ..core.fastasm import small_strain_stiffness
+from ..core.material import STEEL, Material
+from ..core.solver import ConvergenceError, SolveReport, solve_contact
+from ..core.system import SystemMatrix
 from .mounting import guess
-from .solver import ConvergenceError, SolveReport, solve_contact
 from .submodel import SubmodelSettings
-from .system import SystemMatrix
 from .wave_generator import WaveGenerator
 
 
@@ -69,9 +70,9 @@ class FEASettings:
     wave_generator_penalty: float = 1e5  # MPa/mm
     flank_penalty: float = 1e7           # MPa/mm
     penetration_tol_um: float = 0.05
-    contact_weighting: str = "point"     # constraint rows: "point" or "node" (mortar), fea.contact
-    extrapolate_multipliers: bool = False  # fea.solver.solve_contact(extrapolate=...)
-    krylov_directions: bool = True       # fea.solver.solve_contact(krylov=...): Newton directions from an older LU
+    contact_weighting: str = "point"     # constraint rows: "point" or "node" (mortar), fea.core.contact
+    extrapolate_multipliers: bool = False  # fea.core.solver.solve_contact(extrapolate=...)
+    krylov_directions: bool = True       # fea.core.solver.solve_contact(krylov=...): Newton directions from an older LU
     search_um: float = 30.0
     tol: float = 1e-7                    # relative residual (roundoff stalls near 3e-9)
     max_iter: int = 40
@@ -80,7 +81,7 @@ class FEASettings:
     # load steps of every solve and the torque sweep of the report; 1.0 is the headline state.
     # A fixed list keeps the friction load history the same whatever else is asked for.
     torque_levels: tuple[float, ...] = (0.25, 0.5, 1.0)
-    submodels: bool = False              # resolve the loaded bands by submodels (fea.submodel)
+    submodels: bool = False              # resolve the loaded bands by submodels (fea.gear.submodel)
     submodel: SubmodelSettings = SubmodelSettings()
 
 
@@ -94,7 +95,7 @@ class StepLog:
     al_updates: int
     seconds: float
     reaction_nm: float
-    residual_floor: float = 0.0  # a flat residual accepted below the loose tolerance (fea.solver)
+    residual_floor: float = 0.0  # a flat residual accepted below the loose tolerance (fea.core.solver)
     krylov_steps: int = 0  # Newton directions from Krylov iterations on an older LU (no factorisation)
 
 
@@ -104,7 +105,7 @@ class GearSolution:
 
     u: np.ndarray
     u_mounted: np.ndarray
-    states: list[dict]          # [generator, flanks]: contact state dicts (see fea.contact)
+    states: list[dict]          # [generator, flanks]: contact state dicts (see fea.core.contact)
     steps: list[StepLog] = field(default_factory=list)
     history: list[float] = field(default_factory=list)
     rotation_rad: float = 0.0   # mean FS rim rotation from the mounted state

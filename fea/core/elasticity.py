@@ -133,7 +133,7 @@ class SVKBulk:
     """Total Lagrangian St Venant-Kirchhoff bodies: internal force and tangent reassembled at u.
 
     ``parts`` is a list of (vector P2 basis, lam, mu), one per body (bases restricted to its
-    elements). Assembly is the vectorised :class:`fea.fastasm.SVKAssembler` (5x faster than the
+    elements). Assembly is the vectorised :class:`fea.core.fastasm.SVKAssembler` (5x faster than the
     forms above, identical to roundoff).
     """
 
@@ -148,7 +148,7 @@ class SVKBulk:
         return f, _sum(terms)
 
     def internal_terms(self, u: np.ndarray):
-        """(internal force, [tangent terms]): one :class:`~fea.fastasm.ElementMatrices` per body,
+        """(internal force, [tangent terms]): one :class:`~fea.core.fastasm.ElementMatrices` per body,
         valid until the next call."""
         return self.state(u)[:2]
 

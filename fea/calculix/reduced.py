@@ -2,7 +2,7 @@
 
 A sector of both rings around the generator's major axis (+Y), cut radially through the middle
 of tooth spaces, with the flexspline already in its rigid-tooth mounted position
-(:func:`fea.mounting.kinematic_displacement`, within 0.3 um of the total Lagrangian mounting)
+(:func:`fea.gear.mounting.kinematic_displacement`, within 0.3 um of the total Lagrangian mounting)
 taken as its stress-free reference. Loading: the CS outer rim is held, the FS inner rim turns
 rigidly by ``theta`` about the origin (prescribed displacements of all its nodes), the cut edges
 are free. Linear elastic, small strain, plane strain per unit thickness, frictionless, pure
@@ -23,8 +23,8 @@ import numpy as np
 
 from meshing.io import MeshData
 
-from .material import STEEL, Material
-from .mounting import kinematic_displacement
+from ..core.material import STEEL, Material
+from ..gear.mounting import kinematic_displacement
 
 
 @dataclass
@@ -137,7 +137,7 @@ def sector_system(model: Reduced, material: Material = STEEL) -> SectorSystem:
 
     from meshing.io import to_skfem
 
-    from .elasticity import stiffness
+    from ..core.elasticity import stiffness
 
     m = to_skfem(model.data).mesh
     basis = Basis(m, ElementVector(ElementTriP2()))
@@ -154,15 +154,16 @@ def solve_swg(model: Reduced, theta: float, eps: float, material: Material = STE
               friction: float = 0.0) -> dict:
     """swg's solution: reaction torque (N mm per mm of thickness), peak facet-averaged,
     Gauss-point and constraint-row pressures (MPa; the rows are the slave nodes with
-    ``weighting="node"``, see :mod:`fea.contact`), the active slave facets and the largest
+    ``weighting="node"``, see :mod:`fea.core.contact`), the active slave facets and the largest
     penetration (mm); and the contact state, the pair and the skfem mesh.
 
     Pure penalty by default (as ccx); a finite ``penetration_tol_mm`` adds augmented-Lagrangian
     updates until the penetration is below it (the mesh convergence study). ``friction``: the
     Coulomb coefficient of the flanks, slip counted from the unloaded state (frictionless by
     default, as the mesh study)."""
-    from .contact import ContactPair, FacetSet, facet_pressure
-    from .solver import solve_contact
+    from ..core.contact import ContactPair, facet_pressure
+    from ..core.facets import FacetSet
+    from ..core.solver import solve_contact
 
     t0 = time.perf_counter()
     sy = sector_system(model, material)
@@ -191,7 +192,7 @@ def solve_swg(model: Reduced, theta: float, eps: float, material: Material = STE
 
 
 def deck(model: Reduced, theta: float, eps: float, material: Material = STEEL):
-    """The same problem as a :class:`fea.inp.DeckSpec` (plane strain, thickness 1 mm)."""
+    """The same problem as a :class:`fea.calculix.inp.DeckSpec` (plane strain, thickness 1 mm)."""
     from .inp import Contact, DeckSpec, Step
 
     d = model.data

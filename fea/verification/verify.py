@@ -11,8 +11,8 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from skfem import Basis, ElementTriP2, ElementVector, FacetBasis, asm, condense, solve
 
-from .elasticity import pressure, stiffness, stress_at_points
-from .material import Material
+from ..core.elasticity import pressure, stiffness, stress_at_points
+from ..core.material import Material
 from .shapes import cylinder_on_block, mesh, polar_stress, quarter_annulus, stacked_blocks
 
 
@@ -108,8 +108,9 @@ def patch(p: float = 10.0, eps: float = 1e5, upper: Material = Material(210_000.
         return patch(p, eps, upper, lower, "point") + [
             Check(c.problem, f"mortar rows, 1e7 MPa/mm: {c.quantity}", c.computed, c.closed_form, c.tolerance_percent)
             for c in patch(p, 1e7, upper, lower, "node")]
-    from .contact import ContactPair, FacetSet, facet_pressure
-    from .solver import solve_contact
+    from ..core.contact import ContactPair, facet_pressure
+    from ..core.facets import FacetSet
+    from ..core.solver import solve_contact
 
     gm = mesh(stacked_blocks(2.0, 1.0, 1.0, 0.13, 0.21), ("lower", "upper"))
     m = gm.mesh
@@ -138,8 +139,9 @@ def friction(p: float = 10.0, mu: float = 0.1, slide_um: float = 5.0, eps: float
     slides, so the tangential reaction of the dragged face is mu times the normal force p W,
     whatever the pressure distribution. Checked: that reaction, 0.5 %; and the interface
     slip, which must exceed the regularisation everywhere (full sliding)."""
-    from .contact import ContactPair, FacetSet
-    from .solver import solve_contact
+    from ..core.contact import ContactPair
+    from ..core.facets import FacetSet
+    from ..core.solver import solve_contact
 
     W = 2.0
     gm = mesh(stacked_blocks(W, 1.0, 1.0, 0.13, 0.21), ("lower", "upper"))
@@ -201,7 +203,8 @@ class CylinderOnBlock:
 
     def pair(self, eps: float, search_mm: float, weighting: str = "point"):
         """The contact of the cylinder's arc (slave) on the block's top (master)."""
-        from .contact import ContactPair, FacetSet
+        from ..core.contact import ContactPair
+        from ..core.facets import FacetSet
 
         b = self.mesh.boundaries
         return ContactPair(FacetSet.of(self.basis, b["cyl_arc"]), FacetSet.of(self.basis, b["block_top"]), eps,
@@ -226,7 +229,7 @@ def _cylinder_on_block(R: float, W: float, H: float, cyl: Material, block: Mater
                        h_contact: float, zone: float, h_far: float, delta: float, steps: int = 1,
                        progress=None, penetration_tol_mm: float = 1e-5):
     """Quarter model of a cylinder pushed by ``delta`` onto a block: (line load P, contact state)."""
-    from .solver import solve_contact
+    from ..core.solver import solve_contact
 
     model = cylinder_on_block_system(R, W, H, cyl, block, h_contact, zone, h_far)
     K, top_y, fixed = model.K, model.top, model.fixed
@@ -248,7 +251,7 @@ def _cylinder_on_block(R: float, W: float, H: float, cyl: Material, block: Mater
 
 def _hertz_checks(problem: str, P: float, R: float, Es: float, state: dict, tol_p0: float, tol_b: float,
                   p0_ref: float | None = None) -> list[Check]:
-    from .contact import facet_pressure
+    from ..core.contact import facet_pressure
 
     p0_h = np.sqrt(P * Es / (np.pi * R)) if p0_ref is None else p0_ref
     b_h = np.sqrt(4 * P * R / (np.pi * Es))
@@ -315,10 +318,11 @@ def ring_mounting(r_m: float = 21.024, s: float = 0.43, w: float = 0.268, size: 
     sits on the contour at the major axis; the ring must lift off near the minor axis (reported
     with the lift-off angle).
     """
-    from .contact import FacetSet, RigidContact
+    from ..core.contact import RigidContact
+    from ..core.facets import FacetSet
+    from ..core.solver import solve_contact
+    from ..gear.wave_generator import WaveGenerator
     from .shapes import annulus
-    from .solver import solve_contact
-    from .wave_generator import WaveGenerator
 
     r_in, r_out = r_m - s / 2, r_m + s / 2
     m, basis, K, _, _ = _one_body(annulus(r_in, r_out, size), "ring", material)
@@ -375,8 +379,8 @@ def torsion(a: float = 10.0, b: float = 20.0, theta: float = 1e-3, size: float =
     under a torque T holds: mean inner rotation theta = T / (4 pi mu) (1/a^2 - 1/b^2), that is
     T = 4 pi mu theta a^2 b^2 / (b^2 - a^2) per unit thickness. Tolerance 0.1 %.
     """
-    from .constraints import mean_rotation, solve_bordered
-    from .linsolve import solve as lin_solve
+    from ..core.constraints import mean_rotation, solve_bordered
+    from ..core.linsolve import solve as lin_solve
     from .shapes import annulus
 
     m, basis, K, _, mu = _one_body(annulus(a, b, size), "ring", material)
@@ -401,7 +405,7 @@ PROBLEMS = {"lame": lame, "patch": patch, "friction": friction, "hertz": hertz, 
 
 
 def _hertz_patch(R: float, W: float, H: float):
-    """The quarter cylinder on block of :func:`fea.shapes.cylinder_on_block` in the OCC kernel, for
+    """The quarter cylinder on block of :func:`fea.verification.shapes.cylinder_on_block` in the OCC kernel, for
     :func:`meshing.submodel.patch_mesh` (bodies ``cylinder`` and ``block``)."""
     def build(gmsh):
         occ = gmsh.model.occ
@@ -424,13 +428,13 @@ def submodel(R: float = 10.0, delta: float = 6e-3, eps: float = 1e7, steel: Mate
     peak's move between the two cut radii, 0.2 %; the submodel's line load against the global
     one, 0.5 % (the cut passes the load on); and with a penalty as soft as the gear's light-load
     bands see, the peak against the Hertz p0 of the patch's own line load, 0.5 %
-    (:data:`fea.submodel.BAND_TOLERANCE`).
+    (:data:`fea.gear.submodel.BAND_TOLERANCE`).
     """
     from meshing.submodel import Patch, PatchSizes, patch_mesh
 
-    from .contact import facet_pressure
-    from .solver import solve_contact
-    from .submodel import PatchBody, PatchProblem, patch_start, probe_matrix, solve_patch
+    from ..core.contact import facet_pressure
+    from ..core.solver import solve_contact
+    from ..gear.submodel import PatchBody, PatchProblem, patch_start, probe_matrix, solve_patch
 
     b_est = 0.16
     W = H = 40 * b_est

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from skfem import Basis, ElementTriP2
 
-from .elasticity import svk_strain_stress
+from ..core.elasticity import svk_strain_stress
 
 
 def element_node_stress(basis_vector, u: np.ndarray, lam: float, mu: float, plane: str,

@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .material import Material
+from ..core.material import Material
 
 # flipping corners 2 and 3 swaps the mid-edge nodes of edges (1,2) and (3,1)
 _FLIP = np.array([0, 2, 1, 5, 4, 3])
@@ -161,7 +161,7 @@ def mean_rotation_equation(points: np.ndarray, lines: np.ndarray, ref_node: int,
                            ref_dof: int = 1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``*EQUATION`` terms making dof ``ref_dof`` of ``ref_node`` the mean rotation (rad) about
     the origin of the boundary ``lines``: theta = (1/L) integral (x u_y - y u_x) / r^2 ds, as
-    :func:`fea.constraints.mean_rotation`. A force on that dof is then a torque (N mm) that the
+    :func:`fea.core.constraints.mean_rotation`. A force on that dof is then a torque (N mm) that the
     lines share as tangential nodal loads; a prescribed value drives the rotation and its
     reaction is the torque.
 
@@ -370,7 +370,7 @@ def gear_deck(data, gear, *, torque: float | None = None, rotation: float | None
 
     Bodies FS, CS and WG (the rigid wave generator: one ring of elements inside the FS whose
     nodes are all prescribed, driven in step 1 from the FS inner-rim circle onto the generator
-    contour, the neutral ellipse offset inward by s/2, :class:`fea.wave_generator.WaveGenerator`;
+    contour, the neutral ellipse offset inward by s/2, :class:`fea.gear.wave_generator.WaveGenerator`;
     its outer surface interpolates the exact contour quadratically). Contact pairs, face to face,
     penalty in MPa/mm: 0 FS inner rim on the WG (frictionless), 1 every FS flank and tip on every
     CS flank, tip and root (``friction`` optional). The CS outer rim is held.
@@ -398,8 +398,8 @@ def gear_deck(data, gear, *, torque: float | None = None, rotation: float | None
     end of mounting (they do within about 0.3 um at the major axis) or ccx meets a nearly free
     rotation; if it does not converge, use ``rotation`` (displacement control, as swg does).
     """
-    from .material import STEEL
-    from .wave_generator import WaveGenerator
+    from ..core.material import STEEL
+    from ..gear.wave_generator import WaveGenerator
 
     if (torque is None) == (rotation is None):
         raise ValueError("give exactly one of torque and rotation")

@@ -7,7 +7,7 @@ Here the terms are added into one data array by precomputed slots:
 the bulk's slots are found once per pattern (its matrices keep their pattern), the contact's
 few thousand entries every step. Fixed dofs stay in the system as diagonal rows and columns
 (their right-hand side is zero), so nothing is sliced; and PARDISO sees the same pattern every
-step, so it keeps its symbolic analysis (:mod:`fea.linsolve`). Contact couplings not seen before
+step, so it keeps its symbolic analysis (:mod:`fea.core.linsolve`). Contact couplings not seen before
 are inserted into the pattern, which is rare once a load step's contact zone is known.
 """
 
@@ -57,7 +57,7 @@ class SystemMatrix:
 
     def reserve(self, pattern) -> None:
         """Put the entries of ``pattern`` (sparse, n x n; its values are ignored) into the
-        pattern: couplings that later terms may have (the contact's, :meth:`fea.contact.ContactPair.reserve`).
+        pattern: couplings that later terms may have (the contact's, :meth:`fea.core.contact.ContactPair.reserve`).
         Each pattern object is taken once; missing entries are inserted as one growth."""
         if pattern is None or any(pattern is p for p in self._reserved):
             return
@@ -108,7 +108,7 @@ class SystemMatrix:
         A = csr_matrix((data, self.indices, self.indptr), shape=(self.n, self.n))
         A.has_sorted_indices = True
         A.has_canonical_format = True
-        A.swg_pattern = self.version  # for fea.linsolve: a later version's pattern contains this one
+        A.swg_pattern = self.version  # for fea.core.linsolve: a later version's pattern contains this one
         return A
 
     def upper(self, A: csr_matrix) -> csr_matrix:

@@ -26,10 +26,11 @@ from scipy.sparse import coo_matrix
 from scipy.spatial import cKDTree
 from skfem import Basis, ElementTriP2, ElementVector
 
-from .contact import ContactPair, FacetSet
-from .elasticity import LinearBulk, SumBulk, SVKBulk
-from .fastasm import small_strain_stiffness
-from .solver import ConvergenceError, solve_contact
+from ..core.contact import ContactPair
+from ..core.elasticity import LinearBulk, SumBulk, SVKBulk
+from ..core.facets import FacetSet
+from ..core.fastasm import small_strain_stiffness
+from ..core.solver import ConvergenceError, solve_contact
 
 MIN_FRACTION = 0.02  # a contact point carries more than this fraction of the patch's peak
 # The gap enforced at most to this fraction of the band's elastic deformation (its peak times its
@@ -116,7 +117,7 @@ class PatchProblem:
     eps: float                # penalty (MPa/mm)
     search_mm: float
     eps_start: float = 1e7    # the first rung of the penalty ladder (penalty_ladder)
-    weighting: str = "node"   # constraint rows (fea.contact): "node" (mortar) or "point"
+    weighting: str = "node"   # constraint rows (fea.core.contact): "node" (mortar) or "point"
     force_n_per_mm: float | None = None  # the band force to meet by moving the slave's cut (force_match)
     approach: tuple[float, float] = (0.0, 0.0)  # unit direction of that move (into the master)
     penetration_tol_um: float = 0.001
@@ -332,7 +333,7 @@ def band_submodel(model, design, u: np.ndarray, state: dict, mask: np.ndarray,
 
     Parameters
     ----------
-    model : fea.gear_model.GearModel
+    model : fea.gear.gear_model.GearModel
     design : synthesis.designs.Design
         The design the model was meshed from (its exact flank geometry).
     u : array
@@ -344,7 +345,7 @@ def band_submodel(model, design, u: np.ndarray, state: dict, mask: np.ndarray,
     """
     from meshing.submodel import Patch, PatchSizes, patch_mesh, tooth_builder
 
-    from .contact import _shape
+    from ..core.facets import _shape
 
     p, w = state["pressure"], state["weight"]
     f, q = np.unravel_index(np.argmax(np.where(mask, p, -np.inf)), p.shape)

@@ -24,7 +24,7 @@ from .system import SystemMatrix
 FRICTION_FULL_STEP = 1e-3
 
 # The largest relative error of a Newton direction from Krylov iterations on an older LU
-# (``krylov=True``, fea.linsolve): a step then lowers the linearised residual at least a
+# (``krylov=True``, fea.core.linsolve): a step then lowers the linearised residual at least a
 # hundredfold, while the loops' tails lower the true one by 2-10x a step. Each direction is also
 # asked for a third of the residual it is expected to leave (:func:`_forcing`).
 KRYLOV_ETA = 1e-2
@@ -70,7 +70,7 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
 
     ``bulk`` is a sparse stiffness K (small strain) or an object with ``internal(u) -> (f_int,
     tangent)``, ``state(u) -> (f_int, [tangent terms], stored energy)`` and ``energy(u)``
-    (:class:`~fea.elasticity.SVKBulk`, total Lagrangian; :class:`~fea.elasticity.SumBulk`).
+    (:class:`~fea.core.elasticity.SVKBulk`, total Lagrangian; :class:`~fea.core.elasticity.SumBulk`).
 
     Newton iterations until the relative residual is below ``tol`` and the active set is
     stable, or until it stays flat below ``loose_tol`` for four iterations (a floor,
@@ -81,11 +81,11 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
     penalty solution (the gear model's predictor of its next load level).
 
     ``constraint = (c, theta)`` adds the linear constraint c . u = theta (a driven mean rotation,
-    :mod:`fea.constraints`); its reaction (the torque) is ``report.reaction``. The first step
+    :mod:`fea.core.constraints`); its reaction (the torque) is ``report.reaction``. The first step
     meets the constraint exactly (full step); later steps stay on it, so the potential restricted
     to the constraint remains a valid merit function for the line search.
 
-    ``system`` is the :class:`~fea.system.SystemMatrix` of these fixed dofs to reuse (its
+    ``system`` is the :class:`~fea.core.system.SystemMatrix` of these fixed dofs to reuse (its
     pattern and slots carry over from earlier load steps); a new one by default.
 
     ``extrapolate``: each multiplier update after the first is stretched to the limit of the
@@ -96,7 +96,7 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
     that made the gaps worse is followed by a plain one.
 
     ``krylov``: Newton directions may come from Krylov iterations on the LU of an earlier step
-    (:func:`fea.linsolve.solve` with ``rtol``, the forcing term of :func:`_forcing`) instead of a
+    (:func:`fea.core.linsolve.solve` with ``rtol``, the forcing term of :func:`_forcing`) instead of a
     new factorisation. The converged state is the same (the residual and the active set decide
     convergence, not the direction); a direction the line search rejects is recomputed exactly.
     """

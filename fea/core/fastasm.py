@@ -5,7 +5,7 @@ scikit-fem assembles a bilinear form by calling it once per pair of local basis 
 whole element matrix comes from one einsum over the scalar shape-function gradients:
 ``K = integral (B^T D B + delta_cd grad N_j . S grad N_i)`` with B the nonlinear strain matrix
 (Voigt, engineering shear) and S the second Piola-Kirchhoff stress. Checked against the forms
-of :mod:`fea.elasticity` to roundoff (tests/test_elasticity.py).
+of :mod:`fea.core.elasticity` to roundoff (tests/test_elasticity.py).
 """
 
 from __future__ import annotations
@@ -133,7 +133,7 @@ class SVKAssembler:
         """:meth:`element_terms` and the stored energy (N mm per unit thickness), in one pass.
 
         A call at the displacement of the last one returns its result without a new pass: every
-        Newton loop of :func:`fea.solver.solve_contact` after a multiplier update or before the
+        Newton loop of :func:`fea.core.solver.solve_contact` after a multiplier update or before the
         tight tolerance starts where the last one ended (0.5 s a pass at the paper preset's FS)."""
         last = self._last
         if last is not None and np.array_equal(last[0], u):
@@ -164,7 +164,7 @@ class SVKAssembler:
 @dataclass
 class ElementMatrices:
     """A sparse n x n matrix as the sum of element matrices: ``values[i]`` adds to the entry at
-    position ``slot[i]`` of the CSR pattern (``indices``, ``indptr``). :class:`fea.system.SystemMatrix`
+    position ``slot[i]`` of the CSR pattern (``indices``, ``indptr``). :class:`fea.core.system.SystemMatrix`
     scatters the values straight into its own pattern (one pass instead of two: the element sum,
     then its copy into the system's)."""
 

@@ -16,7 +16,7 @@ patterns analysed so far (:class:`_Pardiso`): the analysis is redone only when a
 appears, and otherwise a Newton step costs one numerical factorisation and one substitution.
 
 Most loaded Newton steps need not even that: a solve asked for with ``rtol`` first tries a few
-iterations of :func:`fea.krylov.fgmres` with the LU PARDISO holds (of an earlier matrix on the
+iterations of :func:`fea.core.krylov.fgmres` with the LU PARDISO holds (of an earlier matrix on the
 same pattern) as the preconditioner, and factorises only when they do not reach ``rtol``.
 """
 
@@ -49,7 +49,7 @@ _DIRECT = _PHASED and all(hasattr(pypardiso.PyPardisoSolver(), a) for a in ("_mk
 _TINY = 1e-300
 # relative residual above which a solve is redone from a fresh analysis (or with matching): with
 # held dofs as unit rows the paper-preset matrix (2.3 M dofs) reached only 1e-7, at the stiffness
-# scale (fea.system) 1e-12; a Newton step accurate to 1e-6 still converges (its error is 1e-6 of
+# scale (fea.core.system) 1e-12; a Newton step accurate to 1e-6 still converges (its error is 1e-6 of
 # a residual that is itself shrinking)
 _REFINE_TOL = 1e-6
 # Krylov iterations on the held LU before a new factorisation (one is a substitution, a product
@@ -137,7 +137,7 @@ class _Pardiso:
 
     def _on_pattern(self, M) -> bool:
         """Whether M's sorted CSR pattern is the analysed one (the same arrays, as
-        :class:`fea.system.SystemMatrix` hands over, or equal ones)."""
+        :class:`fea.core.system.SystemMatrix` hands over, or equal ones)."""
         if self.pattern is None or not M.has_sorted_indices:
             return False
         indptr, indices = self.pattern
@@ -174,7 +174,7 @@ class _Pardiso:
         if self._on_pattern(M):
             E = M
         elif version is not None and M.has_sorted_indices:
-            # a fea.system matrix on a grown pattern: it contains the analysed one, so it is
+            # a fea.core.system matrix on a grown pattern: it contains the analysed one, so it is
             # analysed as it is (a union would also drop the explicit zeros it carries)
             E, fresh = M, True
         else:
@@ -219,7 +219,7 @@ class _Pardiso:
 
 def _same(a: np.ndarray, b: np.ndarray) -> bool:
     """Whether a and b are the same array in memory. Not ``a is b``: scipy's CSR constructor
-    stores a view of the index arrays it is given, so every matrix fea.system assembles has
+    stores a view of the index arrays it is given, so every matrix fea.core.system assembles has
     new index objects on the same buffers (the one-based copies were remade on every solve:
     24 % of a loaded paper-preset step, py-spy). The caller keeps a reference to a, so its
     buffer cannot be freed and reused while compared."""
@@ -236,7 +236,7 @@ def _residual(M, x: np.ndarray, b: np.ndarray) -> float:
 def solve(A, b: np.ndarray, backend: str | None = None, symmetric: bool = False, upper=None,
           rtol: float | None = None, info: dict | None = None) -> np.ndarray:
     """Solve A x = b (b of shape (n,) or (n, k)) for a sparse A; ``symmetric`` promises A = A^T,
-    ``upper`` may hand over its upper triangle (:meth:`fea.system.SystemMatrix.upper`).
+    ``upper`` may hand over its upper triangle (:meth:`fea.core.system.SystemMatrix.upper`).
 
     With ``rtol`` (PARDISO only) an approximate x, ``||A x - b|| <= rtol ||b||``, may come from
     Krylov iterations on the LU of an earlier matrix on A's pattern (:meth:`_Pardiso.near`);
@@ -253,7 +253,7 @@ def solve(A, b: np.ndarray, backend: str | None = None, symmetric: bool = False,
             solver = _SOLVERS[mtype] = _Pardiso(mtype)
         if symmetric:
             M = upper if upper is not None else triu(A, format="csr")
-        else:  # a CSR matrix as it is: a new wrapper would lose its fea.system pattern version
+        else:  # a CSR matrix as it is: a new wrapper would lose its fea.core.system pattern version
             M = A if getattr(A, "format", None) == "csr" else csr_matrix(A)
         if rtol is not None:
             x = solver.near(M, b, A, rtol, info)
