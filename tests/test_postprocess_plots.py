@@ -270,6 +270,22 @@ def test_render_sector_draws_bodies_and_contact(tmp_path):
     assert warm.sum() > 100
 
 
+def test_a_tenth_of_the_largest_pressure_shows_mid_scale(tmp_path):
+    """The pressure scale is logarithmic over PRESSURE_SPAN (100): the file's 100 MPa facets under
+    a scale topped at 1000 MPa sit at its middle, autumn_r's orange (1, 0.5, 0); on a linear scale
+    they would be at a tenth, nearly the bottom yellow (1, 0.9, 0)."""
+    pytest.importorskip("pyvista")
+    _can_render()
+    out = render.render_sector(_write_vtu(tmp_path / "r.vtu"), tmp_path / "s.png", centre_deg=0.0,
+                               half_width_deg=30.0, clim=(0.0, 100.0), pressure_clim=render._pressure_clim(1000.0),
+                               window_size=(400, 300))
+    img = imread(out)[..., :3]
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    warm = (r > 0.8) & (b < 0.3)
+    assert warm.sum() > 100
+    assert abs(float(np.median(g[warm])) - 0.5) < 0.1  # the 256-entry lookup table and 8-bit PNG
+
+
 def test_render_sector_outside_the_mesh_says_so(tmp_path):
     pytest.importorskip("pyvista")
     _can_render()
