@@ -22,11 +22,12 @@ from .compare import compare, comparison_rows, find, pair, stress_reduction_perc
 ImageSpec = Path | str | None | tuple[Path | str | None, str]
 
 _STYLE = """
-body { font-family: sans-serif; max-width: 72em; margin: 1em auto; padding: 0 1em; color: #222; }
-table { border-collapse: collapse; margin: 0.5em 0 1.5em; }
+body { font-family: sans-serif; max-width: 80em; margin: 1em auto; padding: 0 1em; color: #222; }
+table { border-collapse: collapse; margin: 0.5em 0 1.5em; font-size: 0.92em; }
 th, td { border: 1px solid #999; padding: 0.2em 0.5em; vertical-align: top; }
 th { background: #eee; }
 td.n { font-family: monospace; text-align: right; white-space: nowrap; }
+td.f { min-width: 18em; }
 td.v { font-family: monospace; }
 th.k { text-align: left; font-weight: normal; }
 tr.swg td { color: #555; font-style: italic; }
@@ -124,7 +125,8 @@ def _comparison_table(comparison: dict) -> str:
         for n in names:
             c = row.cells.get(n)
             cells += [_td(c.computed), _td(c.paper), _td(c.deviation)] if c else [_td("")] * 3
-        out.append(f"<tr{cls}><td>{_e(row.figure)}</td>{''.join(cells)}</tr>")
+        # italics mark swg's own rows (the note below the table says so): no ", swg only" here
+        out.append(f"<tr{cls}><td class=\"f\">{_e(row.figure.removesuffix(', swg only'))}</td>{''.join(cells)}</tr>")
     out.append("</table>")
     out.append("<p>Deviation: computed minus paper (percent of the paper value in brackets); intervals "
                "end by end, start / end, deg. Rows in italics are swg's own figures: the paper has none.</p>")

@@ -121,13 +121,14 @@ def test_the_comparison_table_has_the_numbers(tmp_path, images):
     assert _cells(text, "primary meshing interval (deg)") == [
         "9.547–49.795", "9.561–49.589", "-0.014 / +0.206", "10.972–49.795", "9.561–49.589", "+1.411 / +0.206"]
     assert _cells(text, "teeth in mesh, 90 deg sector") == ["20", "19", "+1 (+5.3 %)", "23", "22", "+1 (+4.5 %)"]
-    flank = _cells(text, "peak contact pressure away from tip-edge contacts (MPa), swg only")
+    # swg's own rows are in italics (class "swg"), their label without the ", swg only" of the JSON
+    flank = _cells(text, "peak contact pressure away from tip-edge contacts (MPa)")
     assert flank == ["2784.70", "", "", "1300.12", "", ""]
     assert "5.26 % below the traditional design" in text and "the paper reports 24.36 %" in text
     # the stress reductions close the table: the paper's, then swg's away from edges and of the
     # bands' Hertz peaks
     table = text[text.index("<h2>Computed against the paper"):text.index("</table>")]
-    rows = re.findall(r"<tr[^>]*><td>(.*?)</td>", table)
+    rows = re.findall(r"<tr[^>]*><td class=\"f\">(.*?)</td>", table)
     assert rows[-3].startswith("peak contact stress reduction")
     assert rows[-1].startswith("reduction of the bands&#x27; Hertz peak")
 
