@@ -247,7 +247,8 @@ def run_variants(c, variants: list[Variant], out: Path, threads: int | None, say
                  on_record: Callable[[str, dict], None] | None = None) -> dict[str, dict]:
     """Run every variant without a reusable record on the cluster (tasks of a higher
     ``priority`` first; at most ``slots()`` of them at once, all when None; ``on_record(name,
-    record)`` after each one); returns name -> record, in the order of ``variants``."""
+    record)`` after each one, reused or solved); returns name -> record, in the order of
+    ``variants``."""
     from distributed import as_completed
 
     records, todo = {}, []
@@ -259,6 +260,8 @@ def run_variants(c, variants: list[Variant], out: Path, threads: int | None, say
             records[v.name] = rec
             say(f"study: {v.name}: reusing its {'result' if rec['status'] == 'done' else 'failure'} "
                 f"(inputs unchanged)")
+            if on_record:  # a running study's outputs show the reused records from the start
+                on_record(v.name, rec)
     own = progress is None
     progress = progress or Progress(len(variants), say)
     with progress.lock:
