@@ -45,10 +45,13 @@ def _inverse(mapping, x: np.ndarray, cells: np.ndarray, iterations: int = 25) ->
     isoparametric map, unclipped) and how far each lies outside its element (0 inside, in
     reference units; infinite where the map was not inverted)."""
     X = np.full((2, x.shape[1], 1), 1.0 / 3.0)
+    live = np.arange(x.shape[1])  # points still moving: a point clipped outside its element never stops
     for _ in range(iterations):
-        dX = np.einsum("ijkl,jkl->ikl", mapping.invDF(X, cells), x[:, :, None] - mapping.F(X, cells))
-        X = np.clip(X + dX, -1.0, 2.0)
-        if np.max(np.abs(dX), initial=0.0) < 1e-13:
+        c, Xl = cells[live], X[:, live]
+        dX = np.einsum("ijkl,jkl->ikl", mapping.invDF(Xl, c), x[:, live, None] - mapping.F(Xl, c))
+        X[:, live] = np.clip(Xl + dX, -1.0, 2.0)
+        live = live[np.max(np.abs(dX[:, :, 0]), axis=0) >= 1e-13]
+        if not len(live):
             break
     res = np.hypot(*(mapping.F(X, cells) - x[:, :, None])[:, :, 0])
     a, b = X[0, :, 0], X[1, :, 0]
@@ -75,12 +78,14 @@ def probe_matrix(basis: Basis, x: np.ndarray, elements: np.ndarray, candidates: 
     P = x.shape[1]
     cells, ref, worst = np.full(P, -1), np.zeros((2, P, 1)), np.full(P, np.inf)
     for j in range(k):
-        c = elements[near[:, j]]
-        X, out = _inverse(basis.mapping, x, c)
-        better = out < worst
-        cells[better], ref[:, better], worst[better] = c[better], X[:, better], out[better]
-        if not np.any(worst > 0):
+        todo = np.flatnonzero(worst > 0)  # a point inside an element is placed for good
+        if not len(todo):
             break
+        c = elements[near[todo, j]]
+        X, out = _inverse(basis.mapping, x[:, todo], c)
+        better = out < worst[todo]
+        at = todo[better]
+        cells[at], ref[:, at], worst[at] = c[better], X[:, better], out[better]
     if np.any(worst > outside):
         i = int(np.argmax(worst))
         raise ValueError(f"{int((worst > outside).sum())} points lie outside the global body, e.g. "

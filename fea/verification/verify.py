@@ -461,11 +461,16 @@ def submodel(R: float = 10.0, delta: float = 6e-3, eps: float = 1e7, steel: Mate
     names = ("cylinder", "block")
     bodies = [PatchBody(body, lam, mu, "small_strain") for body in names]
 
+    cut: dict[float, tuple] = {}  # k -> the patch mesh and its driven start (the soft-penalty solve reuses one)
+
     def patch(k: float, eps_patch: float, tol_um: float):
-        spots = np.c_[np.linspace(0.0, 1.2 * b, 25), np.zeros(25)]
-        pm = patch_mesh(_hertz_patch(R, W, H), [Patch(body, np.zeros(2), k * b, spots) for body in names], sizes,
-                        classify=lambda body, pts: f"{body}_axis" if np.all(np.abs(pts[:, 0]) < 1e-9) else None)
-        problem = PatchProblem(pm.data, patch_start(pm, {body: drive(body) for body in names}), bodies,
+        if k not in cut:
+            spots = np.c_[np.linspace(0.0, 1.2 * b, 25), np.zeros(25)]
+            pm = patch_mesh(_hertz_patch(R, W, H), [Patch(body, np.zeros(2), k * b, spots) for body in names], sizes,
+                            classify=lambda body, pts: f"{body}_axis" if np.all(np.abs(pts[:, 0]) < 1e-9) else None)
+            cut[k] = pm, patch_start(pm, {body: drive(body) for body in names})
+        pm, start = cut[k]
+        problem = PatchProblem(pm.data, start, bodies,
                                "cylinder", "block", eps_patch, 1.6 * b_est, eps_start=eps_patch,
                                penetration_tol_um=tol_um, axis=tuple(f"{body}_axis" for body in names))
         return solve_patch(problem, progress=progress)
