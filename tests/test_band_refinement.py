@@ -9,9 +9,9 @@ of its smallest, and the CS feet of that stretch. Checked here:
   CS space behind per half turn, so the foot's angle is the FS tooth's within half an FS pitch
   (the flank sits a quarter pitch off the tooth's centre line, the mounting moves it by about
   0.15 pitch: 0.4 of a pitch at most, against a whole pitch for the wrong space);
-- the mesh made with band refinement has elements of the band size (within gmsh's rounding of
-  the element count per curve, 10 %) on the flank facets at the spots, and keeps the flank size
-  away from them.
+- the band-refined mesh (of the small demonstration gear: seconds, not minutes) has elements
+  of the band size (within gmsh's rounding of the element count per curve, 10 %) on the flank
+  facets at the spots, and keeps the flank size away from them.
 """
 
 from __future__ import annotations
@@ -27,7 +27,17 @@ from meshing.mesh import band_points
 from meshing.pipeline import mesh_design
 from synthesis.analysis import band_spots
 
-from conftest import PAPER_CASE
+from conftest import ROOT
+
+
+@pytest.fixture(scope="module")
+def small_traditional():
+    """The small demonstration gear's traditional design: its band mesh takes seconds, the
+    paper gear's minutes, and band refinement does not depend on the tooth count."""
+    from synthesis.pipeline import synthesize
+
+    case = load_case(ROOT / "cases" / "small.toml")
+    return case, synthesize(replace(case.synthesis, designs=("traditional",)))
 
 
 def _angle(p: np.ndarray) -> np.ndarray:
@@ -48,19 +58,20 @@ def test_each_cs_foot_lies_in_the_space_its_fs_tooth_meets(paper_result):
         assert abs(off) < 0.5 * pitch, (i, side, j, off / pitch)
 
 
-def test_the_band_refined_mesh_has_the_band_size_at_the_spots(paper_result):
+def test_the_band_refined_mesh_has_the_band_size_at_the_spots(small_traditional):
     import gmsh
 
-    quick = load_case(PAPER_CASE).mesh_preset("quick")
+    case, result = small_traditional
+    quick = case.mesh_preset("quick")
     settings = replace(quick, band_size_um=10.0, band_within_um=2.0, band_reach_um=8.0)
-    d = paper_result.designs["traditional"]
+    d = result.designs["traditional"]
     spots = cKDTree(band_points(d, settings))
 
     def facets(s):
         gmsh.initialize(["-noenv"], readConfigFiles=False)
         gmsh.option.setNumber("General.Terminal", 0)
         try:
-            md = mesh_design(gmsh, d, paper_result.analyses["traditional"], s, "quick").data
+            md = mesh_design(gmsh, d, result.analyses["traditional"], s, "quick").data
         finally:
             gmsh.finalize()
         names = list(md.group_names)
@@ -71,7 +82,7 @@ def test_the_band_refined_mesh_has_the_band_size_at_the_spots(paper_result):
 
     length, dist = facets(settings)
     at = dist < 2.0
-    assert at.sum() > 100
+    assert at.sum() > 100, at.sum()
     assert length[at].max() <= 1.1 * settings.band_size_um
     # the refinement stays local: engaging flank facets 200-400 um away are as long as in the
     # mesh without band refinement (the pitch blends and tip rounds refine them in both; the

@@ -268,7 +268,9 @@ def test_on_one_worker_the_variants_wait_for_the_calibration(tmp_path, monkeypat
 
 
 # -- end to end: a separately started scheduler and workers, a killed study resumed -----------------
+# one design: a study's machinery is the same for one or two, and each variant costs half
 STUDY = """
+designs = ["traditional"]
 [set]
 "fea.torque_levels" = [1.0]
 [vary]
@@ -322,6 +324,7 @@ def test_study_on_a_separate_scheduler_matches_single_runs(scheduled_study, tmp_
     import tomllib
 
     data = tomllib.loads(SMALL.read_text())
+    data["designs"] = ["traditional"]
     data["fea"].update(torque_levels=[1.0], friction=0.1)
     case = tmp_path / "case.toml"
     case.write_text(tomli_w.dumps(data))
@@ -329,12 +332,12 @@ def test_study_on_a_separate_scheduler_matches_single_runs(scheduled_study, tmp_
     assert code == 0, err
     single = json.loads(stdout)
     row = table["fea.friction=0.1"]
-    for d in ("traditional", "conjugate"):
-        fea = single["designs"][d]["fea"]
-        # the same inputs and code: equal but for the threads' floating-point order (1e-9 of the solver's tolerance)
-        assert math.isclose(float(row[f"{d}_peak_mpa"]), fea["peak_contact_pressure_mpa"], rel_tol=1e-6)
-        assert int(row[f"{d}_teeth_in_contact"]) == fea["teeth_in_contact"]
-    assert math.isclose(float(row["reduction_percent"]), single["stress_reduction_percent"], abs_tol=1e-3)
+    fea = single["designs"]["traditional"]["fea"]
+    # the same inputs and code: equal but for the threads' floating-point order (1e-9 of the solver's tolerance)
+    assert math.isclose(float(row["traditional_peak_mpa"]), fea["peak_contact_pressure_mpa"], rel_tol=1e-6)
+    assert int(row["traditional_teeth_in_contact"]) == fea["teeth_in_contact"]
+    # one design has no reduction, and the study says so rather than inventing one
+    assert "conjugate_peak_mpa" not in row and row["reduction_percent"] == "" and "stress_reduction_percent" not in single
 
 
 def test_killed_study_resumes_with_only_the_missing_variant(scheduled_study):
