@@ -1,6 +1,6 @@
 """The meshing stage on the paper's gear at the quick preset: geometry, tags, quality, IO.
 
-Both designs are meshed once for the module (about 20 s).
+Both designs are meshed once for the module; the files are read back from the small gear's run.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from cases.case import load_case
 from meshing.checks import GROUP
 from meshing.geometry import fit_piece, side_splines
 from meshing.io import MeshData, from_meshio, to_skfem
-from meshing.pipeline import MeshError, check_profile, check_settings, mesh_alone, mesh_design, write_outputs
+from meshing.pipeline import MeshError, check_profile, check_settings, mesh_alone, mesh_design
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "cases" / "paper.toml"
@@ -30,7 +30,7 @@ def quick():
 
 
 @pytest.fixture(scope="module")
-def meshes(paper_result, quick, tmp_path_factory):
+def meshes(paper_result, quick):
     import gmsh
 
     out = {}
@@ -38,11 +38,7 @@ def meshes(paper_result, quick, tmp_path_factory):
     gmsh.option.setNumber("General.Terminal", 0)
     try:
         for name, design in paper_result.designs.items():
-            res = mesh_design(gmsh, design, paper_result.analyses[name], quick, "quick")
-            d = tmp_path_factory.mktemp(name)
-            if name == "conjugate":
-                write_outputs(gmsh, res, d)
-            out[name] = (res, d)
+            out[name] = mesh_design(gmsh, design, paper_result.analyses[name], quick, "quick")
             gmsh.model.remove()
     finally:
         gmsh.finalize()
@@ -70,7 +66,7 @@ def test_pieces_enter_gmsh_as_exact_bsplines(paper_result, design, body):
 
 @pytest.mark.parametrize("design", ["traditional", "conjugate"])
 def test_mesh_figures(meshes, paper_result, quick, design):
-    res, _ = meshes[design]
+    res = meshes[design]
     s = res.summary
     gear = paper_result.inputs.gear
     # issue requirement: every boundary node, mid-side nodes included, within 0.1 um of the
@@ -96,14 +92,14 @@ def test_a_remesh_of_the_same_inputs_is_the_same_mesh(meshes, paper_result, quic
     fresh gmsh session must equal the first one bitwise."""
     again = mesh_alone(paper_result.designs["traditional"], paper_result.analyses["traditional"], quick,
                        "quick").data
-    first = meshes["traditional"][0].data
+    first = meshes["traditional"].data
     for name in ("points", "triangles", "body", "lines", "line_group"):
         assert np.array_equal(getattr(first, name), getattr(again, name)), name
     assert first.group_names == again.group_names
 
 
 def test_every_tooth_is_tagged(meshes, paper_result):
-    res, _ = meshes["conjugate"]
+    res = meshes["conjugate"]
     data = res.data
     gear = paper_result.inputs.gear
     names = set(data.group_names)
@@ -118,7 +114,7 @@ def test_every_tooth_is_tagged(meshes, paper_result):
 
 
 def test_rims(meshes, paper_result, quick):
-    data = meshes["conjugate"][0].data
+    data = meshes["conjugate"].data
     gear = paper_result.inputs.gear
     inner = np.unique(data.group("fs_inner_rim"))
     outer = np.unique(data.group("cs_outer_rim"))
@@ -128,7 +124,7 @@ def test_rims(meshes, paper_result, quick):
 
 
 def test_tooth_zero_is_on_the_major_axis(meshes, paper_result):
-    data = meshes["conjugate"][0].data
+    data = meshes["conjugate"].data
     gear = paper_result.inputs.gear
     # FS tooth 0's tip land is centred on +Y; so is the root land of CS tooth space 0
     for name, r in (("fs_t000_tip", gear.r_af), ("cs_t000_root", gear.r_fc)):
@@ -145,7 +141,7 @@ def test_mesh_area_matches_the_synthesized_geometry(meshes, paper_result):
 
     from synthesis.export import gear_outline
 
-    gm = to_skfem(meshes["conjugate"][0].data)
+    gm = to_skfem(meshes["conjugate"].data)
     gear = paper_result.inputs.gear
     design = paper_result.designs["conjugate"]
 
@@ -165,14 +161,18 @@ def test_mesh_area_matches_the_synthesized_geometry(meshes, paper_result):
         assert one.assemble(basis) == pytest.approx(area, rel=1e-6)
 
 
-def test_msh_loads_with_meshio_and_scikit_fem_and_keeps_tags(meshes):
+def test_msh_loads_with_meshio_and_scikit_fem_and_keeps_tags(small_run):
+    """The files `swg run` writes (here the small gear's: the reader's work grows with the
+    groups, 1,300 on the paper gear) load in meshio and scikit-fem with their tags."""
+    import json
+
     import meshio
     from skfem import MeshTri2
     from skfem.io.meshio import from_meshio as skfem_from_meshio
 
-    res, d = meshes["conjugate"]
+    d = small_run[0] / "conjugate"
     assert {p.name for p in d.iterdir()} >= {"mesh.msh", "mesh.vtu", "mesh.npz", "mesh_sector.png"}
-    m = meshio.read(d / "mesh.msh")  # read once: meshio takes ~10 s on this many groups
+    m = meshio.read(d / "mesh.msh")
     assert "fs_t017_right" in m.cell_sets and "cs_body" in m.cell_sets
     # scikit-fem's own reader (skfem.io.meshio.from_file is this on meshio.read) gives the
     # MeshTri2 with its two bodies; its line groups are lost, so swg rebuilds them
@@ -181,13 +181,14 @@ def test_msh_loads_with_meshio_and_scikit_fem_and_keeps_tags(meshes):
     gm = from_meshio(m)
     ref = to_skfem(MeshData.load_npz(d / "mesh.npz"))
     assert set(gm.boundaries) == set(ref.boundaries)
-    for name in ("fs_t017_right", "cs_t005_left", "fs_inner_rim", "cs_t161_tip"):
+    for name in ("fs_t017_right", "cs_t005_left", "fs_inner_rim", "cs_t061_tip"):
         a = np.sort(gm.mesh.p[:, gm.mesh.facets[:, gm.boundaries[name]]].reshape(2, -1).T, axis=0)
         b = np.sort(ref.mesh.p[:, ref.mesh.facets[:, ref.boundaries[name]]].reshape(2, -1).T, axis=0)
         # binary msh: the coordinates come back bit for bit
         np.testing.assert_array_equal(a, b)
     v = meshio.read(d / "mesh.vtu")
-    assert {c.type for c in v.cells} == {"triangle6", "line3"} and len(v.points) == res.summary["nodes"]
+    nodes = json.loads((d / "mesh.json").read_text())["nodes"]
+    assert {c.type for c in v.cells} == {"triangle6", "line3"} and len(v.points) == nodes
 
 
 def test_bad_sizes_are_refused(paper_result, quick):
