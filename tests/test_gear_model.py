@@ -129,10 +129,10 @@ def _write(tmp_path: Path, text: str) -> Path:
 
 
 def _case_with(tmp_path: Path, extra: str) -> Path:
-    """The small case with one [fea] line set (replaced if the key is there already)."""
-    key = extra.split("=")[0].strip()
+    """The small case with [fea] lines set (each replaced if its key is there already)."""
+    keys = {ln.split("=")[0].strip() for ln in extra.splitlines()}
     head, fea = SMALL.read_text().split("[fea]\n")
-    lines = [ln for ln in fea.splitlines() if ln.split("=")[0].strip() != key]
+    lines = [ln for ln in fea.splitlines() if ln.split("=")[0].strip() not in keys]
     text = head + "[fea]\n" + extra + "\n" + "\n".join(lines) + "\n"
     p = tmp_path / "case.toml"
     p.write_text(text)
@@ -198,7 +198,7 @@ def test_torque_beyond_the_teeth_exits_3(tmp_path):
 def test_a_torque_below_the_first_press_is_reached(tmp_path):
     """0.05 N m is less than the first torque step's predictor carries (the FS turned 20 urad past
     its flank closure): Newton must turn it back to the torque asked for."""
-    case = _case_with(tmp_path, "torque_nm = 0.05")
+    case = _case_with(tmp_path, "torque_nm = 0.05\ntorque_levels = [1.0]")  # the first step is the torque
     code, out, err = _run(["solve", str(case), "--design", "conjugate", "--out", str(tmp_path / "o"), "--json",
                            "--quiet"])
     assert code == 0, err
