@@ -203,9 +203,10 @@ def cmd_study(args: argparse.Namespace) -> int:
             publish(tmp, out)
         return paths
 
-    def on_record(name: str, rec: dict) -> None:
-        """The outputs after every solved variant, the others marked as not solved yet."""
-        solved[name] = rec
+    def on_record(new: dict[str, dict]) -> None:
+        """The outputs after every solved variant (and the reused ones), the others marked as
+        not solved yet."""
+        solved.update(new)
         queued = {v.name: {"kind": v.kind, "settings": [list(x) for x in v.settings], "status": QUEUED,
                            "reason": "not solved yet"} for v in variants if v.name not in solved}
         try:

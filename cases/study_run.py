@@ -244,11 +244,11 @@ class Progress:
 def run_variants(c, variants: list[Variant], out: Path, threads: int | None, say,
                  progress: Progress | None = None, priority: int = 0,
                  slots: Callable[[], int] | None = None,
-                 on_record: Callable[[str, dict], None] | None = None) -> dict[str, dict]:
+                 on_record: Callable[[dict[str, dict]], None] | None = None) -> dict[str, dict]:
     """Run every variant without a reusable record on the cluster (tasks of a higher
-    ``priority`` first; at most ``slots()`` of them at once, all when None; ``on_record(name,
-    record)`` after each one, reused or solved); returns name -> record, in the order of
-    ``variants``."""
+    ``priority`` first; at most ``slots()`` of them at once, all when None; ``on_record({name:
+    record})`` once for the reused records together, then after each solve); returns name ->
+    record, in the order of ``variants``."""
     from distributed import as_completed
 
     records, todo = {}, []
@@ -260,8 +260,8 @@ def run_variants(c, variants: list[Variant], out: Path, threads: int | None, say
             records[v.name] = rec
             say(f"study: {v.name}: reusing its {'result' if rec['status'] == 'done' else 'failure'} "
                 f"(inputs unchanged)")
-            if on_record:  # a running study's outputs show the reused records from the start
-                on_record(v.name, rec)
+    if on_record and records:  # a running study's outputs show the reused records from the start
+        on_record(dict(records))
     own = progress is None
     progress = progress or Progress(len(variants), say)
     with progress.lock:
@@ -305,7 +305,7 @@ def run_variants(c, variants: list[Variant], out: Path, threads: int | None, say
                     result = {"status": "failed", "exit": None, "reason": f"{type(e).__name__}: {e}"[:500]}
                 records[v.name] = _record(out / "variants" / v.folder, v, result)
                 if on_record:
-                    on_record(v.name, records[v.name])
+                    on_record({v.name: records[v.name]})
                 ok = result["status"] == "done"
                 with progress.lock:
                     progress.done += ok
@@ -318,7 +318,7 @@ def run_variants(c, variants: list[Variant], out: Path, threads: int | None, say
 
 def run_study(study: Study, out: Path, scheduler: str | None = None, workers: int | None = None,
               say: Callable[[str], None] = print,
-              on_record: Callable[[str, dict], None] | None = None) -> tuple[dict[str, dict], dict | None]:
+              on_record: Callable[[dict[str, dict]], None] | None = None) -> tuple[dict[str, dict], dict | None]:
     """Every variant of ``study`` and its calibration on Dask. The calibration's runs follow one
     another, so while it lasts the variants keep one worker free for it (a task queued behind
     the variants would wait for one of them to end; on a one-worker cluster they wait for it). Returns (name -> record, the calibration

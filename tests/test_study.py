@@ -260,11 +260,13 @@ def test_on_one_worker_the_variants_wait_for_the_calibration(tmp_path, monkeypat
         if not n.startswith("calibrate"):
             assert a >= max(e for _, e in cal) - 1e-3, (n, spans)  # after the last calibration solve
     assert len(spans) == len({n for n, _, _ in spans})
-    # run again: nothing is solved, and every record, the calibration's too, reaches on_record
+    # run again: nothing is solved, and every record, the calibration's too, reaches on_record;
+    # the variants reused together arrive together (one rewrite of the outputs, not one each)
     _SPANS.clear()
     seen = []
-    again, _ = study_run.run_study(s, tmp_path / "out", say=lambda m: None, on_record=lambda n, r: seen.append(n))
-    assert not _SPANS and set(seen) == set(again) == set(records)
+    again, _ = study_run.run_study(s, tmp_path / "out", say=lambda m: None, on_record=seen.append)
+    assert not _SPANS and set().union(*seen) == set(again) == set(records)
+    assert {"base", "fea.friction=0.05", "fea.friction=0.2"} <= max(seen, key=len).keys()
 
 
 # -- end to end: a separately started scheduler and workers, a killed study resumed -----------------
