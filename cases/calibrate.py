@@ -35,15 +35,18 @@ def calibrate(study: Study, run: Callable[[list[Variant]], dict[str, dict]], say
     cal = study.calibration
     records: dict[str, dict] = {}
     iterates: list[list[float]] = []
-    names: dict[float, str] = {}  # iterate value -> its variant
     summary = {"input": cal.input, "design": cal.design, "figure": cal.figure, "target": cal.target,
                "iterates": iterates, "value": None, "converged": False, "reason": ""}
 
+    def at(x: float, kind: str = "calibrate") -> Variant:
+        """The variant at ``x``: the calibrating design alone while calibrating, every design once calibrated."""
+        return study.variant(((cal.input, x),), kind, designs=(cal.design,) if kind == "calibrate" else None,
+                             where="calibrate")
+
     def figure(x: float) -> float | None:
-        v = study.variant(((cal.input, x),), "calibrate", designs=(cal.design,), where="calibrate")
+        v = at(x)
         rec = run([v])[v.name]
         records[v.name] = rec
-        names[x] = v.name
         if rec["status"] != "done":
             summary["reason"] = f"{cal.input} = {x:g}: {rec.get('reason', 'failed')}"
             return None
@@ -95,7 +98,7 @@ def calibrate(study: Study, run: Callable[[list[Variant]], dict[str, dict]], say
         summary["reason"] = (f"closest {cal.figure} {y_best:g} after {len(iterates)} runs, "
                              f"{100 * (y_best / cal.target - 1):+.2f} % off the target")
     say(f"calibration: {cal.input} = {x_best:g}; every design there")
-    final = replace(study.variant(((cal.input, x_best),), "calibrated", where="calibrate"), start_from=names[x_best])
+    final = replace(at(x_best, "calibrated"), start_from=at(x_best).name)
     records.update(run([final]))
     summary["variant"] = final.name
     return records, summary
