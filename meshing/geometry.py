@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import BSpline, make_lsq_spline
 
+from common.geometry import rotation as plane_rotation
 from synthesis.curves import Curve
 from synthesis.gear import Gear
 from synthesis.profiles import PIECE_NAMES, ToothSide
@@ -100,9 +101,10 @@ def side_splines(side: ToothSide) -> SideSplines:
 
 
 def rotation(angle: float) -> np.ndarray:
-    """Homogeneous rotation by ``angle`` (rad) from +Y towards +X (clockwise about +Z)."""
-    c, s = np.cos(angle), np.sin(angle)
-    return np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+    """Homogeneous rotation (3, 3) by ``angle`` (rad) from +Y towards +X (clockwise about +Z)."""
+    R = np.eye(3)
+    R[:2, :2] = plane_rotation(angle).T
+    return R
 
 
 def ring_radii(gear: Gear, cs_outer_radius: float) -> tuple[float, float]:

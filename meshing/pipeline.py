@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from common.errors import InputError
+from common.geometry import rotation
 from synthesis.analysis import MeshingAnalysis
 from synthesis.designs import Design
 from synthesis.gear import Gear
@@ -76,9 +77,7 @@ def check_profile(design: Design) -> None:
         sense = 1.0 if body == "fs" else -1.0
         parts = []
         for k in (-1, 0, 1):
-            a = sense * 2.0 * np.pi * k / z
-            c, s = np.cos(a), np.sin(a)
-            parts.append(one @ np.array([[c, -s], [s, c]]).T)
+            parts.append(one @ rotation(sense * 2.0 * np.pi * k / z).T)
         line = np.vstack([parts[0], parts[1][1:], parts[2][1:]])
         if not LineString(line).is_simple:
             raise MeshError(f"{body} profile", f"the {design.name} {body.upper()} tooth outline intersects itself "

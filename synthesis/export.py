@@ -35,6 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from common.files import atomic_target, write_text_atomic
+from common.geometry import rotation
 
 from .curves import Curve
 from .designs import Design
@@ -149,12 +150,6 @@ def tooth_outline(side: ToothSide, body: str, gear: Gear, *, max_spacing_um: flo
     return _dedupe(pts + np.array([0.0, shift]))
 
 
-def _rotation(angle: float) -> np.ndarray:
-    """Counter-clockwise rotation about the origin by ``angle`` (rad), the usual x-y sense."""
-    c, s = np.cos(angle), np.sin(angle)
-    return np.array([[c, -s], [s, c]])
-
-
 def gear_outline(side: ToothSide, body: str, gear: Gear, *, max_spacing_um: float | None = None,
                  chord_tol_nm: float = CHORD_TOL_NM) -> np.ndarray:
     """Closed polyline of the whole gear boundary, gear-centred (mm).
@@ -178,12 +173,12 @@ def gear_outline(side: ToothSide, body: str, gear: Gear, *, max_spacing_um: floa
     z, _ = _check_body(side, body, gear)
     tooth = tooth_outline(side, body, gear, max_spacing_um=max_spacing_um, chord_tol_nm=chord_tol_nm)
     sense = 1.0 if body == "fs" else -1.0
-    step = _rotation(sense * 2.0 * np.pi / z)
+    step = rotation(sense * 2.0 * np.pi / z)
     gap = np.hypot(*(step @ tooth[0] - tooth[-1]))
     if gap > _SAME_POINT_MM:
         raise ValueError(f"{body} tooth outline does not end where the next one starts (gap {gap:.3g} mm)")
     body_pts = tooth[:-1]
-    return np.vstack([body_pts @ _rotation(sense * 2.0 * np.pi * i / z).T for i in range(z)])
+    return np.vstack([body_pts @ rotation(sense * 2.0 * np.pi * i / z).T for i in range(z)])
 
 
 # -- CSV -----------------------------------------------------------------------------------
