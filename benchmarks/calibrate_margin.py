@@ -17,7 +17,7 @@ from pathlib import Path
 from cases.case import load_case
 from synthesis.analysis import analyse
 from synthesis.designs import traditional
-from synthesis.profiles import modify_addenda
+from synthesis.addenda import modify_addenda
 
 ROOT = Path(__file__).resolve().parents[1]
 TARGET_START_DEG = 9.561  # paper, traditional primary interval

@@ -17,7 +17,7 @@ from pathlib import Path
 
 from calibrate_margin import primary_interval
 from cases.case import load_case
-from synthesis.profiles import modify_addenda
+from synthesis.addenda import modify_addenda
 
 ROOT = Path(__file__).resolve().parents[1]
 TARGET_END_DEG = 49.589  # paper, traditional primary interval

@@ -23,7 +23,7 @@ from postprocess.compare import DESIGN_FIGURES, OVERALL_FIGURES
 from synthesis.designs import DESIGNS
 from synthesis.gear import Gear
 from synthesis.pipeline import AnalysisSettings, SynthesisInputs
-from synthesis.profiles import Modification
+from synthesis.addenda import Modification
 
 from . import rules
 from .schema import ANALYSIS, FEA, GEAR, MATERIAL, MESH, MESH_PRESET, PROFILE, CaseError, as_fields, read, \

@@ -23,7 +23,7 @@ from fea.gear.submodel import SubmodelSettings
 from meshing.model import MeshSettings
 from synthesis.gear import Gear
 from synthesis.pipeline import AnalysisSettings, SynthesisInputs
-from synthesis.profiles import Modification
+from synthesis.addenda import Modification
 
 
 class CaseError(InputError):

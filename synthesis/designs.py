@@ -1,6 +1,6 @@
 """The two S-profile designs compared by the paper.
 
-Both share the modified convex addenda (:func:`~synthesis.profiles.modify_addenda`); they differ
+Both share the modified convex addenda (:func:`~synthesis.addenda.modify_addenda`); they differ
 in the concave dedendum flanks:
 
 * ``traditional`` (backlash adjustment): the mating gear's modified addendum placed in this
@@ -17,10 +17,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .addenda import ModifiedAddenda
 from .curves import Curve
 from .envelope import Envelope, edge_conjugate_points, fit_profile, trace_branch
 from .gear import Gear
-from .profiles import ModifiedAddenda, ToothSide, assemble_side, from_polar, polar, tip_round
+from .profiles import ToothSide, assemble_side, from_polar, polar, tip_round
 
 DESIGNS = ("traditional", "conjugate")
 

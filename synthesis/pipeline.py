@@ -7,10 +7,11 @@ from dataclasses import dataclass, field
 
 from common.errors import InputError
 
+from .addenda import Modification, ModifiedAddenda, modify_addenda
 from .analysis import MeshingAnalysis, analyse
 from .designs import DESIGNS, ConjugateFlank, Design, conjugate, traditional
 from .gear import Gear
-from .profiles import Modification, ModifiedAddenda, TipRoundError, modify_addenda
+from .profiles import TipRoundError
 
 
 INTERFERENCE_TOL_UM = 0.05  # far above the geometric error (< 1e-3 um), far below 1 um

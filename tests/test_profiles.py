@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from synthesis.curves import Chain
-from synthesis.profiles import (Modification, from_polar, min_radius, modify_addenda, penetration, polar,
-                                rack_addenda, signed_curvature)
+from synthesis.addenda import Modification, modify_addenda, penetration, rack_addenda
+from synthesis.profiles import from_polar, min_radius, polar, signed_curvature
 
 UM = 1e-3  # mm
 
