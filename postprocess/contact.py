@@ -1,7 +1,7 @@
 """Contact along the flanks: flank coordinate, contact points, bands per flank, teeth in contact.
 
 The FS flank coordinate ``s`` (mm) is the arc length along the undeformed flank group from its
-root end, as in the planar analysis (synthesis.analysis.FlankSamples): fillet, dedendum, pitch
+root end, as in the planar analysis (synthesis.sweep.FlankSamples): fillet, dedendum, pitch
 blend, addendum. Tip lands run from their end nearer the tooth's right flank.
 
 A contact point is a slave Gauss point whose pressure exceeds ``min_fraction`` (2 %) of the

@@ -21,68 +21,22 @@ Linked from one phi1 to the next the contact points form tracks. From them: mesh
 flank at one phi1) and re-entry meshing (a flank point crossed twice by the contact point).
 Teeth in mesh count FS teeth, each at its own phi1, whose smaller flank clearance is below the
 loaded-contact threshold (3 um in the paper).
+
+The sweep and the zones are :mod:`synthesis.sweep`'s, the contact points, tracks and intervals
+:mod:`synthesis.tracks`'; this module puts them together.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
-from scipy.signal import find_peaks
-
-from .curves import Chain, Curve
 from .designs import Design
-from .profiles import ToothSide
-# largest move of a contact point along the flank between two phi1 steps of one track: the
-# fastest measured (the secondary contact leaving the FS tip) is about 25 um per 0.25 deg
-MAX_JUMP_MM = 0.03
-PAIRINGS = ("primary", "fs_addendum_on_cs_dedendum", "cs_addendum_on_fs_dedendum", "pitch_zone",
-            "dedendum_on_dedendum")
-
-
-@dataclass
-class FlankSamples:
-    """Dense samples of the working pieces of one FS flank, with arc length s (mm) from the root."""
-
-    points: np.ndarray
-    s: np.ndarray
-    piece: np.ndarray
-    names: tuple[str, ...] = ()  # piece index -> name (index 0, the root land, is not sampled)
-
-    @classmethod
-    def of(cls, side: ToothSide, spacing_um: float = 1.0) -> "FlankSamples":
-        pts, ss, pc, s0 = [], [], [], 0.0
-        for k, c in enumerate(side.pieces[1:], start=1):
-            L = c.length()
-            n = max(8, int(np.ceil(L / (spacing_um * 1e-3))) + 1)
-            t = np.linspace(0.0, 1.0, n)[(1 if k > 1 else 0):]
-            pts.append(c(t))
-            ss.append(s0 + _arc_coordinate(c, t))
-            pc.append(np.full(len(t), k))
-            s0 += L
-        return cls(np.vstack(pts), np.concatenate(ss), np.concatenate(pc), tuple(c.name for c in side.pieces))
-
-
-def _arc_coordinate(c: Curve, t: np.ndarray) -> np.ndarray:
-    u = np.linspace(0.0, 1.0, 2001)
-    p = c(u)
-    cum = np.r_[0.0, np.cumsum(np.hypot(*np.diff(p, axis=0).T))]
-    return np.interp(t, u, cum)
-
-
-@dataclass
-class ContactTrack:
-    """A contact point followed over phi1 (deg) on the FS flank (s in mm, gap in mm)."""
-
-    pairing: str
-    phi1: list[float] = field(default_factory=list)
-    s: list[float] = field(default_factory=list)
-    gap: list[float] = field(default_factory=list)
-
-    @property
-    def interval(self) -> tuple[float, float]:
-        return self.phi1[0], self.phi1[-1]
+from .gear import Gear
+from .sweep import PAIRINGS, Sweeper
+from .tracks import (MAX_JUMP_MM, ContactTrack, link_tracks, merge_intervals, reentry_intervals,
+                     refined_intervals)
 
 
 @dataclass
@@ -118,7 +72,7 @@ class MeshingAnalysis:
             "active_angle_deg": round(self.active_angle_deg, 3),
             "intervals_by_pairing_deg": {k: r(v) for k, v in self.intervals_deg.items()},
             # convex flank on a concave one, either way round: the paper's secondary interval
-            "secondary_intervals_deg": r(_merge([tuple(iv) for k in ("fs_addendum_on_cs_dedendum",
+            "secondary_intervals_deg": r(merge_intervals([tuple(iv) for k in ("fs_addendum_on_cs_dedendum",
                                                                       "cs_addendum_on_fs_dedendum")
                                                  for iv in self.intervals_deg[k]], gap=0.0)),
             "teeth_in_mesh_sector": self.teeth_in_mesh_sector,
@@ -136,193 +90,6 @@ class MeshingAnalysis:
         }
 
 
-ADDENDUM, PITCH, DEDENDUM = 0, 1, 2
-
-
-def _zone(R: np.ndarray, r_p: float, side, outward: bool) -> np.ndarray:
-    """Zone of points at radius R (mm): addendum, pitch blend or dedendum of ``side``."""
-    h_a, h_d = side.blend_um * 1e-3, side.blend_dedendum_um * 1e-3
-    above = R >= r_p + h_a if outward else R <= r_p - h_a
-    below = R <= r_p - h_d if outward else R >= r_p + h_d
-    return np.where(above, ADDENDUM, np.where(below, DEDENDUM, PITCH))
-
-
-class _Sweeper:
-    """Clearance of the FS flank samples to the CS side at given phi1, with contact zones.
-
-    Flank points are told apart by radius: addendum beyond the pitch blend, dedendum inside it,
-    and the pitch zone (the blend across the pitch circle) in between.
-    """
-
-    def __init__(self, design: Design, spacing_um: float):
-        gear = design.gear
-        self.kin = gear.kinematics
-        self.flank = FlankSamples.of(design.fs, spacing_um)
-        self.pieces = design.cs.pieces
-        self.chain = Chain(self.pieces)
-        R_fs = np.hypot(self.flank.points[:, 0], self.flank.points[:, 1] + gear.r_m)
-        self.fs_zone = _zone(R_fs, gear.r_pf, design.fs, outward=True)
-        self.r_pc, self.cs_side = gear.r_pc, design.cs
-
-    def __call__(self, phi1_rad: np.ndarray, stride: int = 1) -> tuple[np.ndarray, np.ndarray | None]:
-        """Signed clearance (mm) and the zone of the CS foot, shape (n_phi, n_samples)."""
-        pts = self.flank.points[::stride]
-        p2 = self.kin.to_cs(pts[None, :, :], np.asarray(phi1_rad)[:, None])
-        d, piece, t = self.chain.signed_distance(p2, near=0.03)
-        if stride > 1:
-            return d, None
-        foot_R = np.empty(d.shape)
-        for k, c in enumerate(self.pieces):
-            sel = piece == k
-            foot_R[sel] = np.hypot(*c(t[sel]).T)
-        return d, _zone(foot_R, self.r_pc, self.cs_side, outward=False)
-
-    def clearance(self, phi1_rad: np.ndarray, stride: int = 1) -> np.ndarray:
-        """Smallest signed clearance (mm) over the flank at each phi1 (every ``stride``-th sample)."""
-        return self(phi1_rad, stride)[0].min(axis=1)
-
-    def contacts(self, d_row: np.ndarray, cs_zone_row: np.ndarray, tol: float) -> dict[str, np.ndarray]:
-        """Contact points (s, gap) of one clearance profile, grouped by pairing."""
-        cp = contact_points(d_row, self.flank.s, tol, piece=self.flank.piece)
-        out = {k: [] for k in PAIRINGS}
-        for si, gi, i in cp:
-            out[_pairing(self.fs_zone[int(i)], cs_zone_row[int(i)])].append((si, gi))
-        return {k: np.array(v).reshape(-1, 2) for k, v in out.items()}
-
-
-def _pairing(fs_zone: int, cs_zone: int) -> str:
-    if fs_zone == PITCH or cs_zone == PITCH:
-        return "pitch_zone"
-    return {(ADDENDUM, ADDENDUM): "primary", (ADDENDUM, DEDENDUM): "fs_addendum_on_cs_dedendum",
-            (DEDENDUM, ADDENDUM): "cs_addendum_on_fs_dedendum",
-            (DEDENDUM, DEDENDUM): "dedendum_on_dedendum"}[(int(fs_zone), int(cs_zone))]
-
-
-def contact_points(d: np.ndarray, s: np.ndarray, tol: float, prominence: float = 5e-5,
-                   piece: np.ndarray | None = None) -> np.ndarray:
-    """Contact points of one clearance profile d(s) (mm): local minima below ``tol``.
-
-    Each run of samples below the tolerance holds at least its lowest point; further minima in
-    the run count when they stand out by ``prominence`` (mm) from the rise between them. Points
-    are parabola-refined where the three samples around the minimum lie on one smooth piece
-    (``piece``: piece index per sample); at a corner, such as the tip edge, d(s) has a kink and
-    the sample itself is kept. Returns rows (s, gap, sample index).
-    """
-    below = d < tol
-    if not below.any():
-        return np.zeros((0, 3))
-    out = []
-    for a, b in _runs(below):
-        seg = d[a:b + 1]
-        idx = set(find_peaks(-seg, prominence=prominence)[0].tolist()) | {int(np.argmin(seg))}
-        for j in sorted(idx):
-            i = a + j
-            si, gi = s[i], d[i]
-            smooth = piece is None or (0 < i < len(d) - 1 and piece[i - 1] == piece[i] == piece[i + 1])
-            if 0 < i < len(d) - 1 and smooth:
-                y0, y1, y2 = d[i - 1], d[i], d[i + 1]
-                den = y0 - 2.0 * y1 + y2
-                if den > 0:
-                    delta = 0.5 * (y0 - y2) / den
-                    si = s[i] + delta * (s[i + 1] - s[i] if delta > 0 else s[i] - s[i - 1])
-                    gi = y1 - 0.25 * (y0 - y2) * delta
-            out.append((si, gi, i))
-    return np.array(out)
-
-
-def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
-    edges = np.diff(np.r_[0, mask.astype(int), 0])
-    return list(zip(np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0] - 1))
-
-
-def _link(phi1_deg: np.ndarray, contacts: list[np.ndarray], pairing: str,
-          max_jump_mm: float) -> list[ContactTrack]:
-    """Link contact points of successive phi1 into tracks (nearest point within max_jump)."""
-    tracks: list[ContactTrack] = []
-    live: list[ContactTrack] = []
-    for ph, cp in zip(phi1_deg, contacts):
-        nxt, used = [], set()
-        for tr in live:
-            if len(cp) == 0:
-                continue
-            j = int(np.argmin(np.abs(cp[:, 0] - tr.s[-1])))
-            if j not in used and abs(cp[j, 0] - tr.s[-1]) < max_jump_mm:
-                used.add(j)
-                tr.phi1.append(float(ph))
-                tr.s.append(float(cp[j, 0]))
-                tr.gap.append(float(cp[j, 1]))
-                nxt.append(tr)
-        for j in range(len(cp)):
-            if j not in used:
-                tr = ContactTrack(pairing, [float(ph)], [float(cp[j, 0])], [float(cp[j, 1])])
-                tracks.append(tr)
-                nxt.append(tr)
-        live = nxt
-    return tracks
-
-
-def _merge(intervals: list[tuple[float, float]], gap: float) -> list[list[float]]:
-    out: list[list[float]] = []
-    for a, b in sorted(intervals):
-        if out and a <= out[-1][1] + gap:
-            out[-1][1] = max(out[-1][1], b)
-        else:
-            out.append([a, b])
-    return out
-
-
-def _bisect_edge(inside, lo: float, hi: float, rising: bool, tol_deg: float = 1e-5) -> float:
-    """phi1 (deg) in [lo, hi] where ``inside`` switches (off -> on if rising, on -> off if not)."""
-    while hi - lo > tol_deg:
-        mid = 0.5 * (lo + hi)
-        if inside(mid) == rising:
-            hi = mid
-        else:
-            lo = mid
-    return 0.5 * (lo + hi)
-
-
-def _refined_intervals(grid_deg: np.ndarray, on: np.ndarray, inside, lo_deg: float, hi_deg: float,
-                       step: float) -> list[list[float]]:
-    out = []
-    for a, b in _runs(on):
-        start, end = grid_deg[a], grid_deg[b]
-        if start > lo_deg:
-            start = _bisect_edge(inside, start - step, start, rising=True)
-        if end < hi_deg:
-            end = _bisect_edge(inside, end, end + step, rising=False)
-        out.append([float(start), float(end)])
-    return out
-
-
-def _reentry(tracks: list[ContactTrack], bin_mm: float = 0.001, min_bins: int = 3) -> list[list[float]]:
-    """Flank intervals (mm) crossed by the contact point at two separate times.
-
-    Each monotone part of a track (split where the contact point reverses along the flank) is
-    one pass over the flank points it covers; points with two or more passes re-enter contact.
-    """
-    passes_parts = []
-    for t in tracks:
-        s = np.asarray(t.s)
-        if len(s) < 2:
-            continue
-        ds = np.sign(np.diff(s))
-        ds[ds == 0] = 1
-        cut = np.nonzero(ds[1:] != ds[:-1])[0] + 1
-        bounds = np.r_[0, cut, len(s) - 1]
-        for a, b in zip(bounds[:-1], bounds[1:]):
-            passes_parts.append(sorted((s[a], s[b])))
-    if not passes_parts:
-        return []
-    lo = min(p[0] for p in passes_parts)
-    hi = max(p[1] for p in passes_parts)
-    bins = np.arange(lo, hi + bin_mm, bin_mm)
-    passes = np.zeros(len(bins), int)
-    for a, b in passes_parts:
-        passes[(bins >= a) & (bins <= b)] += 1
-    return [[float(bins[a]), float(bins[b])] for a, b in _runs(passes >= 2) if b - a + 1 >= min_bins]
-
-
 def analyse(design: Design, *, step_deg: float = 0.25, contact_tol_um: float = 1.0,
             mesh_tol_um: float = 3.0, sector_deg: float = 90.0, spacing_um: float = 1.0,
             distinct_um: float = 10.0) -> MeshingAnalysis:
@@ -336,16 +103,43 @@ def analyse(design: Design, *, step_deg: float = 0.25, contact_tol_um: float = 1
         Clearance (um) below which a local minimum counts as a contact point.
     mesh_tol_um : float
         Clearance (um) below which a tooth counts as in mesh (loaded contact, paper: 3 um).
+    sector_deg : float
+        The teeth in mesh of ``teeth_in_mesh_sector`` are those whose phi1 (deg) lies in
+        [0, ``sector_deg``).
     spacing_um : float
         Spacing of the flank samples (um); minima are refined by a parabola.
     distinct_um : float
         Two contact points closer than this along the flank (um) are one point.
     """
-    gear = design.gear
-    sw = _Sweeper(design, spacing_um)
-    fl = sw.flank
+    sw = Sweeper(design, spacing_um)
     tol = contact_tol_um * 1e-3
     grid = np.arange(-90.0, 90.0 + step_deg / 2, step_deg)
+    clearance, contacts = _sweep(sw, grid, tol, spacing_um)
+    tracks, intervals = _tracks_and_intervals(sw, grid, contacts, tol, step_deg)
+    meshing = merge_intervals([tuple(iv) for v in intervals.values() for iv in v], gap=0.0)
+    double = _double_point(sw, grid, contacts, tol, step_deg, distinct_um)
+    min_um, min_phi1_deg = _min_clearance(sw, grid, clearance, step_deg)
+    ph_t, right, left = _tooth_clearances(sw, design.gear)
+    tooth_clear = np.minimum(right, left)
+    in_mesh = tooth_clear < mesh_tol_um
+    sector = (ph_t % 360.0) < sector_deg
+    return MeshingAnalysis(
+        phi1_deg=grid, clearance_um=clearance * 1e3, tracks=tracks, intervals_deg=intervals,
+        meshing_intervals_deg=meshing, double_point_deg=double, reentry_flank_mm=reentry_intervals(tracks),
+        min_clearance_um=min_um, min_clearance_phi1_deg=min_phi1_deg,
+        tooth_phi1_deg=ph_t % 360.0, tooth_clearance_um=tooth_clear,
+        tooth_clearance_right_um=right, tooth_clearance_left_um=left,
+        teeth_in_mesh_sector=int(np.count_nonzero(in_mesh & sector)),
+        teeth_in_mesh_full=int(np.count_nonzero(in_mesh)), flank_s_mm=_flank_pieces(sw),
+        settings={"step_deg": step_deg, "contact_tolerance_um": contact_tol_um,
+                  "mesh_tolerance_um": mesh_tol_um, "flank_spacing_um": spacing_um},
+    )
+
+
+def _sweep(sw: Sweeper, grid: np.ndarray, tol: float, spacing_um: float
+           ) -> tuple[np.ndarray, dict[str, list[np.ndarray]]]:
+    """Smallest clearance (mm) at every phi1 of ``grid`` (deg), and the contact points (s, gap)
+    of each pairing there (none where the flank is clear by far)."""
     # screen with every 10th sample: the distance changes at most as fast as s (|dd/ds| <= 1), so
     # the true minimum lies at most half a coarse spacing below the coarse one; a factor 2 spare
     stride = 10
@@ -360,55 +154,69 @@ def analyse(design: Design, *, step_deg: float = 0.25, contact_tol_um: float = 1
         for i, row, zrow in zip(idx, d, cs_zone):
             for k, v in sw.contacts(row, zrow, tol).items():
                 contacts[k][i] = v
+    return clearance, contacts
 
-    def contacts_at(ph_deg: float) -> dict[str, np.ndarray]:
-        d, z = sw(np.radians([ph_deg]))
-        return sw.contacts(d[0], z[0], tol)
 
-    def n_distinct(cps: list[np.ndarray]) -> int:
-        s = np.sort(np.concatenate([c[:, 0] for c in cps])) if cps else np.zeros(0)
-        return int(len(s) and 1 + np.count_nonzero(np.diff(s) > distinct_um * 1e-3))
-
+def _tracks_and_intervals(sw: Sweeper, grid: np.ndarray, contacts: dict[str, list[np.ndarray]], tol: float,
+                          step_deg: float) -> tuple[list[ContactTrack], dict[str, list[list[float]]]]:
+    """The contact tracks and the meshing intervals (deg) of each pairing over phi1 in [0, 90] deg."""
     work = grid >= 0.0
     g = grid[work]
     tracks, intervals = [], {}
     for k in PAIRINGS:
         cps = [c for c, w in zip(contacts[k], work) if w]
-        tracks += _link(g, cps, k, max_jump_mm=MAX_JUMP_MM)
+        tracks += link_tracks(g, cps, k, max_jump_mm=MAX_JUMP_MM)
         on = np.array([len(c) > 0 for c in cps])
-        intervals[k] = _refined_intervals(g, on, lambda ph, k=k: len(contacts_at(ph)[k]) > 0,
-                                          0.0, 90.0, step_deg)
-    meshing = _merge([tuple(iv) for v in intervals.values() for iv in v], gap=0.0)
-    n_pts = np.array([n_distinct([contacts[k][i] for k in PAIRINGS]) for i in np.nonzero(work)[0]])
-    double = _refined_intervals(g, n_pts >= 2, lambda ph: n_distinct(list(contacts_at(ph).values())) >= 2,
-                                0.0, 90.0, step_deg)
+        intervals[k] = refined_intervals(g, on, lambda ph, k=k: len(sw.contacts_at(ph, tol)[k]) > 0,
+                                         0.0, 90.0, step_deg)
+    return tracks, intervals
+
+
+def _n_distinct(cps: list[np.ndarray], distinct_um: float) -> int:
+    """Number of contact points (rows s, gap) that lie more than ``distinct_um`` apart on the flank."""
+    s = np.sort(np.concatenate([c[:, 0] for c in cps])) if cps else np.zeros(0)
+    return int(len(s) and 1 + np.count_nonzero(np.diff(s) > distinct_um * 1e-3))
+
+
+def _double_point(sw: Sweeper, grid: np.ndarray, contacts: dict[str, list[np.ndarray]], tol: float,
+                  step_deg: float, distinct_um: float) -> list[list[float]]:
+    """phi1 intervals (deg) in [0, 90] with two or more distinct contact points on the flank."""
+    work = grid >= 0.0
+    n_pts = np.array([_n_distinct([contacts[k][i] for k in PAIRINGS], distinct_um) for i in np.nonzero(work)[0]])
+    return refined_intervals(grid[work], n_pts >= 2,
+                             lambda ph: _n_distinct(list(sw.contacts_at(ph, tol).values()), distinct_um) >= 2,
+                             0.0, 90.0, step_deg)
+
+
+def _min_clearance(sw: Sweeper, grid: np.ndarray, clearance: np.ndarray, step_deg: float) -> tuple[float, float]:
+    """The smallest clearance (um) and its phi1 (deg), taken on 41 phi1 within one step either
+    side of the grid's smallest."""
     i_min = int(np.argmin(clearance))
     fine = np.clip(grid[i_min] + np.linspace(-step_deg, step_deg, 41), -90.0, 90.0)
     cl_fine = sw.clearance(np.radians(fine))
-    # teeth in mesh: every FS tooth at its own phi1, both flanks (left flank = mirror at -phi1);
-    # the double wave repeats every 180 deg, so fold phi1 into [-90, 90]
+    return float(cl_fine.min() * 1e3), float(fine[np.argmin(cl_fine)])
+
+
+def _tooth_clearances(sw: Sweeper, gear: Gear) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every FS tooth's phi1 (deg, not folded) and the smallest clearance (um) of its right and
+    of its left flank there."""
+    # both flanks of each tooth at its own phi1 (left flank = mirror at -phi1); the double wave
+    # repeats every 180 deg, so fold phi1 into [-90, 90]
     ph_t = np.degrees(gear.tooth_phi1(np.arange(gear.z_f)))
     fold = (ph_t + 90.0) % 180.0 - 90.0
     right = sw.clearance(np.radians(fold)) * 1e3
     left = sw.clearance(np.radians(-fold)) * 1e3
-    tooth_clear = np.minimum(right, left)
-    in_mesh = tooth_clear < mesh_tol_um
-    sector = (ph_t % 360.0) < sector_deg
+    return ph_t, right, left
+
+
+def _flank_pieces(sw: Sweeper) -> dict[str, list[float]]:
+    """Flank range s (mm) of each sampled piece of the FS flank, by piece name."""
+    fl = sw.flank
     pieces = {}
     for k, name in enumerate(fl.names[1:], start=1):
         s_k = fl.s[fl.piece == k]
         pieces[name] = [float(s_k.min()), float(s_k.max())]
-    return MeshingAnalysis(
-        phi1_deg=grid, clearance_um=clearance * 1e3, tracks=tracks, intervals_deg=intervals,
-        meshing_intervals_deg=meshing, double_point_deg=double, reentry_flank_mm=_reentry(tracks),
-        min_clearance_um=float(cl_fine.min() * 1e3), min_clearance_phi1_deg=float(fine[np.argmin(cl_fine)]),
-        tooth_phi1_deg=ph_t % 360.0, tooth_clearance_um=tooth_clear,
-        tooth_clearance_right_um=right, tooth_clearance_left_um=left,
-        teeth_in_mesh_sector=int(np.count_nonzero(in_mesh & sector)),
-        teeth_in_mesh_full=int(np.count_nonzero(in_mesh)), flank_s_mm=pieces,
-        settings={"step_deg": step_deg, "contact_tolerance_um": contact_tol_um,
-                  "mesh_tolerance_um": mesh_tol_um, "flank_spacing_um": spacing_um},
-    )
+    return pieces
 
 
 def band_spots(design: Design, engage_um: float, within_um: float, spacing_um: float = 1.0
@@ -423,7 +231,7 @@ def band_spots(design: Design, engage_um: float, within_um: float, spacing_um: f
     against the paper preset's loaded bands, whose points lie within 0.4-0.8 um of these feet.
     Left flanks are the mirror images of the right flank at -phi1, as in :func:`analyse`."""
     gear = design.gear
-    sw = _Sweeper(design, spacing_um)
+    sw = Sweeper(design, spacing_um)
     pts = sw.flank.points
     unfolded = np.degrees(gear.tooth_phi1(np.arange(gear.z_f)))
     ph = (unfolded + 90.0) % 180.0 - 90.0

@@ -17,11 +17,12 @@ import numpy as np
 
 from common.plotstyle import DESIGN_COLOURS, new_figure, save_png
 
-from .analysis import PAIRINGS, MeshingAnalysis
+from .analysis import MeshingAnalysis
 from .curves import Chain
 from .export import tooth_outline
 from .pipeline import SynthesisResult
 from .profiles import from_polar
+from .sweep import PAIRINGS
 
 PAIRING_COLOURS = {"primary": "tab:purple", "fs_addendum_on_cs_dedendum": "tab:orange",
                    "cs_addendum_on_fs_dedendum": "tab:green", "pitch_zone": "tab:brown",

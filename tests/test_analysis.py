@@ -7,7 +7,7 @@ docs/synthesis.md), so only its end and everything about the conjugate design ar
 import numpy as np
 import pytest
 
-from synthesis.analysis import contact_points
+from synthesis.tracks import contact_points
 
 
 def _summary(result, name):
@@ -83,7 +83,7 @@ def test_no_interference(paper_result):
 def test_left_flank_mirrors_the_right_flank(paper_result, gear):
     # the sweep covers [-90, 90] deg; by symmetry clearance(phi1) of the left flank equals that
     # of the right flank at -phi1; check directly on the mirrored geometry at a few angles
-    from synthesis.analysis import FlankSamples
+    from synthesis.sweep import FlankSamples
     from synthesis.curves import Chain
     d = paper_result.designs["traditional"]
     right = FlankSamples.of(d.fs, 2.0).points
