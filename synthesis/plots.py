@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -19,10 +20,15 @@ from common.plotstyle import DESIGN_COLOURS, new_figure, save_png
 
 from .analysis import MeshingAnalysis
 from .curves import Chain
+from .designs import Design
 from .export import tooth_outline
+from .gear import Gear
 from .pipeline import SynthesisResult
 from .profiles import from_polar
 from .sweep import PAIRINGS
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
 
 PAIRING_COLOURS = {"primary": "tab:purple", "fs_addendum_on_cs_dedendum": "tab:orange",
                    "cs_addendum_on_fs_dedendum": "tab:green", "pitch_zone": "tab:brown",
@@ -95,12 +101,23 @@ def plot_tooth_pairs(result: SynthesisResult, path: str | os.PathLike) -> Path:
     fig = new_figure(13.0, 10.0 if both else 5.5)
     gs = fig.add_gridspec(2 if both else 1, 2)
     ax, axz = fig.add_subplot(gs[0, 0]), fig.add_subplot(gs[0, 1])
-    outlines = {}
+    _draw_tooth_pairs(ax, axz, designs, gear)
+    _zoom_on_pitch_point(ax, axz, designs)
+    if both:
+        for col, (body, shift, r_p, label) in enumerate((("fs", gear.r_m, gear.r_pf, "FS right flank"),
+                                                         ("cs", 0.0, gear.r_pc, "CS right side"))):
+            _draw_normal_difference(fig.add_subplot(gs[1, col]), designs["traditional"], designs["conjugate"],
+                                    body, shift, r_p, label)
+    return save_png(fig, path)
+
+
+def _draw_tooth_pairs(ax: Axes, axz: Axes, designs: dict[str, Design], gear: Gear) -> None:
+    """Each design's FS tooth 0 and CS tooth space 0 on the overview ``ax`` and the zoom ``axz``,
+    the CS pitch, tip and root circles on both (gear-centred CS frame S2, mm)."""
     for k, (name, d) in enumerate(designs.items()):
         c = _colour(name, k)
         fs2 = _fs_in_cs(d)
         cs2 = tooth_outline(d.cs, "cs", gear)
-        outlines[name] = (fs2, cs2)
         for a in (ax, axz):
             a.plot(fs2[:, 0], fs2[:, 1], BODY_STYLES["fs"], color=c, lw=1.0, label=f"{name}: FS tooth 0")
             a.plot(cs2[:, 0], cs2[:, 1], BODY_STYLES["cs"], color=c, lw=1.0, label=f"{name}: CS tooth space 0")
@@ -118,8 +135,11 @@ def plot_tooth_pairs(result: SynthesisResult, path: str | os.PathLike) -> Path:
     ax.set_ylabel("y2 (mm), gear-centred CS frame")
     ax.legend(fontsize=7, loc="lower center")
 
-    # zoom: the pitch point of the right CS side, where the dedenda (which differ) meet the
-    # shared addenda through the pitch blends
+
+def _zoom_on_pitch_point(ax: Axes, axz: Axes, designs: dict[str, Design]) -> None:
+    """Set ``axz`` to a window (mm) around the right CS side's pitch point, marked on ``ax``."""
+    # the pitch point is where the dedenda (which differ) meet the shared addenda through the
+    # pitch blends
     ref = designs.get("traditional", next(iter(designs.values())))
     centre = ref.cs.addendum.points[0]
     w = 0.02  # half-width of the zoom window (mm)
@@ -132,33 +152,33 @@ def plot_tooth_pairs(result: SynthesisResult, path: str | os.PathLike) -> Path:
     axz.grid(True, lw=0.3, alpha=0.5)
     ax.add_patch(_window(centre, w))
 
-    if both:
-        T, C = designs["traditional"], designs["conjugate"]
-        for col, (body, shift, r_p, label) in enumerate((("fs", gear.r_m, gear.r_pf, "FS right flank"),
-                                                         ("cs", 0.0, gear.r_pc, "CS right side"))):
-            a = fig.add_subplot(gs[1, col])
-            Rd, dd, joints = _normal_difference(getattr(T, body), getattr(C, body), shift)
-            a.plot(Rd, dd, color="k", lw=1.0)
-            a.axhline(0.0, color="0.5", lw=0.6)
-            a.axvline(r_p, color="0.4", ls=":", lw=0.8)
-            a.annotate("pitch circle", (r_p, 0.02), xycoords=("data", "axes fraction"), fontsize=7,
-                       rotation=90, ha="right", va="bottom", color="0.3")
-            for rj, lab in zip(joints, ("fillet|dedendum", "dedendum|addendum")):
-                a.axvline(rj, color=DESIGN_COLOURS["conjugate"], ls="--", lw=0.6)
-                a.annotate(lab, (rj, 0.97), xycoords=("data", "axes fraction"), fontsize=7, rotation=90,
-                           ha="right", va="top", color=DESIGN_COLOURS["conjugate"])
-            a.set_xlabel("gear radius (mm)")
-            a.set_ylabel("conjugate - traditional (um)\nalong the traditional flank's outward normal")
-            a.set_title(f"{label}: normal difference of the designs (> 0: conjugate has more material)",
-                        fontsize=9)
-            a.grid(True, lw=0.3, alpha=0.5)
-    return save_png(fig, path)
-
 
 def _window(centre: np.ndarray, w: float):
     from matplotlib.patches import Rectangle
 
     return Rectangle((centre[0] - w, centre[1] - w), 2 * w, 2 * w, fill=False, ec="0.3", lw=0.8)
+
+
+def _draw_normal_difference(a: Axes, T: Design, C: Design, body: str, shift: float, r_p: float,
+                            label: str) -> None:
+    """The normal difference (um) of design ``C``'s ``body`` ("fs" or "cs") flank from design
+    ``T``'s over gear radius (mm) on ``a``, with the pitch circle (radius ``r_p``, mm) and ``C``'s
+    piece joints marked; ``shift`` (mm) makes the body's frame gear-centred."""
+    Rd, dd, joints = _normal_difference(getattr(T, body), getattr(C, body), shift)
+    a.plot(Rd, dd, color="k", lw=1.0)
+    a.axhline(0.0, color="0.5", lw=0.6)
+    a.axvline(r_p, color="0.4", ls=":", lw=0.8)
+    a.annotate("pitch circle", (r_p, 0.02), xycoords=("data", "axes fraction"), fontsize=7,
+               rotation=90, ha="right", va="bottom", color="0.3")
+    for rj, lab in zip(joints, ("fillet|dedendum", "dedendum|addendum")):
+        a.axvline(rj, color=DESIGN_COLOURS["conjugate"], ls="--", lw=0.6)
+        a.annotate(lab, (rj, 0.97), xycoords=("data", "axes fraction"), fontsize=7, rotation=90,
+                   ha="right", va="top", color=DESIGN_COLOURS["conjugate"])
+    a.set_xlabel("gear radius (mm)")
+    a.set_ylabel("conjugate - traditional (um)\nalong the traditional flank's outward normal")
+    a.set_title(f"{label}: normal difference of the designs (> 0: conjugate has more material)",
+                fontsize=9)
+    a.grid(True, lw=0.3, alpha=0.5)
 
 
 # -- clearance -----------------------------------------------------------------------------
