@@ -3,6 +3,8 @@
 Every subcommand reads a case file, prints progress on stderr, writes results into a temporary
 folder and moves them into place only when everything succeeded, so a failed run never damages
 earlier results. Bad input ends with one line ``swg: error: FIELD: what to do`` and exit 2.
+``swg study`` is :mod:`cases.cli_study`'s; the exit statuses and progress lines are
+:mod:`cases.console`'s.
 """
 
 from __future__ import annotations
@@ -10,12 +12,13 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import time
 import warnings
 from pathlib import Path
 
 from cases import resources
 from cases.case import CaseError, load_case
+from cases.cli_study import add_study_command
+from cases.console import EXIT_INPUT, EXIT_MODEL, progress
 from cases.paths import check_out, clean_stale
 from cases.run import design_mesh, run_case, solve_design, write_synthesis
 from cases.stages import summary as synth_summary, synthesize_case, warnings as synth_warnings
@@ -25,20 +28,8 @@ from fea.gear.gear_model import ModelError
 from synthesis.designs import DESIGNS
 from synthesis.pipeline import synthesize
 
-EXIT_INPUT = 2
-EXIT_MODEL = 3  # the FE model cannot be solved as set up (no convergence, unphysical input)
 # names of fea.verification.verify.PROBLEMS (listed here so `swg synth` does not import the FE stage)
 VERIFY_PROBLEMS = ("lame", "patch", "friction", "hertz", "roller", "torsion", "mounting", "submodel")
-
-
-def _progress(quiet: bool):
-    t0 = time.perf_counter()
-
-    def say(msg: str) -> None:
-        if not quiet:
-            print(f"[{time.perf_counter() - t0:6.1f} s] {msg}", file=sys.stderr, flush=True)
-
-    return say
 
 
 def _load(args: argparse.Namespace):
@@ -68,7 +59,7 @@ def _synthesize(inp, say):
 def cmd_synth(args: argparse.Namespace) -> int:
     out, case = _load(args)
     inp = case.synthesis
-    say = _progress(args.quiet)
+    say = progress(args.quiet)
     result = _synthesize(inp, say)
     summary = synth_summary(result)
     if out is not None:
@@ -92,7 +83,7 @@ def _meshable_designs(args: argparse.Namespace):
     resources.check_mesh(settings, inp.gear, f"mesh.{args.preset}")
     if args.command in ("solve", "run"):
         resources.check_solve(settings, inp.gear, f"mesh.{args.preset}")
-    say = _progress(args.quiet)
+    say = progress(args.quiet)
     result = _synthesize(inp, say)
     for design in result.designs.values():
         check_profile(design)
@@ -165,7 +156,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     resources.check_mesh(settings, case.synthesis.gear, f"mesh.{args.preset}")
     need = resources.check_solve(settings, case.synthesis.gear, f"mesh.{args.preset}")
     resources.check_jobs(args.jobs, need, len(case.synthesis.designs))
-    say = _progress(args.quiet)
+    say = progress(args.quiet)
     run = run_case(case, args.preset, out, say, case_path=Path(args.case), jobs=args.jobs, quiet=args.quiet,
                    submodels=args.submodels)
     say(f"report: {out / 'report.html'}")
@@ -178,52 +169,6 @@ def cmd_run(args: argparse.Namespace) -> int:
                   f"{run['stress_reduction_percent']:.2f} % (paper {case.paper.get('stress_reduction_percent', '-')} %)")
         print(f"report: {out / 'report.html'}")
     return 0
-
-
-def cmd_study(args: argparse.Namespace) -> int:
-    import threading
-
-    from cases.study import load_study
-    from cases.study_run import run_study, seed
-    from postprocess.study import QUEUED, write_outputs
-
-    out = check_out(args.out)
-    study = load_study(args.case)
-    if args.workers is not None and args.workers < 1:
-        raise CaseError("--workers", "give 1 or more, or leave it out to fit the cores and memory")
-    clean_stale(out)
-    say = _progress(args.quiet)
-    if args.reuse:
-        say(f"study: {seed(out, Path(args.reuse))} variant records taken from {args.reuse}")
-    meta, lock, solved, variants = study.meta(), threading.Lock(), {}, study.variants()
-
-    def write(records: dict, calibration: dict | None) -> dict:
-        with lock, staging(out, "study") as tmp:
-            paths = write_outputs(meta, records, calibration, tmp)
-            publish(tmp, out)
-        return paths
-
-    def on_record(new: dict[str, dict]) -> None:
-        """The outputs after every solved variant (and the reused ones), the others marked as
-        not solved yet."""
-        solved.update(new)
-        queued = {v.name: {"kind": v.kind, "settings": [list(x) for x in v.settings], "status": QUEUED,
-                           "reason": "not solved yet"} for v in variants if v.name not in solved}
-        try:
-            write({**solved, **queued}, None)
-        except Exception as e:  # noqa: BLE001 (the outputs of a running study are a convenience)
-            say(f"study: the intermediate outputs were not written ({type(e).__name__}: {e})")
-
-    records, calibration = run_study(study, out, scheduler=args.scheduler, workers=args.workers, say=say,
-                                     on_record=on_record)
-    paths = write(records, calibration)
-    failed = [n for n, r in records.items() if r["status"] != "done"]
-    say(f"study: {len(records) - len(failed)} variants solved, {len(failed)} failed; {out / paths['html'].name}")
-    if args.json:
-        print(json.dumps(json.loads((out / "study.json").read_text()), indent=2))
-    else:
-        print(f"{out / 'study.csv'}\n{out / 'study.html'}")
-    return EXIT_MODEL if failed else 0
 
 
 def cmd_export(args: argparse.Namespace) -> int:
@@ -263,7 +208,7 @@ def cmd_verify(args: argparse.Namespace) -> int:
     from fea.verification.verify import PROBLEMS
 
     names = list(PROBLEMS) if args.problem == "all" else [args.problem]
-    say = _progress(args.quiet)
+    say = progress(args.quiet)
     checks = []
     for name in names:
         say(f"verification problem: {name}")
@@ -358,20 +303,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub.choices["run"].add_argument("--jobs", type=int, default=1, metavar="N",
                                     help="solve N designs at once, one process each (quick preset: 2 on two cores, "
                                          "about 3 GB each; the paper preset needs 6.2 GB per design)")
-    st = command("study", cmd_study, "vary a case's inputs: every variant a swg run, as tasks on Dask",
-                 "Derive one case per variant of a study file (one input at a time around the base case, full "
-                 "grids, a calibration), run each as `swg run` on a Dask cluster (a local one by default) and "
-                 "write DIR/study.csv, study.json and study.html. A rerun solves only the variants whose inputs "
-                 "changed or that never finished. Exit status 3 when a variant failed (its reason is in the outputs).",
-                 "print study.json on stdout", design=False,
-                 case_meta=("STUDY", "TOML study file, e.g. cases/paper_study.toml"))
-    st.add_argument("--out", metavar="DIR", required=True, help="write DIR/study.* and DIR/variants/<variant>/ here")
-    st.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler (tcp://host:8786; or set "
-                                                           "SWG_DASK_SCHEDULER); default: a local cluster")
-    st.add_argument("--workers", type=int, metavar="N", help="local cluster size (default: the cores, as far as "
-                                                               "memory allows)")
-    st.add_argument("--reuse", metavar="STUDY_JSON", help="reuse the variants solved in an earlier study.json "
-                                                          "(e.g. another clone's) whose inputs are unchanged")
+    add_study_command(command)
     ex = command("export", cmd_export, "write the gear model as a CalculiX/Abaqus input deck",
                  "Mesh each design (or reuse DIR/<design>/mesh.npz) and write DIR/<design>/gear.inp: both rings, "
                  "the wave generator as a driven ring of elements, all flank contact pairs with the case's penalty "
