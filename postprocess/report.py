@@ -3,7 +3,14 @@
 One file, readable offline: no external CSS, scripts or fonts, images embedded as base64 data
 URIs. It is written to a temporary file in the target folder and moved into place at the end
 (:func:`common.files.write_text_atomic`), so a failure part way (an unreadable image, a full
-disk) leaves an earlier report untouched. All text from the run is HTML-escaped.
+disk) leaves an earlier report untouched.
+
+The page skeleton (head, CSS, the order of the sections) is the ``string.Template``
+``postprocess/templates/report.html``, shipped as package data: ``$title`` and ``$summary``
+take escaped text, ``$comparison``, ``$pictures``, ``$sweep``, ``$details`` and ``$notes`` the
+sections' HTML. The repeated fragments (table rows, figures, section heads) are the small
+templates below. ``string.Template`` does no escaping: every value from the run goes through
+:func:`_e` before it is substituted, and only fragments built here are substituted unescaped.
 """
 
 from __future__ import annotations
@@ -11,8 +18,11 @@ from __future__ import annotations
 import base64
 import datetime as _dt
 import html
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator, Mapping
+from functools import cache
+from importlib.resources import files
 from pathlib import Path
+from string import Template
 from typing import Any
 
 from common.files import write_text_atomic
@@ -20,22 +30,6 @@ from common.files import write_text_atomic
 from .compare import compare, comparison_rows, find, pair, stress_reduction_percent
 
 ImageSpec = Path | str | None | tuple[Path | str | None, str]
-
-_STYLE = """
-body { font-family: sans-serif; max-width: 80em; margin: 1em auto; padding: 0 1em; color: #222; }
-table { border-collapse: collapse; margin: 0.5em 0 1.5em; font-size: 0.92em; }
-th, td { border: 1px solid #999; padding: 0.2em 0.5em; vertical-align: top; }
-th { background: #eee; }
-td.n { font-family: monospace; text-align: right; white-space: nowrap; }
-td.f { min-width: 18em; }
-td.v { font-family: monospace; }
-th.k { text-align: left; font-weight: normal; }
-tr.swg td { color: #555; font-style: italic; }
-figure { margin: 1em 0; }
-figure img { max-width: 100%; border: 1px solid #ccc; }
-figcaption, p.na { font-size: 0.9em; color: #444; }
-p.na { font-style: italic; }
-"""
 
 # Sections of the pictures, in report order: the first whose pattern occurs in the image key
 # takes it. Planar plots first, so "contact_position" is not taken for a contact map.
@@ -50,6 +44,87 @@ _SECTIONS = (
 _ORDER = ("Contact pattern", "Pressure along the flank", "Load share", "Sector renders", "Torque sweep",
           "Planar analysis (rigid teeth)", "Other figures")
 _MIME = {".png": "image/png", ".jpg": "image/jpeg", ".jpeg": "image/jpeg", ".gif": "image/gif"}
+
+# The fragments. ``head``, ``sub``, ``rows``, ``cells``, ``attrs``, ``items`` and ``note`` take
+# HTML built in this module, ``mime``, ``data`` and ``span`` values that need no escaping; every
+# other placeholder takes text from the run, which the caller passes through _e.
+_CELL = Template('<td class="n">${text}</td>')
+_HEAD = Template("<th>${text}</th>")
+_GROUP_HEAD = Template('<th colspan="${span}">${text}</th>')
+_SECTION = Template("<h2>${title}</h2>\n")
+
+_COMPARISON = Template(
+    "<h2>Computed against the paper</h2>\n"
+    '<table>\n<tr><th rowspan="2">figure</th>${head}</tr>\n<tr>${sub}</tr>\n${rows}</table>\n'
+    "<p>Deviation: computed minus paper (percent of the paper value in brackets); intervals "
+    "end by end, start / end, deg. Rows in italics are swg's own figures: the paper has none.</p>\n")
+_COMPARISON_ROW = Template('<tr${attrs}><td class="f">${figure}</td>${cells}</tr>\n')
+
+_FIGURE = Template('<figure><img src="data:${mime};base64,${data}" alt="${caption}">'
+                   "<figcaption>${caption}</figcaption></figure>\n")
+_MISSING = Template('<p class="na">${caption}: not available: ${reason}</p>\n')
+
+_SWEEP = Template("<h2>Torque sweep</h2>\n"
+                  '<table>\n<tr><th rowspan="2">torque (N m)</th>${head}</tr>\n<tr>${sub}</tr>\n'
+                  "${rows}</table>\n${note}")
+_SWEEP_ROW = Template("<tr>${cells}</tr>\n")
+_SWEEP_NOTE = Template("<p>Reduction: 100 (${base} - ${cand}) / ${base} at the same torque.</p>\n")
+
+_DESIGN = Template("<h3>${name}</h3>\n")
+_KV_TABLE = Template("<h4>${title}</h4>\n<table>\n${rows}\n</table>\n")
+_KV_ROW = Template('<tr><th class="k">${key}</th><td class="v">${value}</td></tr>')
+
+_NOTES = Template("<h2>Notes</h2>\n<ul>\n${items}\n</ul>\n")
+_NOTE = Template("<li>${text}</li>")
+
+
+@cache
+def _page() -> Template:
+    """The page skeleton; read through importlib.resources, so an installed swg finds it too."""
+    return Template((files(__package__) / "templates" / "report.html").read_text(encoding="utf-8"))
+
+
+def _stream(template: Template, parts: Mapping[str, str | Iterable[str]]) -> Iterator[str]:
+    """``template.substitute(parts)``, chunk by chunk.
+
+    A part may be an iterable of strings, consumed only when its place in the page is reached,
+    so the pictures are read and written one at a time rather than held whole.
+
+    Parameters
+    ----------
+    template : string.Template
+        The page; ``$$`` is a literal ``$``.
+    parts : mapping
+        Placeholder name -> its HTML, a string or an iterable of strings.
+
+    Yields
+    ------
+    str
+        The page's text, in order.
+
+    Raises
+    ------
+    KeyError
+        A placeholder with no part.
+    ValueError
+        A ``$`` that starts no placeholder.
+    """
+    text, at = template.template, 0
+    for m in template.pattern.finditer(text):
+        yield text[at:m.start()]
+        at = m.end()
+        if m["escaped"] is not None:
+            yield template.delimiter
+            continue
+        name = m["named"] or m["braced"]
+        if name is None:
+            raise ValueError(f"invalid placeholder in the report template at character {m.start('invalid')}")
+        part = parts[name]
+        if isinstance(part, str):
+            yield part
+        else:
+            yield from part
+    yield text[at:]
 
 
 def _e(x: Any) -> str:
@@ -71,7 +146,12 @@ def _num(x: Any, digits: int = 3) -> str:
 
 def _td(text: Any) -> str:
     """A numeric cell: monospace, right-aligned."""
-    return f'<td class="n">{_e(text)}</td>'
+    return _CELL.substitute(text=_e(text))
+
+
+def _heads(texts: Iterable[str]) -> str:
+    """Plain header cells, one per text."""
+    return "".join(_HEAD.substitute(text=_e(t)) for t in texts)
 
 
 # --- title and summary ----------------------------------------------------------------------
@@ -103,34 +183,29 @@ def _summary(run: dict, comparison: dict) -> str:
             f"design's (computed, preset {run.get('preset', '?')}){paper_text}.{caveat}")
 
 
-def _head(run: dict, comparison: dict) -> str:
+def _title(run: dict) -> str:
+    """The page's title and heading (text, not escaped)."""
     date = run.get("date") or _dt.date.today().isoformat()
-    title = f"swg: case {run.get('case', '?')}, preset {run.get('preset', '?')}, {date}"
-    return (f'<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n<title>{_e(title)}</title>\n'
-            f"<style>{_STYLE}</style>\n</head>\n<body>\n<h1>{_e(title)}</h1>\n"
-            f"<p>{_e(_summary(run, comparison))}</p>\n")
+    return f"swg: case {run.get('case', '?')}, preset {run.get('preset', '?')}, {date}"
 
 
 # --- the comparison table -------------------------------------------------------------------
 
 def _comparison_table(comparison: dict) -> str:
     names = comparison["designs"]
-    head = "".join(f'<th colspan="3">{_e(n)}</th>' for n in names)
-    sub = "<th>computed</th><th>paper</th><th>deviation</th>" * len(names)
-    out = ["<h2>Computed against the paper</h2>",
-           '<table>\n<tr><th rowspan="2">figure</th>' + head + "</tr>\n<tr>" + sub + "</tr>"]
+    head = "".join(_GROUP_HEAD.substitute(span=3, text=_e(n)) for n in names)
+    rows = []
     for row in comparison_rows(comparison):
-        cls = ' class="swg"' if row.swg_only else ""
         cells = []
         for n in names:
             c = row.cells.get(n)
             cells += [_td(c.computed), _td(c.paper), _td(c.deviation)] if c else [_td("")] * 3
         # italics mark swg's own rows (the note below the table says so): no ", swg only" here
-        out.append(f"<tr{cls}><td class=\"f\">{_e(row.figure.removesuffix(', swg only'))}</td>{''.join(cells)}</tr>")
-    out.append("</table>")
-    out.append("<p>Deviation: computed minus paper (percent of the paper value in brackets); intervals "
-               "end by end, start / end, deg. Rows in italics are swg's own figures: the paper has none.</p>")
-    return "\n".join(out) + "\n"
+        rows.append(_COMPARISON_ROW.substitute(attrs=' class="swg"' if row.swg_only else "",
+                                               figure=_e(row.figure.removesuffix(", swg only")),
+                                               cells="".join(cells)))
+    return _COMPARISON.substitute(head=head, sub=_heads(("computed", "paper", "deviation")) * len(names),
+                                  rows="".join(rows))
 
 
 # --- pictures ---------------------------------------------------------------------------------
@@ -165,16 +240,16 @@ def _figure(key: str, value: ImageSpec) -> str:
     of the run, and the report is not written rather than silently incomplete.
     """
     path, caption, reason = _spec(key, value)
-    if path is None:
-        return f'<p class="na">{_e(caption)}: not available: {_e(reason)}</p>\n'
-    if not path.exists():
-        return f'<p class="na">{_e(caption)}: not available: no file {_e(path.name)}</p>\n'
-    mime = _MIME.get(path.suffix.lower())
-    if mime is None and not path.is_dir():
-        return f'<p class="na">{_e(caption)}: not available: {_e(path.suffix or "no")} is not an image type</p>\n'
-    data = base64.b64encode(path.read_bytes()).decode("ascii")
-    return (f'<figure><img src="data:{mime};base64,{data}" alt="{_e(caption)}">'
-            f"<figcaption>{_e(caption)}</figcaption></figure>\n")
+    if path is not None:
+        mime = _MIME.get(path.suffix.lower())
+        if not path.exists():
+            reason = f"no file {path.name}"
+        elif mime is None and not path.is_dir():
+            reason = f"{path.suffix or 'no'} is not an image type"
+        else:
+            data = base64.b64encode(path.read_bytes()).decode("ascii")
+            return _FIGURE.substitute(mime=mime, data=data, caption=_e(caption))
+    return _MISSING.substitute(caption=_e(caption), reason=_e(reason))
 
 
 def _pictures(images: dict[str, ImageSpec]) -> Iterator[str]:
@@ -184,7 +259,7 @@ def _pictures(images: dict[str, ImageSpec]) -> Iterator[str]:
         groups.setdefault(_section_of(key), []).append(key)
     for title in _ORDER:
         if title in groups:
-            yield f"<h2>{_e(title)}</h2>\n"
+            yield _SECTION.substitute(title=_e(title))
             for key in groups[title]:
                 yield _figure(key, images[key])
 
@@ -219,12 +294,10 @@ def _sweep_table(run: dict) -> str:
         return ""
     bc = pair(names)
     cols = ("peak (MPa)", "away from edges (MPa)", "teeth in contact", "two-band teeth")
-    head = "".join(f'<th colspan="{len(cols)}">{_e(n)}</th>' for n in names)
-    red = '<th colspan="2">reduction (%)</th>' if bc else ""
-    sub = "".join(f"<th>{_e(c)}</th>" for c in cols) * len(names)
-    sub += "<th>peak</th><th>away from edges</th>" if bc else ""
-    out = ["<h2>Torque sweep</h2>", '<table>\n<tr><th rowspan="2">torque (N m)</th>' + head + red + "</tr>",
-           "<tr>" + sub + "</tr>"]
+    head = "".join(_GROUP_HEAD.substitute(span=len(cols), text=_e(n)) for n in names)
+    head += _GROUP_HEAD.substitute(span=2, text=_e("reduction (%)")) if bc else ""
+    sub = _heads(cols) * len(names) + (_heads(("peak", "away from edges")) if bc else "")
+    rows = []
     for t in levels:
         at = {n: _at(run["designs"][n].get("sweep") or [], t) for n in names}
         cells = [_td(f"{t:.3f}")]
@@ -235,11 +308,9 @@ def _sweep_table(run: dict) -> str:
         if bc:
             cells += [_td(_reduction_at(at[bc[0]], at[bc[1]], "peak_contact_pressure_mpa")),
                       _td(_reduction_at(at[bc[0]], at[bc[1]], "peak_flank_pressure_mpa"))]
-        out.append("<tr>" + "".join(cells) + "</tr>")
-    out.append("</table>")
-    if bc:
-        out.append(f"<p>Reduction: 100 ({_e(bc[0])} - {_e(bc[1])}) / {_e(bc[0])} at the same torque.</p>")
-    return "\n".join(out) + "\n"
+        rows.append(_SWEEP_ROW.substitute(cells="".join(cells)))
+    note = _SWEEP_NOTE.substitute(base=_e(bc[0]), cand=_e(bc[1])) if bc else ""
+    return _SWEEP.substitute(head=head, sub=sub, rows="".join(rows), note=note)
 
 
 # --- per-design details -----------------------------------------------------------------------
@@ -343,15 +414,14 @@ def _mesh_rows(m: dict) -> list[tuple[str, str]]:
 
 def _kv_table(title: str, rows: list[tuple[str, str]]) -> str:
     # rows with nothing to say (a figure this run did not produce) are left out
-    body = "\n".join(f'<tr><th class="k">{_e(k)}</th><td class="v">{_e(v)}</td></tr>'
-                     for k, v in rows if v.strip())
-    return f"<h4>{_e(title)}</h4>\n<table>\n{body}\n</table>\n"
+    body = "\n".join(_KV_ROW.substitute(key=_e(k), value=_e(v)) for k, v in rows if v.strip())
+    return _KV_TABLE.substitute(title=_e(title), rows=body)
 
 
 def _details(run: dict) -> str:
-    out = ["<h2>Details per design</h2>\n"]
+    out = [_SECTION.substitute(title=_e("Details per design"))]
     for name, d in run.get("designs", {}).items():
-        out.append(f"<h3>{_e(name)}</h3>\n")
+        out.append(_DESIGN.substitute(name=_e(name)))
         if d.get("fea"):
             out.append(_kv_table("FE model", _fea_rows(d["fea"])))
         if d.get("mesh"):
@@ -364,8 +434,7 @@ def _details(run: dict) -> str:
 def _notes(notes: list[str] | None) -> str:
     if not notes:
         return ""
-    items = "\n".join(f"<li>{_e(n)}</li>" for n in notes)
-    return f"<h2>Notes</h2>\n<ul>\n{items}\n</ul>\n"
+    return _NOTES.substitute(items="\n".join(_NOTE.substitute(text=_e(n)) for n in notes))
 
 
 # --- the document -----------------------------------------------------------------------------
@@ -380,13 +449,15 @@ def _comparison_of(run: dict) -> dict:
 
 def _document(run: dict, images: dict[str, ImageSpec], notes: list[str] | None) -> Iterator[str]:
     comparison = _comparison_of(run)
-    yield _head(run, comparison)
-    yield _comparison_table(comparison)
-    yield from _pictures(images)
-    yield _sweep_table(run)
-    yield _details(run)
-    yield _notes(notes)
-    yield "</body>\n</html>\n"
+    yield from _stream(_page(), {
+        "title": _e(_title(run)),
+        "summary": _e(_summary(run, comparison)),
+        "comparison": _comparison_table(comparison),
+        "pictures": _pictures(images),
+        "sweep": _sweep_table(run),
+        "details": _details(run),
+        "notes": _notes(notes),
+    })
 
 
 def write_report(run: dict, images: dict[str, ImageSpec], path: Path | str,
