@@ -18,7 +18,7 @@ from __future__ import annotations
 import base64
 import datetime as _dt
 import html
-from collections.abc import Iterable, Iterator, Mapping
+from collections.abc import Iterable, Iterator
 from functools import cache
 from importlib.resources import files
 from pathlib import Path
@@ -82,49 +82,6 @@ _NOTE = Template("<li>${text}</li>")
 def _page() -> Template:
     """The page skeleton; read through importlib.resources, so an installed swg finds it too."""
     return Template((files(__package__) / "templates" / "report.html").read_text(encoding="utf-8"))
-
-
-def _stream(template: Template, parts: Mapping[str, str | Iterable[str]]) -> Iterator[str]:
-    """``template.substitute(parts)``, chunk by chunk.
-
-    A part may be an iterable of strings, consumed only when its place in the page is reached,
-    so the pictures are read and written one at a time rather than held whole.
-
-    Parameters
-    ----------
-    template : string.Template
-        The page; ``$$`` is a literal ``$``.
-    parts : mapping
-        Placeholder name -> its HTML, a string or an iterable of strings.
-
-    Yields
-    ------
-    str
-        The page's text, in order.
-
-    Raises
-    ------
-    KeyError
-        A placeholder with no part.
-    ValueError
-        A ``$`` that starts no placeholder.
-    """
-    text, at = template.template, 0
-    for m in template.pattern.finditer(text):
-        yield text[at:m.start()]
-        at = m.end()
-        if m["escaped"] is not None:
-            yield template.delimiter
-            continue
-        name = m["named"] or m["braced"]
-        if name is None:
-            raise ValueError(f"invalid placeholder in the report template at character {m.start('invalid')}")
-        part = parts[name]
-        if isinstance(part, str):
-            yield part
-        else:
-            yield from part
-    yield text[at:]
 
 
 def _e(x: Any) -> str:
@@ -447,17 +404,11 @@ def _comparison_of(run: dict) -> dict:
     return compare(designs, {})
 
 
-def _document(run: dict, images: dict[str, ImageSpec], notes: list[str] | None) -> Iterator[str]:
+def _document(run: dict, images: dict[str, ImageSpec], notes: list[str] | None) -> str:
     comparison = _comparison_of(run)
-    yield from _stream(_page(), {
-        "title": _e(_title(run)),
-        "summary": _e(_summary(run, comparison)),
-        "comparison": _comparison_table(comparison),
-        "pictures": _pictures(images),
-        "sweep": _sweep_table(run),
-        "details": _details(run),
-        "notes": _notes(notes),
-    })
+    return _page().substitute(title=_e(_title(run)), summary=_e(_summary(run, comparison)),
+                              comparison=_comparison_table(comparison), pictures="".join(_pictures(images)),
+                              sweep=_sweep_table(run), details=_details(run), notes=_notes(notes))
 
 
 def write_report(run: dict, images: dict[str, ImageSpec], path: Path | str,
@@ -488,5 +439,5 @@ def write_report(run: dict, images: dict[str, ImageSpec], path: Path | str,
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    write_text_atomic(path, _document(run, images, notes))
+    write_text_atomic(path, [_document(run, images, notes)])
     return path
