@@ -28,6 +28,7 @@ from typing import Any
 from common.files import write_text_atomic
 
 from .compare import compare, comparison_rows, find, pair, stress_reduction_percent
+from .report_rows import fea_rows, mesh_rows, number, planar_rows
 
 ImageSpec = Path | str | None | tuple[Path | str | None, str]
 
@@ -86,19 +87,6 @@ def _page() -> Template:
 
 def _e(x: Any) -> str:
     return html.escape(str(x), quote=True)
-
-
-def _num(x: Any, digits: int = 3) -> str:
-    """Display text of a number (ints as ints), or of anything else as given; None is empty."""
-    if x is None:
-        return ""
-    if isinstance(x, bool):
-        return "yes" if x else "no"
-    if isinstance(x, int):
-        return str(x)
-    if isinstance(x, float):
-        return f"{x:.{digits}f}"
-    return str(x)
 
 
 def _td(text: Any) -> str:
@@ -261,7 +249,7 @@ def _sweep_table(run: dict) -> str:
         for n in names:
             s = at[n]
             cells += [_td(_mpa(s.get("peak_contact_pressure_mpa"))), _td(_mpa(s.get("peak_flank_pressure_mpa"))),
-                      _td(_num(s.get("teeth_in_contact"))), _td(_num(s.get("two_band_teeth")))]
+                      _td(number(s.get("teeth_in_contact"))), _td(number(s.get("two_band_teeth")))]
         if bc:
             cells += [_td(_reduction_at(at[bc[0]], at[bc[1]], "peak_contact_pressure_mpa")),
                       _td(_reduction_at(at[bc[0]], at[bc[1]], "peak_flank_pressure_mpa"))]
@@ -270,104 +258,7 @@ def _sweep_table(run: dict) -> str:
     return _SWEEP.substitute(head=head, sub=sub, rows="".join(rows), note=note)
 
 
-# --- per-design details -----------------------------------------------------------------------
-
-def _ids(x: Any) -> str:
-    return ", ".join(str(i) for i in x) if x else "none"
-
-
-def _hertz(fea: dict) -> str:
-    """The bands' largest Hertz peak, its band and the FE peak there (postprocess.hertz)."""
-    at = fea.get("hertz_peak_at")
-    if not at:
-        return "n/a"
-    return (f"{_num(fea.get('hertz_peak_mpa'), 2)} (tooth {at['tooth']} {at['side']}, half-width "
-            f"{_num(at['half_width_um'], 2)} um; FE peak of that band {_num(at['fe_peak_mpa'], 2)})")
-
-
-def _von_mises(fea: dict) -> str:
-    parts = [f"{body.replace('_', ' ')} {_num(v.get('max_von_mises_mpa'), 1)} MPa ({v.get('region', '?')})"
-             for body, v in (fea.get("von_mises") or {}).items()]
-    return "; ".join(parts) or _num(fea.get("max_von_mises_mpa"), 1)
-
-
-def _torque(fea: dict) -> str:
-    r, a = fea.get("reaction_torque_nm"), fea.get("applied_torque_nm")
-    if r is None:
-        return ""
-    if not a:
-        return f"{r:.3f}"
-    return f"{r:.3f} (applied {a:.3f}, {100.0 * (r - a) / a:+.2f} %)"
-
-
-def _fea_rows(fea: dict) -> list[tuple[str, str]]:
-    peak_at = fea.get("peak_contact_at") or {}
-    where = (f"tooth {peak_at.get('tooth')}, {peak_at.get('side')} flank, s = {_num(peak_at.get('s_mm'), 4)} mm"
-             if peak_at else "")
-    return [
-        ("preset", _num(fea.get("preset"))),
-        ("degrees of freedom", _num(fea.get("dofs"))),
-        ("Newton iterations", _num(fea.get("newton_iterations"))
-         + ("" if fea.get("converged", True) else " (not converged)")),
-        ("solve time (s)", _num(fea.get("seconds"), 1)),
-        ("reaction torque (N m)", _torque(fea)),
-        ("max penetration (um)", _num(fea.get("max_penetration_um"), 4)),
-        ("peak contact pressure (MPa)", _num(fea.get("peak_contact_pressure_mpa"), 2)),
-        ("peak at", where),
-        ("peak away from tip-edge contacts (MPa)", _num(fea.get("peak_flank_pressure_mpa"), 2)),
-        ("Hertz peak of the most loaded band (MPa; its force and flank curvatures)", _hertz(fea)),
-        ("teeth in contact", _num(fea.get("teeth_in_contact"))),
-        ("teeth with two contact bands", f"{_num(fea.get('two_band_teeth'))}: {_ids(fea.get('two_band_tooth_ids'))}"),
-        ("edge-contact teeth (tip corner)", _ids(fea.get("edge_contact_teeth"))),
-        ("von Mises max, region", _von_mises(fea)),
-    ]
-
-
-def _spans(x: Any) -> str:
-    return ", ".join(f"{a:.3f}–{b:.3f}" for a, b in x) if x else "none"
-
-
-def _planar_rows(p: dict) -> list[tuple[str, str]]:
-    rows = [
-        ("meshing intervals (deg)", _spans(p.get("meshing_intervals_deg"))),
-        ("active angle (deg)", _num(p.get("active_angle_deg"), 3)),
-    ]
-    for pairing, spans in (p.get("intervals_by_pairing_deg") or {}).items():
-        if spans:
-            rows.append((f"by pairing: {pairing.replace('_', ' ')} (deg)", _spans(spans)))
-    rows += [
-        ("teeth in mesh, sector / full circle",
-         f"{_num(p.get('teeth_in_mesh_sector'))} / {_num(p.get('teeth_in_mesh_full'))}"),
-        ("double-point meshing, phi1 (deg)", _spans(p.get("double_point_phi1_deg"))),
-        ("re-entry meshing, flank stretches (mm)",
-         f"{_num(p.get('reentry_count'))}: {_spans(p.get('reentry_flank_mm'))}"),
-        ("min clearance (um) at phi1 (deg)",
-         f"{_num(p.get('min_clearance_um'), 4)} at {_num(p.get('min_clearance_phi1_deg'))}"),
-        ("backlash clearance (um)", _num(p.get("clearance_um"), 1)),
-    ]
-    for label, key in (("spline fit residual (um)", "fit_residual_um"),
-                       ("conjugate action, phi1 (deg)", "conjugate_action_phi1_deg")):
-        if key in p:
-            rows.append((label, "; ".join(f"{k.replace('_', ' ')} {_fmt_any(v)}" for k, v in p[key].items())))
-    return rows
-
-
-def _fmt_any(v: Any) -> str:
-    if isinstance(v, list) and len(v) == 2 and all(isinstance(x, (int, float)) for x in v):
-        return f"{v[0]:.3f}–{v[1]:.3f}"
-    return f"{v:.2g}" if isinstance(v, float) else str(v)
-
-
-def _mesh_rows(m: dict) -> list[tuple[str, str]]:
-    fl = m.get("flank_element_um")
-    return [
-        ("nodes / elements", f"{_num(m.get('nodes'))} / {_num(m.get('elements'))} {m.get('element_type', '')}"),
-        ("flank element (um)", f"{fl[0]:.2f}–{fl[1]:.2f}" if fl else ""),
-        ("max flank deviation (um)", _num(m.get("max_flank_deviation_um"), 6)),
-        ("min element quality (SICN)", _num(m.get("min_quality"), 3)),
-        ("meshing time (s)", _num(m.get("seconds"), 1)),
-    ]
-
+# --- per-design details (rows from postprocess.report_rows) ------------------------------------
 
 def _kv_table(title: str, rows: list[tuple[str, str]]) -> str:
     # rows with nothing to say (a figure this run did not produce) are left out
@@ -380,11 +271,11 @@ def _details(run: dict) -> str:
     for name, d in run.get("designs", {}).items():
         out.append(_DESIGN.substitute(name=_e(name)))
         if d.get("fea"):
-            out.append(_kv_table("FE model", _fea_rows(d["fea"])))
+            out.append(_kv_table("FE model", fea_rows(d["fea"])))
         if d.get("mesh"):
-            out.append(_kv_table("mesh", _mesh_rows(d["mesh"])))
+            out.append(_kv_table("mesh", mesh_rows(d["mesh"])))
         if d.get("planar"):
-            out.append(_kv_table("planar analysis (rigid teeth)", _planar_rows(d["planar"])))
+            out.append(_kv_table("planar analysis (rigid teeth)", planar_rows(d["planar"])))
     return "".join(out)
 
 
