@@ -23,6 +23,8 @@ same pattern) as the preconditioner, and factorises only when they do not reach 
 from __future__ import annotations
 
 import ctypes
+import importlib.util
+from functools import cache
 
 import numpy as np
 from scipy.sparse import csr_matrix, triu
@@ -30,21 +32,34 @@ from scipy.sparse.linalg import spsolve
 
 from .krylov import fgmres
 
-try:  # pragma: no cover - depends on the installation
-    import pypardiso
 
-    BACKEND = "pardiso"
-except ImportError:  # pragma: no cover
-    pypardiso = None
-    BACKEND = "superlu"
+@cache
+def _pypardiso():
+    """pypardiso, imported at the first solve (None without it): loading MKL takes seconds that a
+    command which never solves (a refused case, a plot) need not pay."""
+    try:  # pragma: no cover - depends on the installation
+        import pypardiso
+    except ImportError:  # pragma: no cover
+        return None
+    return pypardiso
+
+
+BACKEND = "pardiso" if importlib.util.find_spec("pypardiso") is not None else "superlu"
 
 _SOLVERS: dict[int, "_Pardiso"] = {}
-# the separate phases need pypardiso's set_phase / _call_pardiso / _check_A / _check_b (0.4.x)
-_PHASED = pypardiso is not None and all(hasattr(pypardiso.PyPardisoSolver, m) for m in
-                                        ("set_phase", "_call_pardiso", "_check_A", "_check_b"))
 # calling MKL directly needs the handle's ctypes function and state (pypardiso 0.4.x)
-_DIRECT = _PHASED and all(hasattr(pypardiso.PyPardisoSolver(), a) for a in ("_mkl_pardiso", "pt", "_pt_type",
-                                                                              "perm", "iparm", "msglvl", "mtype"))
+_DIRECT_STATE = ("_mkl_pardiso", "pt", "_pt_type", "perm", "iparm", "msglvl", "mtype")
+
+
+@cache
+def phased() -> bool:
+    """Whether pypardiso has the separate phases swg keeps its analysis with (set_phase,
+    _call_pardiso, _check_A, _check_b: pypardiso 0.4.x)."""
+    pp = _pypardiso()
+    return pp is not None and all(hasattr(pp.PyPardisoSolver, m)
+                                  for m in ("set_phase", "_call_pardiso", "_check_A", "_check_b"))
+
+
 # a value no stiffness entry can cancel: union-pattern entries that A lacks are this, not 0
 _TINY = 1e-300
 # relative residual above which a solve is redone from a fresh analysis (or with matching): with
@@ -66,7 +81,8 @@ class _Pardiso:
     """One PARDISO handle of a matrix type, keeping its symbolic analysis across solves."""
 
     def __init__(self, mtype: int):
-        self.handle = pypardiso.PyPardisoSolver(mtype=mtype)
+        self.handle = _pypardiso().PyPardisoSolver(mtype=mtype)
+        self.direct = phased() and all(hasattr(self.handle, a) for a in _DIRECT_STATE)
         self.mtype = mtype
         self.pattern = None  # (indptr, indices): the union of the patterns analysed
         self.analyses = 0
@@ -110,7 +126,7 @@ class _Pardiso:
 
     def _phase(self, phase: int, M, b):
         self.handle.set_phase(phase)
-        if not _DIRECT:
+        if not self.direct:
             return self.handle._call_pardiso(M, b)
         # pypardiso's call converts both index arrays to one-based copies on every phase: 20 %
         # of a loaded paper-preset Newton step (52 M entries, measured with py-spy). Here they are
@@ -132,7 +148,7 @@ class _Pardiso:
                        h.iparm.ctypes.data_as(i32), ctypes.byref(ctypes.c_int32(h.msglvl)),
                        b.ctypes.data_as(f64), x.ctypes.data_as(f64), ctypes.byref(error))
         if error.value != 0:
-            raise pypardiso.pardiso_wrapper.PyPardisoError(error.value)
+            raise _pypardiso().pardiso_wrapper.PyPardisoError(error.value)
         return np.ascontiguousarray(x)
 
     def _on_pattern(self, M) -> bool:
@@ -150,7 +166,7 @@ class _Pardiso:
         """x with ||A x - b|| <= rtol ||b|| from Krylov iterations on the held LU, or None when
         there is none on M's pattern or they do not reach ``rtol`` (:data:`KRYLOV_MAXITER`,
         :data:`KRYLOV_PACE`). ``info["krylov"]`` counts the iterations spent."""
-        if not (_PHASED and self.factored and self._on_pattern(M)):
+        if not (phased() and self.factored and self._on_pattern(M)):
             return None
         self.handle._check_A(M)
         cols = b.reshape(len(b), -1)
@@ -166,7 +182,7 @@ class _Pardiso:
 
     def solve(self, M, b: np.ndarray, A=None) -> np.ndarray:
         """x with A x = b, where M is what PARDISO takes (A, or its upper triangle when symmetric)."""
-        if not _PHASED:  # a pypardiso without its phase interface: analyse every time
+        if not phased():  # a pypardiso without its phase interface: analyse every time
             return self.handle.solve(M, b)
         A = M if A is None else A
         fresh = False
@@ -246,7 +262,7 @@ def solve(A, b: np.ndarray, backend: str | None = None, symmetric: bool = False,
     info.update(krylov=0, factorised=True)
     backend = backend or BACKEND
     b = np.asarray(b, dtype=float)
-    if backend == "pardiso" and pypardiso is not None:
+    if backend == "pardiso" and _pypardiso() is not None:
         mtype = -2 if symmetric else 11
         solver = _SOLVERS.get(mtype)
         if solver is None:
