@@ -15,6 +15,7 @@ Richardson extrapolation over the three finest sizes. Run:
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import sys
 import time
@@ -26,11 +27,14 @@ sys.path.insert(0, str(ROOT))
 
 from postprocess.convergence import richardson  # noqa: E402
 from cases.case import load_case  # noqa: E402
-from fea.calculix.reduced import build, solve_swg  # noqa: E402
+from fea.calculix.reduced import Reduced, build, solve_swg  # noqa: E402
 from meshing.pipeline import mesh_alone  # noqa: E402
 from synthesis.pipeline import synthesize  # noqa: E402
 
 
+# Cached: the studies that run in one process (tests/test_benchmarks.py) synthesize and mesh a
+# design once; callers only read what these return.
+@functools.cache
 def synthesized(case_path: str, design: str):
     """(case, synthesis result) of one design of the case file."""
     case = load_case(case_path)
@@ -47,6 +51,14 @@ def sector(case, res, design: str, preset: str, h: float, centre: int = -11):
                        refine_depth_um=max(base.refine_depth_um, 2 * h))
     mres = mesh_alone(res.designs[design], res.analyses[design], settings, preset)
     return build(mres.data, case.synthesis.gear, centre=centre)
+
+
+@functools.cache
+def case_sector(case_path: str, design: str, preset: str, h: float, centre: int = -11) -> Reduced:
+    """:func:`sector` of one design of the case file (flank size ``h`` um, FS tooth ``centre``
+    at its middle)."""
+    case, res = synthesized(case_path, design)
+    return sector(case, res, design, preset, h, centre)
 
 
 def main() -> None:

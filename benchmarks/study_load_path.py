@@ -13,9 +13,10 @@ multipliers
 and reports per final state the largest band's FE peak against its Hertz figure
 (benchmarks/study_tolerance.band_hertz), Newton steps and multiplier updates.
 
-Run: `.venv/bin/python benchmarks/study_load_path.py [--size 1.875] [--penalty 1e7] [--tol-um 0.005]`;
-figures quoted in docs/studies/fine_preset.md ("It was the load path", "The load path on the
-sector, and the rule since").
+Run: `.venv/bin/python benchmarks/study_load_path.py [--size 1.875] [--penalty 1e7] [--tol-um 0.005]`
+(`--paths 0 1` for some of the paths; the demonstration gear: `--case cases/small.toml
+--centre-tooth -6`, as in study_tolerance.py); figures quoted in docs/studies/fine_preset.md ("It was
+the load path", "The load path on the sector, and the rule since").
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from convergence_sector import sector, synthesized  # noqa: E402
+from convergence_sector import case_sector  # noqa: E402
 from study_tolerance import band_hertz  # noqa: E402
 
 from fea.calculix.reduced import sector_system  # noqa: E402
@@ -44,23 +45,31 @@ PATHS = [("one step", (1.0,), "zero"), ("levels, from zero", (0.5, 1.0), "zero")
          ("levels, scaled", (0.25, 0.5, 1.0), "scaled"), ("levels, unscaled", (0.5, 1.0), "unscaled")]
 
 
-def main() -> None:
+def parse(argv: list[str] | None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--case", default=str(ROOT / "cases" / "paper.toml"))
     ap.add_argument("--design", default="traditional")
     ap.add_argument("--size", type=float, default=1.875, help="flank element size (um)")
     ap.add_argument("--theta-urad", type=float, default=50.0)
+    ap.add_argument("--centre-tooth", type=int, default=-11,
+                    help="FS tooth at the sector's centre (-11: the paper case's, see convergence_sector.py)")
     ap.add_argument("--penalty", type=float, default=1e7, help="MPa/mm")
     ap.add_argument("--tol-um", type=float, default=0.005, help="gap tolerance (um)")
     ap.add_argument("--plain", action="store_true", help="plain multiplier updates (default: extrapolated)")
+    ap.add_argument("--paths", type=int, nargs="+", choices=range(len(PATHS)), default=list(range(len(PATHS))),
+                    metavar="I", help="which load paths, by index: " + "; ".join(
+                        f"{i} {name} {levels}" for i, (name, levels, _) in enumerate(PATHS)) + " (default: all)")
     ap.add_argument("--out", default=str(ROOT / "out" / "study_load_path.json"))
-    args = ap.parse_args()
-    case, res = synthesized(args.case, args.design)
-    red = sector(case, res, args.design, "quick", args.size)
+    return ap.parse_args(argv)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse(argv)
+    red = case_sector(args.case, args.design, "quick", args.size, args.centre_tooth)
     sy = sector_system(red)
     m, basis = sy.mesh, sy.basis
     rows = []
-    for name, levels, start in PATHS:
+    for name, levels, start in (PATHS[i] for i in args.paths):
         pair = ContactPair(FacetSet.of(basis, sy.facets(red.slave)), FacetSet.of(basis, sy.facets(red.master)),
                            args.penalty, search_mm=0.03, weighting="node")
         u, newton, al, t0 = np.zeros(basis.N), 0, 0, time.perf_counter()
@@ -85,7 +94,8 @@ def main() -> None:
     Path(args.out).write_text(json.dumps({"design": args.design, "flank_size_um": args.size, "penalty_mpa_per_mm": args.penalty,
                                           "tolerance_um": args.tol_um, "theta_urad": args.theta_urad, "rows": rows},
                                          indent=2) + "\n")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

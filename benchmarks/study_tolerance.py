@@ -10,8 +10,9 @@ plane strain, frictionless): per flank size, the peak Gauss-point and facet-aver
 for every (penalty, tolerance) pair, pure penalty included (tolerance ``inf``), and the largest
 Hertz peak of the bands (postprocess.hertz), which needs no resolution of the band.
 
-Run: `.venv/bin/python benchmarks/study_tolerance.py [--design traditional] [--sizes 7.5 3.75]`;
-figures quoted in docs/studies/gap_tolerance.md ("The gap tolerance decides the peaks").
+Run: `.venv/bin/python benchmarks/study_tolerance.py [--design traditional] [--sizes 7.5 3.75]`
+(the demonstration gear: `--case cases/small.toml --centre-tooth -6`, phi1 about -35 deg, the middle
+of both designs' primary interval); figures quoted in docs/studies/gap_tolerance.md ("The gap tolerance decides the peaks").
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from convergence_sector import sector, synthesized  # noqa: E402  (the mesh study's sector, benchmarks/)
+from convergence_sector import case_sector  # noqa: E402  (the mesh study's sector, benchmarks/)
 from fea.calculix.reduced import solve_swg  # noqa: E402
 from fea.core.material import STEEL  # noqa: E402
 from fea.core.solver import ConvergenceError  # noqa: E402
@@ -63,23 +64,28 @@ def band_hertz(red, r: dict) -> dict:
             "fe_peak_of_that_band_mpa": round(float(p[group == bands[i]].max()), 2)}
 
 
-def main() -> None:
+def parse(argv: list[str] | None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--case", default=str(ROOT / "cases" / "paper.toml"))
     ap.add_argument("--design", default="traditional")
     ap.add_argument("--sizes", type=float, nargs="+", default=[7.5, 3.75], help="flank element sizes (um)")
     ap.add_argument("--theta-urad", type=float, default=50.0)
+    ap.add_argument("--centre-tooth", type=int, default=-11,
+                    help="FS tooth at the sector's centre (-11: the paper case's, see convergence_sector.py)")
     ap.add_argument("--weighting", default="point", choices=("point", "node"),
                     help="constraint rows: slave nodes (mortar) or Gauss points (fea.core.contact)")
     ap.add_argument("--friction", type=float, default=0.0, help="Coulomb coefficient of the flanks (default 0)")
     ap.add_argument("--extrapolate", action="store_true", help="extrapolated multiplier updates (fea.core.solver)")
     ap.add_argument("--pairs", type=float, nargs="+", help="penalty tolerance ... (default: the table's)")
     ap.add_argument("--out", default=str(ROOT / "out" / "study_tolerance.json"))
-    args = ap.parse_args()
-    case, res = synthesized(args.case, args.design)
+    return ap.parse_args(argv)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse(argv)
     rows = []
     for h in args.sizes:
-        red = sector(case, res, args.design, "quick", h)
+        red = case_sector(args.case, args.design, "quick", h, args.centre_tooth)
         pairs = PAIRS if not args.pairs else list(zip(args.pairs[::2], args.pairs[1::2]))
         for eps, tol in pairs:
             t0 = time.perf_counter()
@@ -99,7 +105,8 @@ def main() -> None:
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps({"design": args.design, "weighting": args.weighting, "theta_urad": args.theta_urad, "rows": rows},
                                          indent=2) + "\n")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())
