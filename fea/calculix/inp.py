@@ -381,7 +381,7 @@ def gear_deck(data, gear, *, torque: float | None = None, rotation: float | None
     Step 2 (NLGEOM): pair 1 on, and the FS inner rim loaded through an extra reference node whose
     dof 1 is the rim's mean rotation (``*EQUATION``, :func:`mean_rotation_equation`): either
     ``torque`` (N mm over the thickness, + counter-clockwise, the sign that loads the left flanks
-    beside +Y, as ``benchmarks/study_gear.py``) as a force on that dof, or ``rotation`` (rad,
+    beside +Y, as the torque of ``swg solve``) as a force on that dof, or ``rotation`` (rad,
     the mean rotation from the undeformed state, which the symmetric mounting leaves near zero). The transmitted torque is in the .dat file as the
     moment about the origin of pair 1 (CF) and as the moment of the CS rim reactions.
 
