@@ -128,7 +128,7 @@ def _size_field(gmsh, design: Design, topo: RingTopology, settings: MeshSettings
     gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
     gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
     gmsh.option.setNumber("Mesh.MeshSizeMax", coarse)
-    # accuracy of the 1D size integration: the default 1e-9 costs ~10 s on 3000 curves
+    # accuracy of the 1D size integration: gmsh's default 1e-9 costs seconds on thousands of curves
     gmsh.option.setNumber("Mesh.LcIntegrationPrecision", 1e-3)
 
 
@@ -182,10 +182,9 @@ def generate(gmsh, design: Design, analysis: MeshingAnalysis, settings: MeshSett
         n = _band_size(gmsh, design, settings)
         say(f"{design.name}: {settings.band_size_um:g} um elements around {n} band spots")
     gmsh.option.setNumber("Mesh.Algorithm", 6)  # Frontal-Delaunay
-    # one thread: with two, meshes of the same inputs came out a few dozen triangles apart (107 103
-    # / 107 123, quick traditional) and the quick preset's edge-contact peaks moved by up to 16 %
-    # between them; one thread gives the same mesh bitwise (tests/test_meshing.py), for 5 s more
-    # at the quick preset (20 s against 15 s for the traditional design)
+    # one thread: gmsh's threaded 2D meshing gives meshes of the same inputs a few dozen triangles
+    # apart, enough to move edge-contact peaks; one thread gives the same mesh bitwise
+    # (tests/test_meshing.py; docs/studies/gap_tolerance.md)
     gmsh.option.setNumber("General.NumThreads", 1)
     gmsh.option.setNumber("Mesh.MaxNumThreads2D", 1)
     say(f"{design.name}: meshing ({len(engaged)} engaging flanks per body)")

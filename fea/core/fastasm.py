@@ -18,9 +18,8 @@ import numpy as np
 from scipy.sparse import csr_matrix
 
 
-# elements per block of the element loop: the block's temporaries stay in cache (measured on
-# the paper-preset FS, 274k elements: 1.2 s per tangent with blocks of 1024 against 15 s with
-# all elements at once, where every temporary is hundreds of MB)
+# elements per block of the element loop: the block's temporaries stay in cache, where all
+# elements at once make every temporary hundreds of MB (docs/studies/linear_solvers.md)
 BLOCK = 1024
 # threads over the blocks: numpy's einsum, matmul and ufunc loops release the GIL, and nothing
 # else runs while the elements are evaluated (PARDISO's threads are idle then). OMP_NUM_THREADS
@@ -68,8 +67,8 @@ class SVKAssembler:
         n = vector.N
         # the CSR pattern never changes: map every element entry to its slot once (one sort of
         # the entry keys), then each assembly is one bincount. Entries run element by element
-        # (e, k, l): consecutive writes then land in the same few rows (in (k, l, e) order the
-        # bincount of the paper-preset FS took 3.5 s, a pass over the whole matrix per (k, l))
+        # (e, k, l): consecutive writes then land in the same few rows (in (k, l, e) order each
+        # (k, l) is a pass over the whole matrix)
         dT = self.dofs.T.astype(np.int64)
         keys = (dT[:, :, None] * n + dT[:, None, :]).ravel()
         unique, slot = _unique_inverse(keys)
@@ -184,7 +183,7 @@ class ElementMatrices:
 
     def tocsr(self) -> csr_matrix:
         data = np.zeros(self.nnz)
-        np.add.at(data, self.slot, self.values)  # paper-preset FS: 0.22-0.40 s, bincount 0.28-2.1 s
+        np.add.at(data, self.slot, self.values)  # steadier than a bincount on the paper-preset FS
         K = csr_matrix((data, self.indices, self.indptr), shape=self.shape)
         K.has_sorted_indices = True  # and no duplicates: nothing may rewrite the shared pattern
         K.has_canonical_format = True

@@ -95,10 +95,8 @@ class _Pardiso:
         elif mtype == -2:
             # MKL's values for a symmetric indefinite matrix (Bunch-Kaufman pivots, perturbation
             # 1e-8, no scaling or matching) with the parallel nested dissection, set explicitly:
-            # with iparm 1 = 0 (all defaults) every substitution ran two refinement steps. On the
-            # symmetrised loaded paper-preset matrix: substitution 0.14-0.16 s against 0.60-0.71 s,
-            # analysis 4.5 s against 4.5-4.7 s, factorisation 0.94-1.05 s against 0.83-0.87 s, the
-            # same fill, residual 1.4e-7 against 1.2e-7 (docs/fea.md, PARDISO's settings)
+            # with iparm 1 = 0 (all defaults) every substitution runs two refinement steps
+            # (docs/studies/pardiso_settings.md)
             for i, v in ((1, 1), (2, 3), (10, 8), (21, 1)):
                 self.handle.set_iparm(i, v)
 
@@ -128,9 +126,9 @@ class _Pardiso:
         self.handle.set_phase(phase)
         if not self.direct:
             return self.handle._call_pardiso(M, b)
-        # pypardiso's call converts both index arrays to one-based copies on every phase: 20 %
-        # of a loaded paper-preset Newton step (52 M entries, measured with py-spy). Here they are
-        # converted once per pattern and MKL is called with them directly.
+        # pypardiso's call converts both index arrays to one-based copies on every phase, a fifth
+        # of a loaded paper-preset Newton step (docs/studies/linear_solvers.md): here they are
+        # converted once per pattern and MKL is called with them directly
         if self._one_based is None or not _same(self._one_based[0], M.indices) or \
                 not _same(self._one_based[1], M.indptr):
             self._one_based = (M.indices, M.indptr, (M.indptr + 1).astype(np.int32),

@@ -31,8 +31,8 @@ KRYLOV_ETA = 1e-2
 # When the Krylov iterations are tried: after a step that switched at most this many contact rows,
 # after a step whose direction they gave, and at the start of a loop that resumes an earlier one
 # of the same load (a multiplier update, the tight pass). Not at a new load's first step, nor in
-# the active-set phase: tried in every step of the paper preset's traditional solve, 42 of 72
-# tries failed, each failure costing a substitution and a product with the matrix (0.35-0.5 s).
+# the active-set phase: there most tries fail, each costing a substitution and a product with
+# the matrix (docs/studies/newton.md).
 KRYLOV_ROWS = 25
 
 

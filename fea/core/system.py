@@ -85,17 +85,16 @@ class SystemMatrix:
         if missing:
             self._insert(np.unique(np.concatenate(missing)))
             slots = [self._slots(t) for t in terms]
-        # one data buffer for every step: a fresh 150-400 MB array costs its page faults on
-        # every step (measured: the same scatter 0.1 s into a reused buffer, up to 2.5 s into
-        # a new one when another process competes for memory)
+        # one data buffer for every step: a fresh array of hundreds of MB costs its page faults
+        # on every step, worst when another process competes for memory (docs/studies/linear_solvers.md)
         if self._data is None or len(self._data) != len(self.indices):
             self._data = np.zeros(len(self.indices))
         else:
             self._data.fill(0.0)
         data = self._data
         for t, s in zip(terms, slots):
-            # np.add.at, not data[s] += ...: the fancy-index add took 0.2-2.5 s on the paper
-            # preset's 18 M FS entries, add.at 0.06-0.11 s (measured side by side)
+            # np.add.at, not data[s] += ...: several times faster on the paper preset's FS entries
+            # (docs/studies/linear_solvers.md)
             if isinstance(t, ElementMatrices):  # element entries straight into the pattern
                 np.add.at(data, self._composed(t, s), t.values)
             else:  # a canonical term has one entry per slot
@@ -179,9 +178,9 @@ class SystemMatrix:
         wide = len(self.indices) + len(at) >= 2 ** 31  # 32-bit cached slots no longer fit
         moved = lambda pos: (pos + np.searchsorted(at, pos, side="right")).astype(  # noqa: E731
             np.int64 if wide else pos.dtype)
-        # sorted slots shift by a searchsorted of them (0.26 s for 19 M, synthetic at the paper
-        # preset's size); the element slots are not sorted (2.5 s for 27 M), so they are
-        # regathered from their term's shifted slots (0.09 s)
+        # sorted slots shift by a searchsorted of them; the element slots are not sorted (a
+        # searchsorted of them is ten times slower), so they are regathered from their term's
+        # shifted slots
         cache = {k: (ref, moved(s)) for k, (ref, s) in self._cache.items() if k[0] != "element"}
         for k, (ref, s) in self._cache.items():
             if k[0] == "element":

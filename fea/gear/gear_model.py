@@ -43,9 +43,7 @@ from .wave_generator import WaveGenerator
 
 # The first torque step's predictor: the mounted FS turned this far (urad) beyond the rotation
 # that closes its first flank gap, 0.4 um of approach at the pitch radius. Its teeth press, so
-# the tangent resists the torque; where it is wrong, Newton's line search corrects it. Measured
-# at the paper preset (traditional): the 25 % level in 17 Newton steps from here, against 16
-# steps of a driven-rotation engagement and 8 of the level from its end
+# the tangent resists the torque; where it is wrong, Newton's line search corrects it
 # (docs/studies/load_path.md).
 CLOSURE_PRESS_URAD = 20.0
 
@@ -136,7 +134,7 @@ class GearModel:
         m = self.mesh = gear_mesh.mesh
         e = ElementVector(ElementTriP2())
         # the whole-model basis only numbers the dofs (bodies integrate on their own bases): one
-        # quadrature point instead of six saves 2 GB and 10 s at the paper preset
+        # quadrature point, not six, spares gigabytes of unused mapping data at the paper preset
         self.basis = Basis(m, e, intorder=1)
         self.parts = []
         for body, mat in (("fs_body", settings.flexspline), ("cs_body", settings.circular_spline)):
