@@ -49,7 +49,7 @@ def main() -> None:
         iparm = [tuple(int(x) for x in kv.split("=")) for kv in args.iparm]
     except ValueError:
         sys.exit("bench_reach: --iparm takes K=V pairs of integers, e.g. --iparm 2=0")
-    if linsolve.BACKEND != "pardiso" or not linsolve.phased():
+    if linsolve.backend() != "pardiso" or not linsolve.phased():
         sys.exit("bench_reach: needs pypardiso with its phase interface")
     case = load_case(args.case)
     model = GearModel(to_skfem(MeshData.load_npz(args.mesh)), case.synthesis.gear, case.fea)

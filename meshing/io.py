@@ -158,8 +158,7 @@ def to_skfem(data: MeshData) -> GearMesh:
 def read_msh(path: str | Path) -> GearMesh:
     """Load ``mesh.msh`` through meshio and rebuild the line groups.
 
-    Slow (about 10 s at the quick preset): meshio keeps one cell block per curve and one entry
-    per block in every group. The FEA reads ``mesh.npz`` instead.
+    Slow: meshio keeps one cell block per curve and one entry per block in every group. The FEA reads ``mesh.npz`` instead.
     """
     import meshio
 

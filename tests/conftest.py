@@ -32,7 +32,7 @@ def pardiso_symmetric(request) -> bool:
     started afresh (no analysis or LU held from earlier tests); skipped without PARDISO's phases."""
     from fea.core import linsolve
 
-    if linsolve.BACKEND != "pardiso" or not linsolve.phased():
+    if linsolve.backend() != "pardiso" or not linsolve.phased():
         pytest.skip("PARDISO phases not available")
     linsolve._SOLVERS.pop(-2 if request.param else 11, None)
     return request.param

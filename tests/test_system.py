@@ -70,7 +70,7 @@ def test_a_grown_system_is_analysed_on_its_own_pattern_with_its_zeros():
     # analysis while the pattern stays
     from fea.core import linsolve
 
-    if linsolve.BACKEND != "pardiso" or not linsolve.phased():
+    if linsolve.backend() != "pardiso" or not linsolve.phased():
         pytest.skip("PARDISO's phase interface is missing: SuperLU analyses every time")
     n = 200
     fixed = np.arange(0, n, 9)

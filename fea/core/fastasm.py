@@ -1,7 +1,7 @@
 """Vectorised total Lagrangian St Venant-Kirchhoff assembly for vector P2 triangles.
 
 scikit-fem assembles a bilinear form by calling it once per pair of local basis functions
-(144 calls for vector P2); the SVK tangent then takes 5 s on the quick flexspline. Here the
+(144 calls for vector P2), too slow for a Newton loop on the flexspline. Here the
 whole element matrix comes from one einsum over the scalar shape-function gradients:
 ``K = integral (B^T D B + delta_cd grad N_j . S grad N_i)`` with B the nonlinear strain matrix
 (Voigt, engineering shear) and S the second Piola-Kirchhoff stress. Checked against the forms
@@ -133,7 +133,7 @@ class SVKAssembler:
 
         A call at the displacement of the last one returns its result without a new pass: every
         Newton loop of :func:`fea.core.solver.solve_contact` after a multiplier update or before the
-        tight tolerance starts where the last one ended (0.5 s a pass at the paper preset's FS)."""
+        tight tolerance starts where the last one ended, and a pass over the FS is not cheap."""
         last = self._last
         if last is not None and np.array_equal(last[0], u):
             return last[1].copy(), last[2], last[3]
@@ -191,10 +191,9 @@ class ElementMatrices:
 
 
 def _unique_inverse(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``np.unique(keys, return_inverse=True)`` by one stable argsort, which runs fast on keys
-    that come element by element in runs: the same arrays for the paper-preset FS / CS (19.0 M /
-    19.8 M keys) in 1.9 / 1.5 s against 2.5 / 2.2 s (2.0 / 1.6 against 3.3 / 2.7 s in a slower
-    hour). On random keys it gains nothing."""
+    """``np.unique(keys, return_inverse=True)`` by one stable argsort, which is faster on keys
+    that come element by element in runs (docs/studies/linear_solvers.md). On random keys it
+    gains nothing."""
     order = np.argsort(keys, kind="stable")
     ordered = keys[order]
     first = np.empty(len(keys), bool)
@@ -206,6 +205,6 @@ def _unique_inverse(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def small_strain_stiffness(vector, lam: float, mu: float) -> csr_matrix:
-    """Small-strain stiffness of one body: the SVK tangent at u = 0 (F = I, S = 0), 20-30x
-    faster than ``asm(stiffness, ...)`` (the paper-preset CS: 105 s with scikit-fem)."""
+    """Small-strain stiffness of one body: the SVK tangent at u = 0 (F = I, S = 0), many
+    times faster than ``asm(stiffness, ...)`` (docs/studies/linear_solvers.md)."""
     return SVKAssembler(vector, None, lam, mu).assemble(np.zeros(vector.N))[1]

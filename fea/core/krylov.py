@@ -4,8 +4,8 @@ A Newton step of the loaded gear changes its tangent only where contact rows swi
 few um the teeth moved. The LU of an earlier step is then an almost
 exact inverse, and a few Krylov iterations with it (one substitution and one product with the
 matrix each) give the new direction to the accuracy a Newton step needs, for less than a new
-factorisation: at the paper preset an iteration costs 0.35 s, an LU and its substitution 1.9 s
-(docs/fea.md, "Newton directions from the last LU").
+factorisation: an iteration costs a fraction of an LU and its substitution
+(docs/studies/newton.md, "Newton directions from the last LU").
 
 Right preconditioning, x = Z y with z_j = P v_j, keeps the residual that GMRES minimises the
 true one, b - A x, so the tolerance is a statement about the linear system itself; "flexible"

@@ -1,16 +1,14 @@
 """Sparse direct solves: MKL PARDISO (pypardiso) when it is installed, SuperLU otherwise.
 
-benchmarks/bench_linsolve.py measured PARDISO 4-10x faster than SuperLU on 2D P2 elasticity on this
-machine (0.99 M dofs: 7.3 s against 54 s) with a third of the memory; it installs from PyPI as
-a wheel (with MKL). SuperLU stays the fallback so swg runs wherever scipy does.
+PARDISO is faster than SuperLU on the gear's matrices and needs less memory
+(docs/studies/linear_solvers.md); it installs from PyPI as a wheel (with MKL). SuperLU stays the
+fallback so swg runs wherever scipy does.
 
 Symmetric systems (frictionless contact) use PARDISO's symmetric indefinite factorisation
-(mtype -2, the upper triangle only): 20-30 % faster than the general LU on the FS tangent
-(169k dofs: 2.3 s against 2.9 s).
+(mtype -2, the upper triangle only), faster than its general LU.
 
-PARDISO's symbolic analysis (fill-reducing ordering, phase 11) costs two to four times its
-numerical factorisation on these matrices (342k dofs: 0.68 s against 0.18 s; the solve 0.09 s).
-It depends only on the sparsity pattern, and a Newton step changes the pattern only where
+PARDISO's symbolic analysis (fill-reducing ordering, phase 11) costs a multiple of its numerical
+factorisation on these matrices. It depends only on the sparsity pattern, and a Newton step changes the pattern only where
 contact points switch. So every matrix is embedded in the union of the
 patterns analysed so far (:class:`_Pardiso`): the analysis is redone only when a new coupling
 appears, and otherwise a Newton step costs one numerical factorisation and one substitution.
@@ -23,7 +21,6 @@ same pattern) as the preconditioner, and factorises only when they do not reach 
 from __future__ import annotations
 
 import ctypes
-import importlib.util
 from functools import cache
 
 import numpy as np
@@ -44,7 +41,11 @@ def _pypardiso():
     return pypardiso
 
 
-BACKEND = "pardiso" if importlib.util.find_spec("pypardiso") is not None else "superlu"
+def backend() -> str:
+    """The sparse direct solver :func:`solve` uses by default: "pardiso" when pypardiso imports
+    (with its MKL), else "superlu"."""
+    return "pardiso" if _pypardiso() is not None else "superlu"
+
 
 _SOLVERS: dict[int, "_Pardiso"] = {}
 # calling MKL directly needs the handle's ctypes function and state (pypardiso 0.4.x)
@@ -258,9 +259,8 @@ def solve(A, b: np.ndarray, backend: str | None = None, symmetric: bool = False,
     ``factorised``, whether A was factorised."""
     info = {} if info is None else info
     info.update(krylov=0, factorised=True)
-    backend = backend or BACKEND
     b = np.asarray(b, dtype=float)
-    if backend == "pardiso" and _pypardiso() is not None:
+    if (backend or "pardiso") == "pardiso" and _pypardiso() is not None:
         mtype = -2 if symmetric else 11
         solver = _SOLVERS.get(mtype)
         if solver is None:

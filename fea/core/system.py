@@ -1,9 +1,8 @@
 """The Newton system matrix of all dofs on one CSR pattern that only grows, filled in place.
 
-At the paper preset (2.3 M dofs, 52 M matrix entries) a Newton step used to sum the bulk and
-contact matrices and slice out the free dofs: four full-size copies per step, 24 s of the step
-(measured: 3 s for the sum, 21 s for ``A[free][:, free]``) and most of its memory
-Here the terms are added into one data array by precomputed slots:
+Summing the bulk and contact matrices and slicing out the free dofs would make four full-size
+copies per Newton step, most of a paper-preset step's time and memory
+(docs/studies/linear_solvers.md). Here the terms are added into one data array by precomputed slots:
 the bulk's slots are found once per pattern (its matrices keep their pattern), the contact's
 few thousand entries every step. Fixed dofs stay in the system as diagonal rows and columns
 (their right-hand side is zero), so nothing is sliced; and PARDISO sees the same pattern every
@@ -171,8 +170,8 @@ class SystemMatrix:
     def _insert(self, keys: np.ndarray) -> None:
         """Insert the entries ``keys`` (row * n + column, ascending; a few contact couplings)
         missing from the pattern in place of a new union: the cached bulk slots and the held
-        positions shift by the number of entries inserted before them (a full union and new
-        slots took 28 s at 52 M entries). One growth: PARDISO analyses the new pattern."""
+        positions shift by the number of entries inserted before them (far cheaper than a full union
+        and new slots at the paper preset's size). One growth: PARDISO analyses the new pattern."""
         r, c = keys // self.n, keys % self.n
         at = _find(self.indptr, self.indices, self.n, r, c, insertion=True)  # ascending with keys
         wide = len(self.indices) + len(at) >= 2 ** 31  # 32-bit cached slots no longer fit

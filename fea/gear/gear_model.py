@@ -141,7 +141,7 @@ class GearModel:
             lam, mu = mat.lame(settings.plane)
             self.parts.append((Basis(m, e, elements=m.subdomains[body]), lam, mu))
         n = self.basis.N
-        fs = np.zeros(n, bool)  # masks: np.unique and setdiff1d took 3.7 s at the paper preset's sizes
+        fs = np.zeros(n, bool)  # masks: np.unique and setdiff1d are slow at the paper preset's sizes
         fs[self.parts[0][0].element_dofs.ravel()] = True
         self.fs_dofs, self.cs_dofs = np.nonzero(fs)[0], np.nonzero(~fs)[0]
         self.cs_fixed = self.basis.get_dofs(m.boundaries["cs_outer_rim"]).all()
