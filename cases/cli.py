@@ -172,8 +172,9 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_export(args: argparse.Namespace) -> int:
-    """The gear model as a CalculiX/Abaqus deck (fea/calculix/inp.py): DIR/<design>/gear.inp."""
-    from fea.calculix.inp import gear_deck, write_inp
+    """The gear model as a CalculiX/Abaqus deck (fea/calculix/gear_deck.py): DIR/<design>/gear.inp."""
+    from fea.calculix.gear_deck import gear_deck
+    from fea.calculix.inp import write_inp
 
     out, case, _, result, say = _meshable_designs(args)
     inp = case.synthesis

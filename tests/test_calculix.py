@@ -148,7 +148,7 @@ def reduced(quick_mesh, gear):
 @pytest.mark.calculix
 def test_full_gear_deck(quick_mesh, gear, tmp_path):
     # no ccx needed, but the mesh takes 10 s: opt-in with the cross-check
-    from fea.calculix.inp import gear_deck
+    from fea.calculix.gear_deck import gear_deck
     from fea.gear.wave_generator import WaveGenerator
 
     d = quick_mesh

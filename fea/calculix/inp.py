@@ -16,13 +16,14 @@ What CalculiX does with it (checked on ccx 2.20, docs/calculix.md):
   elements gives alternating corner and mid-side pressures. All pairs of
   one deck must be of one type.
 
-:func:`write_inp` writes a :class:`DeckSpec`; :func:`gear_deck` builds the spec of the full gear
-model; :func:`read_dat` and :func:`read_frd` read back what the decks ask ccx to write.
+:func:`write_inp` writes a :class:`DeckSpec`; :func:`ccw_triangles`, :func:`line_faces` and
+:func:`mean_rotation_equation` turn swg's arrays into what the deck needs. The gear model's spec
+is :func:`fea.calculix.gear_deck.gear_deck`; :mod:`fea.calculix.readers` reads back what the
+decks ask ccx to write.
 """
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -294,162 +295,3 @@ def _write_step(f, spec: DeckSpec, step: Step, active: list[int]) -> None:
         for c in (spec.contacts[k] for k in active):  # ccx refuses CF of a removed pair
             f.write(f"*CONTACT PRINT, SLAVE={c.slave}, MASTER={c.master}{every}\nCF\n")
     f.write("*END STEP\n")
-
-
-# block headings of a ccx .dat file (every heading ends with the block's time)
-_BLOCK = re.compile(r"^\s*(forces \(fx,fy,fz\) for set (\S+)"
-                    r"|contact stress \(slave element\+face,press,tang1,tang2\)"
-                    r"|statistics for slave set (\S+), master set \S+)")
-
-
-def read_dat(path: str | Path) -> dict:
-    """The last increment's blocks of a ccx .dat file: ``{"RF <set>": (n, 4) node, fx, fy, fz;
-    "CSTR": (n, 5) element, face, pressure, shear 1, shear 2; "CF <slave>": (6,) total force and
-    its moment about the origin}``. Node and element numbers as in the deck (1-based)."""
-    out, key = {}, None
-    for line in Path(path).read_text().splitlines():
-        m = _BLOCK.match(line)
-        if m:
-            key = f"RF {m.group(2)}" if m.group(2) else (f"CF {m.group(3)}" if m.group(3) else "CSTR")
-            out[key] = []  # a later increment replaces an earlier one
-            continue
-        if " time " in line:  # a block this reader does not know
-            key = None
-        try:
-            nums = [float(v) for v in line.split()]
-        except ValueError:  # a heading inside a block
-            continue
-        if key is None or not nums:
-            continue
-        if key.startswith("CF"):
-            out[key], key = nums, None  # its first numbers: force and moment about the origin
-        elif len(nums) == (4 if key.startswith("RF") else 5):  # not the totals line
-            out[key].append(nums)
-    return {k: np.array(v) for k, v in out.items()}
-
-
-def read_frd(path: str | Path, block: str = "CONTACT") -> tuple[np.ndarray, np.ndarray]:
-    """Node numbers (1-based) and values of the last nodal result ``block`` of a ccx .frd file
-    (CONTACT: COPEN, CSLIP1, CSLIP2, CPRESS, CSHEAR1, CSHEAR2)."""
-    ids, vals, inside = [], [], False
-    for line in Path(path).read_text().splitlines():
-        if line.startswith(" -4"):
-            inside = line.split()[1] == block
-            if inside:
-                ids, vals = [], []
-        elif inside and line.startswith(" -1"):
-            # fixed columns: node number in 3-13, then 12-character values
-            ids.append(int(line[3:13]))
-            vals.append([float(line[k:k + 12]) for k in range(13, len(line) - 11, 12)])
-        elif line.startswith(" -3"):
-            inside = False
-    return np.array(ids), np.array(vals)
-
-
-def _wg_ring(r_out: float, width: float, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """One layer of 2n six-node triangles on the ring r_out - width < r < r_out: points, triangles
-    and the n outer lines (local numbering; angles from +Y towards +X)."""
-    psi = 2.0 * np.pi * np.arange(n) / n
-    half = psi + np.pi / n
-    polar = lambda r, a: np.stack([r * np.sin(a), r * np.cos(a)], axis=1)
-    r_in, r_mid = r_out - width, r_out - width / 2.0
-    pts = np.vstack([polar(r_out, psi), polar(r_in, psi), polar(r_out, half), polar(r_in, half),
-                     polar(r_mid, psi), polar(r_mid, half)])
-    k, k1 = np.arange(n), (np.arange(n) + 1) % n
-    O, I, OM, IM, R, D = (j * n for j in range(6))  # offsets of the six node rows
-    tri = np.vstack([np.stack([I + k, I + k1, O + k1, IM + k, R + k1, D + k], axis=1),
-                     np.stack([I + k, O + k1, O + k, D + k, OM + k, R + k], axis=1)])
-    return pts, tri, np.stack([O + k, O + k1, OM + k], axis=1)
-
-
-def gear_deck(data, gear, *, torque: float | None = None, rotation: float | None = None,
-              material: Material | None = None, plane: str = "strain", thickness: float = 1.0,
-              penalty_flank: float = 1e6, penalty_wg: float = 1e5, friction: float | None = None,
-              wg_width: float = 0.5, hold: float = 1.0) -> DeckSpec:
-    """The full gear model of swg's mesh (``meshing.io.MeshData``) as a two-step ccx deck.
-
-    Bodies FS, CS and WG (the rigid wave generator: one ring of elements inside the FS whose
-    nodes are all prescribed, driven in step 1 from the FS inner-rim circle onto the generator
-    contour, the neutral ellipse offset inward by s/2, :class:`fea.gear.wave_generator.WaveGenerator`;
-    its outer surface interpolates the exact contour quadratically). Contact pairs, face to face,
-    penalty in MPa/mm: 0 FS inner rim on the WG (frictionless), 1 every FS flank and tip on every
-    CS flank, tip and root (``friction`` optional). The CS outer rim is held.
-
-    Step 1 (NLGEOM, total Lagrangian like swg's default): mounting. The undeformed FS overlaps
-    the CS (its tips stand beyond the CS tips), so pair 1 is switched off with ``*MODEL CHANGE``
-    (checked on ccx 2.20: it may be removed in the first step and added in a later one).
-    Step 2 (NLGEOM): pair 1 on, and the FS inner rim loaded through an extra reference node whose
-    dof 1 is the rim's mean rotation (``*EQUATION``, :func:`mean_rotation_equation`): either
-    ``torque`` (N mm over the thickness, + counter-clockwise, the sign that loads the left flanks
-    beside +Y, as the torque of ``swg solve``) as a force on that dof, or ``rotation`` (rad,
-    the mean rotation from the undeformed state, which the symmetric mounting leaves near zero). The transmitted torque is in the .dat file as the
-    moment about the origin of pair 1 (CF) and as the moment of the CS rim reactions.
-
-    Why not ccx's own devices (checked, docs/calculix.md): ``*RIGID BODY`` works in 2D but keeps
-    the generator's shape, which must change from the FS's inner circle (nothing overlaps at the
-    start) to the contour; ``*COUPLING`` with ``*DISTRIBUTING`` on a CPE6 surface silently
-    transmits nothing.
-
-    Weak grounded springs (``hold`` N/mm; ``hold`` N mm/rad on the reference node) remove the
-    rigid-body modes that only contact would hold: together about 900 N mm/rad against rotation
-    (0.1 N mm at 100 urad, against torques of 1e3-1e4 N mm).
-
-    Limitation: under ``torque`` the rotation is load controlled, so the flanks must touch at the
-    end of mounting (they do within about 0.3 um at the major axis) or ccx meets a nearly free
-    rotation; if it does not converge, use ``rotation`` (displacement control, as swg does).
-    """
-    from ..core.material import STEEL
-    from ..gear.wave_generator import WaveGenerator
-
-    if (torque is None) == (rotation is None):
-        raise ValueError("give exactly one of torque and rotation")
-    mat = material or STEEL
-    n0 = len(data.points)
-    rim = data.group("fs_inner_rim")
-    r_rim = float(np.hypot(*data.points[rim[0, 0]]))
-    wpts, wtri, wlines = _wg_ring(r_rim, wg_width, len(rim))
-    ref = n0 + len(wpts)
-    nodes = np.vstack([data.points, wpts, [[0.0, 0.0]]])
-    tri = np.vstack([data.triangles, wtri + n0])
-    n_gear = len(data.triangles)
-    wg_el = np.arange(n_gear, len(tri))
-    # the generator's material points go to the contour along its normal, keeping their depth
-    wg = WaveGenerator.inextensible(gear.r_m, gear.w0 * gear.m, gear.rim_thickness / 2.0)
-    t = np.arctan2(wpts[:, 0], wpts[:, 1])
-    nrm = np.stack([wg.a * np.sin(t), wg.b * np.cos(t)], axis=1)
-    nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
-    depth = r_rim - np.hypot(wpts[:, 0], wpts[:, 1])
-    target = wg.ellipse(t) - (wg.offset + depth)[:, None] * nrm
-    names = data.group_names
-    pick = lambda body, kinds: np.vstack([data.lines[data.line_group == g] for g, nm in enumerate(names)
-                                          if nm.startswith(body + "_t") and nm.rsplit("_", 1)[1] in kinds])
-    fs_rim_nodes = np.unique(rim)
-    psi = np.degrees(np.arctan2(*data.points[fs_rim_nodes].T))
-    near = lambda deg: int(fs_rim_nodes[np.argmin(np.abs((psi - deg + 180.0) % 360.0 - 180.0))])
-    springs = [(near(0.0), 1, hold), (near(180.0), 1, hold), (near(90.0), 2, hold), (near(-90.0), 2, hold),
-               (ref, 1, hold)]
-    contacts = [Contact("FS_RIM_S", "WG_S", penalty_wg),
-                Contact("FS_TEETH", "CS_TEETH", penalty_flank, friction=friction)]
-    out = ("CS_RIM",)
-    step2 = Step(nlgeom=True, add=(1,), increments=(0.05, 1.0, 1e-5, 0.2), print_sets=out)
-    if torque is not None:
-        step2.loads = [([ref], [[torque, 0.0]])]
-    else:
-        step2.dof_values = [(ref, 1, rotation)]
-    return DeckSpec(
-        nodes, tri,
-        {"FS": (np.nonzero(data.body == 0)[0], mat), "CS": (np.nonzero(data.body == 1)[0], mat),
-         "WG": (wg_el, mat)},
-        plane=plane, thickness=thickness,
-        surfaces={"FS_RIM_S": rim, "WG_S": wlines + n0, "FS_TEETH": pick("fs", ("right", "left", "tip")),
-                  "CS_TEETH": pick("cs", ("right", "left", "tip", "root"))},
-        node_sets={"FS_RIM": fs_rim_nodes, "CS_RIM": np.unique(data.group("cs_outer_rim")),
-                   "WG_NODES": np.arange(n0, ref), "REF": [ref]},
-        fixed={"CS_RIM": (1, 2), "REF": (2, 3)},
-        contacts=contacts, springs=springs,
-        equations=[mean_rotation_equation(nodes, rim, ref)],
-        steps=[Step(nlgeom=True, remove=(1,), displacements=[(np.arange(n0, ref), target - wpts)],
-                    increments=(0.1, 1.0, 1e-4, 0.25), print_sets=out),
-               step2],
-        heading=f"swg gear model: z_f {gear.z_f}, z_c {gear.z_c}, m {gear.m} mm, plane {plane}, "
-                f"thickness {thickness} mm")

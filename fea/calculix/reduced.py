@@ -213,7 +213,8 @@ def solve_ccx(model: Reduced, theta: float, eps: float, workdir: str | Path, ccx
     """Write the deck, run ccx in ``workdir`` and read its answer: torque and rim_force as
     :func:`solve_swg`; peak_ip (its integration points), peak_nodal (CPRESS, eps x nodal
     overclosure), peak_nodal_facet, the CF resultant and moment of the pair, and the run time."""
-    from .inp import read_dat, read_frd, write_inp
+    from .inp import write_inp
+    from .readers import read_dat, read_frd
 
     workdir = Path(workdir)
     workdir.mkdir(parents=True, exist_ok=True)
