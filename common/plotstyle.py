@@ -19,6 +19,12 @@ DPI = 150
 DESIGN_COLOURS = {"traditional": "tab:blue", "conjugate": "tab:red"}
 
 
+def design_colour(name: str, k: int) -> str:
+    """Colour of design ``name``, the ``k``-th drawn (from 0): its own in :data:`DESIGN_COLOURS`,
+    else matplotlib's cycle colour ``C{k + 2}``."""
+    return DESIGN_COLOURS.get(name, f"C{k + 2}")
+
+
 def new_figure(width: float, height: float) -> Figure:
     """A constrained-layout figure of ``width`` x ``height`` inches on its own Agg canvas."""
     fig = Figure(figsize=(width, height), layout="constrained")

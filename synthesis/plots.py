@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from common.plotstyle import DESIGN_COLOURS, new_figure, save_png
+from common.plotstyle import DESIGN_COLOURS, design_colour, new_figure, save_png
 
 from .analysis import MeshingAnalysis
 from .curves import Chain
@@ -39,10 +39,6 @@ PAIRING_LABELS = {"primary": "primary (FS addendum on CS addendum)",
                   "pitch_zone": "pitch zone (a point in a pitch blend)",
                   "dedendum_on_dedendum": "dedendum on dedendum"}
 BODY_STYLES = {"fs": "-", "cs": "--"}
-
-
-def _colour(name: str, k: int) -> str:
-    return DESIGN_COLOURS.get(name, f"C{k + 2}")
 
 
 def _pairing_colour(pairing: str) -> str:
@@ -115,7 +111,7 @@ def _draw_tooth_pairs(ax: Axes, axz: Axes, designs: dict[str, Design], gear: Gea
     """Each design's FS tooth 0 and CS tooth space 0 on the overview ``ax`` and the zoom ``axz``,
     the CS pitch, tip and root circles on both (gear-centred CS frame S2, mm)."""
     for k, (name, d) in enumerate(designs.items()):
-        c = _colour(name, k)
+        c = design_colour(name, k)
         fs2 = _fs_in_cs(d)
         cs2 = tooth_outline(d.cs, "cs", gear)
         for a in (ax, axz):
@@ -211,7 +207,7 @@ def plot_clearance(result: SynthesisResult, path: str | os.PathLike, *, linthres
     ax = fig.add_subplot()
     top = 1.0
     for k, (name, a) in enumerate(result.analyses.items()):
-        c = _colour(name, k)
+        c = design_colour(name, k)
         m = _sector(a)
         # the designs share the addenda, so their curves coincide over most of the range: the
         # first is drawn wide underneath, the later ones dashed on top
