@@ -237,7 +237,10 @@ def run_case(case, preset: str, out: Path, say, case_path: Path | None = None, j
 
 def report(case, preset: str, out: Path, designs: dict, say) -> dict:
     """Plots, renders and report.html of solved designs; returns the ``swg run --json`` object."""
-    from postprocess import compare, plots
+    from postprocess import compare
+    from postprocess.contact_plots import plot_contact_map, plot_flank_pressure
+    from postprocess.design_result import load_design
+    from postprocess.load_plots import plot_load_share, plot_sweep
     from postprocess.report import write_report
 
     _like_for_like(designs, say)
@@ -253,11 +256,11 @@ def report(case, preset: str, out: Path, designs: dict, say) -> dict:
     run["paper"] = compare.compare(designs, case.paper, z_f=case.synthesis.gear.z_f)
     say("plotting the contact patterns, load shares and torque sweep")
     with staging(out, "report") as tmp:
-        data = {n: plots.load_design(out / n) for n in names}
-        images = {"contact_map": plots.plot_contact_map(data, tmp / "contact_map.png"),
-                  "flank_pressure": plots.plot_flank_pressure(data, tmp / "flank_pressure.png"),
-                  "load_share": plots.plot_load_share(data, tmp / "load_share.png"),
-                  "sweep": plots.plot_sweep({n: d["sweep"] for n, d in designs.items()}, tmp / "torque_sweep.png")}
+        data = {n: load_design(out / n) for n in names}
+        images = {"contact_map": plot_contact_map(data, tmp / "contact_map.png"),
+                  "flank_pressure": plot_flank_pressure(data, tmp / "flank_pressure.png"),
+                  "load_share": plot_load_share(data, tmp / "load_share.png"),
+                  "sweep": plot_sweep({n: d["sweep"] for n, d in designs.items()}, tmp / "torque_sweep.png")}
         images.update(_renders(out, names, data, tmp, say))
         for p in ("tooth_pairs.png", "clearance.png", "contact_position.png"):
             images[p.removesuffix(".png")] = out / p
@@ -294,7 +297,7 @@ def meshing_zone_deg(*designs) -> tuple[float, float]:
     loaded zone of the +y half of the gear (the other half repeats it), from 2 % to 98 % of the
     contact pressure by angle plus a margin (each design weighted alike), reaching to the major
     axis when that fits in the widest sector; a zone wider than that is shown about its
-    pressure-weighted centre. ``designs``: :class:`postprocess.plots.DesignResult` objects."""
+    pressure-weighted centre. ``designs``: :class:`postprocess.design_result.DesignResult` objects."""
     import numpy as np
 
     a, w = [], []

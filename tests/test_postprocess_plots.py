@@ -1,5 +1,6 @@
-"""Figures of the comparison report (postprocess.plots) and the sector render (postprocess.render),
-on small synthetic results written to tmp_path."""
+"""Figures of the comparison report (postprocess.contact_plots, load_plots, on results read by
+postprocess.design_result) and the sector render (postprocess.render), on small synthetic results
+written to tmp_path."""
 
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ from matplotlib.collections import PathCollection
 from matplotlib.image import imread
 
 from common.plotstyle import DPI
-from postprocess import plots, render
+from postprocess import contact_plots, design_result, load_plots, render
 
 R_FLANK = 21.5  # mm, radius of the fake contact points
 
@@ -33,7 +34,7 @@ def _write_design(folder: Path, points: list[tuple], summary: dict) -> Path:
 
 
 @pytest.fixture
-def designs(tmp_path) -> dict[str, plots.DesignResult]:
+def designs(tmp_path) -> dict[str, design_result.DesignResult]:
     # tooth pitch 2.25 deg (160 teeth); teeth 0-2 around the +y major axis, 80-81 around -y.
     # "traditional": narrow bands, one singular tip-edge point (5000 MPa) on tooth 1
     trad = [(0, "left", 0.30, 0.0, 400.0), (0, "left", 0.31, 0.02, 700.0),
@@ -49,7 +50,7 @@ def designs(tmp_path) -> dict[str, plots.DesignResult]:
     b = _write_design(tmp_path / "conjugate", conj, {
         "peak_contact_pressure_mpa": 3000.0, "peak_flank_pressure_mpa": 600.0, "teeth_in_contact": 5,
         "edge_contact_teeth": [1], "load_share": {"0": 0.3, "1": 0.3, "2": 0.01, "80": 0.19, "81": 0.2}})
-    return {"traditional": plots.load_design(a), "conjugate": plots.load_design(b)}
+    return {"traditional": design_result.load_design(a), "conjugate": design_result.load_design(b)}
 
 
 def _png_shape(path: Path) -> tuple[int, int]:
@@ -79,18 +80,18 @@ def test_load_design_reads_arrays_and_angles(designs):
 
 
 def test_load_design_without_contact(tmp_path):
-    d = plots.load_design(_write_design(tmp_path / "none", [], {"load_share": {}}))
+    d = design_result.load_design(_write_design(tmp_path / "none", [], {"load_share": {}}))
     assert d.tooth.size == 0 and d.pressure_mpa.size == 0
-    out = plots.plot_contact_map({"none": d}, tmp_path / "map.png")
+    out = contact_plots.plot_contact_map({"none": d}, tmp_path / "map.png")
     assert _png_shape(out) == _size_px(14.0, 3.3 + 1.0)
 
 
 # -- contact map ---------------------------------------------------------------------------
 def test_contact_map_shares_one_colour_scale(designs, tmp_path):
-    out = plots.plot_contact_map(designs, tmp_path / "map.png")
+    out = contact_plots.plot_contact_map(designs, tmp_path / "map.png")
     assert _png_shape(out) == _size_px(14.0, 3.3 * 2 + 1.0)
 
-    fig = plots.contact_map_figure(designs)
+    fig = contact_plots.contact_map_figure(designs)
     # every scatter of every panel and the colourbar's colour strip (the last axes)
     coloured = [c for ax in fig.axes for c in ax.collections if c.get_array() is not None]
     assert any(c in fig.axes[-1].collections for c in coloured)
@@ -116,14 +117,14 @@ def test_contact_map_shares_one_colour_scale(designs, tmp_path):
 def test_pressure_scale_falls_back_to_a_percentile(designs):
     for d in designs.values():
         d.summary.pop("peak_flank_pressure_mpa")
-    _, vmax, note = plots.pressure_scale(designs)
+    _, vmax, note = contact_plots.pressure_scale(designs)
     pooled = np.concatenate([d.pressure_mpa for d in designs.values()])
     assert vmax == pytest.approx(np.percentile(pooled, 98.0))
     assert "percentile" in note
 
 
 def test_angle_windows_cover_every_contact(designs):
-    windows = plots.angle_windows(designs)
+    windows = design_result.angle_windows(designs)
     assert len(windows) == 2  # the two meshing zones, 180 deg apart
     for d in designs.values():
         a = d.angle_deg
@@ -132,17 +133,17 @@ def test_angle_windows_cover_every_contact(designs):
 
 # -- flank pressure, load share, sweep -----------------------------------------------------
 def test_most_loaded_teeth_are_the_largest_shares(designs):
-    assert plots.most_loaded_teeth(designs["traditional"], 3) == [1, 2, 80]
+    assert design_result.most_loaded_teeth(designs["traditional"], 3) == [1, 2, 80]
     # tie 0.3 / 0.3: the smaller id first
-    assert plots.most_loaded_teeth(designs["conjugate"], 3) == [0, 1, 81]
-    assert plots.most_loaded_teeth(designs["conjugate"], 10) == [0, 1, 81, 80, 2]
+    assert design_result.most_loaded_teeth(designs["conjugate"], 3) == [0, 1, 81]
+    assert design_result.most_loaded_teeth(designs["conjugate"], 10) == [0, 1, 81, 80, 2]
 
 
 def test_flank_pressure_draws_the_most_loaded_teeth(designs, tmp_path, monkeypatch):
     figures = []
-    real_save = plots.save_png
-    monkeypatch.setattr(plots, "save_png", lambda fig, path: figures.append(fig) or real_save(fig, path))
-    out = plots.plot_flank_pressure(designs, tmp_path / "flank.png", teeth=2)
+    real_save = contact_plots.save_png
+    monkeypatch.setattr(contact_plots, "save_png", lambda fig, path: figures.append(fig) or real_save(fig, path))
+    out = contact_plots.plot_flank_pressure(designs, tmp_path / "flank.png", teeth=2)
     assert _png_shape(out) == _size_px(11.0, 6.0)
     labels = [t.get_text() for t in figures[0].axes[0].get_legend().get_texts()]
     teeth = {(lab.split(":")[0], int(lab.split("tooth ")[1].split(",")[0])) for lab in labels}
@@ -152,10 +153,10 @@ def test_flank_pressure_draws_the_most_loaded_teeth(designs, tmp_path, monkeypat
 
 
 def test_load_share_and_sweep_pngs(designs, tmp_path):
-    assert _png_shape(plots.plot_load_share(designs, tmp_path / "share.png")) == _size_px(12.0, 5.5)
+    assert _png_shape(load_plots.plot_load_share(designs, tmp_path / "share.png")) == _size_px(12.0, 5.5)
     sweep = {name: [{"torque_nm": t, "peak_contact_pressure_mpa": 100 * t, "peak_flank_pressure_mpa": 50 * t,
                      "teeth_in_contact": int(t)} for t in (22.0, 5.5, 11.0)] for name in designs}
-    assert _png_shape(plots.plot_sweep(sweep, tmp_path / "sweep.png")) == _size_px(12.0, 5.0)
+    assert _png_shape(load_plots.plot_sweep(sweep, tmp_path / "sweep.png")) == _size_px(12.0, 5.0)
 
 
 # -- sector render -------------------------------------------------------------------------

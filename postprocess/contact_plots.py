@@ -1,25 +1,18 @@
-"""Figures of the comparison report: contact map, flank pressure, load share, torque sweep.
+"""Figures of where and how hard the flanks touch: the contact-pattern map, pressure along the flank.
 
-Inputs are plain data read from solved designs' output folders (:func:`load_design`), so the
+Inputs are solved designs read back by :func:`postprocess.design_result.load_design`, so the
 figures can be redrawn without the FE model. Figures are drawn on matplotlib's Agg canvas
 through :func:`common.plotstyle.new_figure` (no pyplot state, no screen) and written atomically
 by :func:`common.plotstyle.save_png`; every ``plot_*`` function writes one PNG and returns its path.
+Angles are those of :mod:`postprocess.design_result`: from the major axis (+y), in [-90, 270) deg.
 
-Angles: the position of a contact point on the gear is its angle from the wave generator's major
-axis (+y), ``degrees(arctan2(x, y))``, positive towards +x. It is wrapped into
-[``ANGLE_START``, ``ANGLE_START`` + 360) deg = [-90, 270) deg so that neither major axis (0 and
-180 deg), where the teeth mesh, is split across the ends of the axis.
-
-Units: mm for positions and the flank coordinate s (from the FS root along the flank), MPa for
-pressures, N m for torques, deg for angles.
+Units: mm for the flank coordinate s (from the FS root along the flank), MPa for pressures, deg
+for angles.
 """
 
 from __future__ import annotations
 
-import csv
-import json
 import os
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -27,11 +20,11 @@ from matplotlib.colors import LogNorm
 from matplotlib.figure import Figure
 from matplotlib.ticker import MultipleLocator
 
-from common.plotstyle import DESIGN_COLOURS, new_figure, save_png
+from common.plotstyle import design_colour, new_figure, save_png
 
 from .contact import MIN_FRACTION
+from .design_result import DesignResult, angle_windows, most_loaded_teeth, tooth_angles
 
-ANGLE_START = -90.0
 # marker per flank side: the side is told by the marker because the same flank coordinate s
 # (root to tip) is used on both flanks
 SIDE_MARKERS = {"right": "^", "left": "v", "tip": "D"}
@@ -41,116 +34,6 @@ CMAP = "viridis"
 # the contact map's colour scale falls back to this percentile of all contact-point pressures
 # when a summary lacks the away-from-edges peak
 FALLBACK_PERCENTILE = 98.0
-
-
-@dataclass
-class DesignResult:
-    """One solved design: its summary and its contact points (one per contact Gauss point).
-
-    Attributes
-    ----------
-    name : str
-        Design name (the folder's name).
-    summary : dict
-        ``summary.json`` as read.
-    tooth : ndarray of int
-        FS tooth id of each contact point.
-    side : ndarray of str
-        ``right``, ``left`` or ``tip``.
-    s_mm, x_mm, y_mm : ndarray
-        Flank coordinate from the FS root (mm) and position (mm) of each point.
-    pressure_mpa : ndarray
-        Contact pressure (MPa).
-    gap_um : ndarray
-        Normal gap (um, negative: penetration).
-    """
-
-    name: str
-    summary: dict
-    tooth: np.ndarray
-    side: np.ndarray
-    s_mm: np.ndarray
-    x_mm: np.ndarray
-    y_mm: np.ndarray
-    pressure_mpa: np.ndarray
-    gap_um: np.ndarray
-    folder: Path | None = field(default=None, compare=False)
-
-    @property
-    def angle_deg(self) -> np.ndarray:
-        """Angle (deg) of every contact point from the major axis, in [-90, 270)."""
-        return contact_angle_deg(self.x_mm, self.y_mm)
-
-    @property
-    def load_share(self) -> dict[int, float]:
-        """Share of the torque per tooth (fraction), from ``summary.json``'s ``load_share``."""
-        return {int(k): float(v) for k, v in self.summary.get("load_share", {}).items()}
-
-    @property
-    def edge_teeth(self) -> list[int]:
-        """Teeth whose contact reaches the end of the FS flank (``edge_contact_teeth``)."""
-        return [int(t) for t in self.summary.get("edge_contact_teeth", [])]
-
-
-def contact_angle_deg(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Angle (deg) of the points (x, y) (mm) from the major axis +y, wrapped into [-90, 270)."""
-    a = np.degrees(np.arctan2(x, y))
-    return (a - ANGLE_START) % 360.0 + ANGLE_START
-
-
-def load_design(folder: str | os.PathLike, name: str | None = None) -> DesignResult:
-    """Read ``folder/summary.json`` and ``folder/contact.csv`` of a solved design.
-
-    Parameters
-    ----------
-    folder : path-like
-        A design's output folder of ``swg solve``.
-    name : str, optional
-        Design name; the folder's name by default.
-
-    Returns
-    -------
-    DesignResult
-    """
-    folder = Path(folder)
-    summary = json.loads((folder / "summary.json").read_text())
-    with open(folder / "contact.csv", newline="") as fh:
-        rows = list(csv.DictReader(fh))
-
-    def col(key: str, dtype=float) -> np.ndarray:
-        return np.array([dtype(r[key]) for r in rows], dtype=dtype)
-
-    return DesignResult(name=name or folder.name, summary=summary, tooth=col("tooth", int),
-                        side=np.array([r["side"] for r in rows], dtype=str), s_mm=col("s_mm"),
-                        x_mm=col("x_mm"), y_mm=col("y_mm"), pressure_mpa=col("pressure_mpa"),
-                        gap_um=col("gap_um"), folder=folder)
-
-
-def _colour(name: str, k: int) -> str:
-    return DESIGN_COLOURS.get(name, f"C{k + 2}")
-
-
-def tooth_angles(design: DesignResult) -> dict[int, float]:
-    """Mean angle (deg, in [-90, 270)) of each contacted tooth's contact points.
-
-    The mean is taken on the circle so that a tooth straddling the wrap angle stays whole.
-    """
-    out = {}
-    a = np.radians(design.angle_deg)
-    for t in np.unique(design.tooth):
-        m = design.tooth == t
-        mean = np.degrees(np.arctan2(np.sin(a[m]).mean(), np.cos(a[m]).mean()))
-        out[int(t)] = float((mean - ANGLE_START) % 360.0 + ANGLE_START)
-    return out
-
-
-def most_loaded_teeth(design: DesignResult, n: int) -> list[int]:
-    """The ``n`` teeth with the largest ``load_share``, largest first (ties: smaller id first)."""
-    return _largest(design.load_share, n)
-
-
-def _largest(share: dict[int, float], n: int) -> list[int]:
-    return sorted(share, key=lambda t: (-share[t], t))[:n]
 
 
 # -- contact map ---------------------------------------------------------------------------
@@ -181,24 +64,6 @@ def pressure_scale(designs: dict[str, DesignResult]) -> tuple[float, float, str]
         vmax = min(vmax, float(pressures.max()))
     vmax = max(vmax, 1e-6)
     return MIN_FRACTION * vmax, vmax, note
-
-
-def angle_windows(designs: dict[str, DesignResult], *, gap_deg: float = 20.0, pad_deg: float = 4.0
-                  ) -> list[tuple[float, float]]:
-    """Angle ranges (deg) that hold every design's contact points, for a broken angle axis.
-
-    The teeth mesh in two zones around the two ends of the major axis, a quarter of the
-    circle or less each: drawing the whole circle would leave most of the picture empty. The
-    contact angles of all designs are split where consecutive ones are more than ``gap_deg``
-    apart, and each group is padded by ``pad_deg``. Without any contact: the whole circle.
-    """
-    a = np.sort(np.concatenate([d.angle_deg for d in designs.values()] + [np.zeros(0)]))
-    if not a.size:
-        return [(ANGLE_START, ANGLE_START + 360.0)]
-    cut = np.nonzero(np.diff(a) > gap_deg)[0]
-    lo = np.r_[a[0], a[cut + 1]]
-    hi = np.r_[a[cut], a[-1]]
-    return [(float(l - pad_deg), float(h + pad_deg)) for l, h in zip(lo, hi)]
 
 
 def contact_map_figure(designs: dict[str, DesignResult]) -> Figure:
@@ -336,7 +201,7 @@ def plot_flank_pressure(designs: dict[str, DesignResult], path: str | os.PathLik
     fig = new_figure(11.0, 6.0)
     ax = fig.add_subplot()
     for k, (name, d) in enumerate(designs.items()):
-        c = _colour(name, k)
+        c = design_colour(name, k)
         share = d.load_share
         for rank, t in enumerate(most_loaded_teeth(d, teeth)):
             style, marker = RANK_STYLES[rank % len(RANK_STYLES)], RANK_MARKERS[rank % len(RANK_MARKERS)]
@@ -357,105 +222,4 @@ def plot_flank_pressure(designs: dict[str, DesignResult], path: str | os.PathLik
                  "(largest load share; line style and marker = rank)", fontsize=10)
     ax.grid(True, lw=0.3, alpha=0.5)
     ax.legend(fontsize=8)
-    return save_png(fig, path)
-
-
-# -- load share ----------------------------------------------------------------------------
-def plot_load_share(designs: dict[str, DesignResult], path: str | os.PathLike) -> Path:
-    """Share of the torque per tooth (%) against the tooth's angle (deg), both designs on one axes.
-
-    A tooth's angle is the mean angle of its contact points (:func:`tooth_angles`); teeth of the
-    load share without a contact point are left out. Lines join neighbouring teeth only. The
-    angle axis is broken into the zones with contact like the contact map's
-    (:func:`angle_windows`).
-
-    Parameters
-    ----------
-    designs : dict of str to DesignResult
-    path : path-like
-        PNG file to write.
-
-    Returns
-    -------
-    Path
-    """
-    windows = angle_windows(designs)
-    fig = new_figure(12.0, 5.5)
-    axes = fig.subplots(1, len(windows), sharey=True, squeeze=False, width_ratios=[hi - lo for lo, hi in windows])[0]
-    for k, (name, d) in enumerate(designs.items()):
-        angles = tooth_angles(d)
-        share = {t: v for t, v in d.load_share.items() if t in angles}
-        teeth = sorted(share, key=lambda t: angles[t])
-        a = np.array([angles[t] for t in teeth])
-        v = 100.0 * np.array([share[t] for t in teeth])
-        # break the line between teeth that are not neighbours: a gap of more than 1.5 tooth
-        # pitches, the pitch taken as the smallest spacing found
-        step = np.diff(a)
-        pitch = float(step.min()) if step.size else 1.0
-        cut = np.nonzero(step > 1.5 * pitch)[0] + 1
-        a_line, v_line = np.insert(a, cut, np.nan), np.insert(v, cut, np.nan)
-        top = _largest(share, 1)
-        label = (f"{name}: {len(teeth)} teeth, largest {100 * share[top[0]]:.2f} % (tooth {top[0]})"
-                 if top else f"{name}: no tooth in contact")
-        c = _colour(name, k)
-        for ax, (lo, hi) in zip(axes, windows):
-            ax.plot(a_line, v_line, "-", color=c, lw=1.0)
-            ax.plot(a, v, "o", color=c, ms=4, label=label)
-    for ax, (lo, hi) in zip(axes, windows):
-        ax.set_xlim(lo, hi)
-        ax.xaxis.set_major_locator(MultipleLocator(10.0))
-        ax.grid(True, lw=0.3, alpha=0.5)
-    axes[0].set_ylim(bottom=0.0)
-    axes[0].set_ylabel("share of the torque (%)")
-    axes[-1].legend(fontsize=8, loc="upper right")
-    fig.supxlabel("tooth angle from the major axis (deg), mean of its contact points; the axis is broken "
-                  "where no tooth is in contact", fontsize=10)
-    fig.suptitle("Load share per tooth")
-    return save_png(fig, path)
-
-
-# -- torque sweep --------------------------------------------------------------------------
-def plot_sweep(sweep: dict[str, list[dict]], path: str | os.PathLike) -> Path:
-    """Torque sweep: peak pressures and teeth in contact against the applied torque, both designs.
-
-    Parameters
-    ----------
-    sweep : dict of str to list of dict
-        Per design, one dict per solved torque with at least ``torque_nm`` (N m),
-        ``peak_contact_pressure_mpa``, ``peak_flank_pressure_mpa`` (MPa) and
-        ``teeth_in_contact``.
-    path : path-like
-        PNG file to write.
-
-    Returns
-    -------
-    Path
-    """
-    fig = new_figure(12.0, 5.0)
-    ax_p, ax_n = fig.subplots(1, 2)
-    for k, (name, runs) in enumerate(sweep.items()):
-        runs = sorted(runs, key=lambda r: r["torque_nm"])
-        T = [r["torque_nm"] for r in runs]
-        c = _colour(name, k)
-        ax_p.plot(T, [r["peak_contact_pressure_mpa"] for r in runs], "-o", color=c, ms=4,
-                  label=f"{name}: peak (tip edges included)")
-        ax_p.plot(T, [r["peak_flank_pressure_mpa"] for r in runs], "--s", color=c, ms=4, mfc="none",
-                  label=f"{name}: peak away from the flank edges")
-        hz = [(t, r.get("hertz_peak_mpa")) for t, r in zip(T, runs) if r.get("hertz_peak_mpa") is not None]
-        if hz:  # the resolution-free figure (postprocess.hertz)
-            ax_p.plot(*zip(*hz), ":^", color=c, ms=4, label=f"{name}: Hertz peak of the bands")
-        ax_n.plot(T, [r["teeth_in_contact"] for r in runs], "-o", color=c, ms=4, label=name)
-    ax_p.set_xlabel("applied torque (N m)")
-    ax_p.set_ylabel("contact pressure (MPa)")
-    ax_p.set_title("Peak contact pressure")
-    ax_n.set_xlabel("applied torque (N m)")
-    ax_n.set_ylabel("teeth in contact")
-    ax_n.set_title("Teeth in contact")
-    ax_n.yaxis.get_major_locator().set_params(integer=True)
-    for ax in (ax_p, ax_n):
-        ax.set_xlim(left=0.0)
-        ax.set_ylim(bottom=0.0)
-        ax.grid(True, lw=0.3, alpha=0.5)
-        ax.legend(fontsize=8)
-    fig.suptitle("Torque sweep")
     return save_png(fig, path)
