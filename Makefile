@@ -18,10 +18,10 @@ $(STAMP): pyproject.toml
 	  echo "gmsh needs X/GL libraries: installing them from Debian"; \
 	  (apt-get update -qq && apt-get install -y -qq libglu1-mesa libxcursor1 libxft2 libxinerama1 libxrender1) >/dev/null; \
 	  $(BIN)/python -c "import gmsh"; }
-	@$(BIN)/python -m postprocess.render >/dev/null 2>&1 || { \
+	@$(BIN)/python -m postprocess.offscreen >/dev/null 2>&1 || { \
 	  echo "off-screen rendering needs EGL and Mesa's software OpenGL: installing them from Debian"; \
 	  (apt-get update -qq && apt-get install -y -qq libegl1 libegl-mesa0 libgl1-mesa-dri) >/dev/null; \
-	  $(BIN)/python -m postprocess.render || echo "sector renders will be left out of the report"; }
+	  $(BIN)/python -m postprocess.offscreen || echo "sector renders will be left out of the report"; }
 	@touch $@
 
 ## the main job: the paper comparison, both designs, quick preset (PRESET=paper for the paper's mesh, PRESET=fine for its band-refined variant)

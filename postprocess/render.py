@@ -6,36 +6,24 @@ on the FS flanks with cell data ``contact_pressure`` (MPa). The sector is croppe
 mesh first (cells whose centroid lies within the angle window), then displaced and drawn, so
 that a paper-preset result (560k triangles) costs no more than its sector to draw.
 
-Off-screen rendering on a machine without a screen. VTK's Linux wheels (9.4 and newer) load
-their OpenGL window at run time: X when a display is set, else EGL (Mesa's software
-rasteriser through Debian's libegl1, libegl-mesa0 and libgl1-mesa-dri) or OSMesa (libosmesa6).
-A missing library makes VTK crash the process rather than raise, and an unreachable display
-can block it, so the first render of a process is preceded by a probe in a child process with
-a time limit (:func:`check_offscreen`). When no display is set the probe tries EGL first and
-the working window class is handed to VTK through its ``VTK_DEFAULT_OPENGL_WINDOW`` variable
-(without it VTK first tries X, fails and warns on every run). Any failure ends in one
-:class:`RuntimeError` sentence that the report can print instead of the picture.
+Every picture and :func:`sector_ranges` first check that this machine can render off screen
+(:func:`postprocess.offscreen.check_offscreen`), so that a failure is one :class:`RuntimeError`
+sentence that the report can print instead of the picture.
 
 Angles are measured from the wave generator's major axis +y, ``degrees(arctan2(x, y))``.
 """
 
 from __future__ import annotations
 
-import importlib.util
 import os
-import re
-import subprocess
-import sys
-import time
 from pathlib import Path
 
 import numpy as np
 
 from common.files import atomic_target
 
-PROBE_TIMEOUT_S = 60.0  # whole probe, all window classes: importing VTK on a busy machine takes seconds
-WINDOW_VAR = "VTK_DEFAULT_OPENGL_WINDOW"
-HEADLESS_WINDOWS = ("vtkEGLRenderWindow", "vtkOSOpenGLRenderWindow")  # EGL, OSMesa
+from .offscreen import check_offscreen
+
 LIFT_MM = 0.05  # contact facets drawn this far above the triangles (z, towards the camera)
 PRESSURE_CMAP = "autumn_r"  # yellow (low) to red (high): stands out from the von Mises viridis
 # the pressure scale is logarithmic over this ratio below the largest facet pressure: the facet
@@ -51,96 +39,6 @@ QUADRATIC_EDGE, QUADRATIC_TRIANGLE = 21, 22
 # node at a tip-edge contact does not darken every ordinary stress (the nodes crowd at the
 # flanks, so the percentile is taken where the stresses of interest are)
 VM_PERCENTILE = 99.5
-
-# Run in a child process: renders a sphere off screen and prints the window class used.
-_PROBE = """
-import pyvista as pv
-p = pv.Plotter(off_screen=True, window_size=(64, 48))
-p.add_mesh(pv.Sphere(), color="red")
-img = p.screenshot(return_img=True)
-name = p.ren_win.GetClassName()
-p.close()
-assert img.std() > 0, "blank image"
-print(name)
-"""
-
-_probe_result: tuple[str | None, str | None] | None = None  # (window class or None, failure)
-
-
-def _candidates() -> list[str | None]:
-    """Window classes to try: the user's choice, else VTK's default with a display, else EGL, OSMesa."""
-    if os.environ.get(WINDOW_VAR):
-        return [os.environ[WINDOW_VAR]]
-    if os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"):
-        return [None, *HEADLESS_WINDOWS]
-    return list(HEADLESS_WINDOWS)
-
-
-def _probe(window: str | None, timeout_s: float) -> str | None:
-    """Failure text of the probe with ``window`` (None: VTK's default), or None when it rendered."""
-    env = dict(os.environ)
-    if window:
-        env[WINDOW_VAR] = window
-    try:
-        r = subprocess.run([sys.executable, "-c", _PROBE], env=env, capture_output=True, text=True,
-                           timeout=max(timeout_s, 1.0), stdin=subprocess.DEVNULL, check=False)
-    except subprocess.TimeoutExpired:
-        return f"no picture within {timeout_s:.0f} s"
-    if r.returncode != 0:
-        # VTK's log lines carry terminal colour codes; the last line is the Python error
-        lines = re.sub(r"\x1b\[[0-9;]*m", "", r.stderr).strip().splitlines()
-        last = lines[-1].strip() if lines else f"exit status {r.returncode}"
-        return last if r.returncode > 0 else f"crashed (signal {-r.returncode})"
-    return None
-
-
-def check_offscreen(timeout_s: float = PROBE_TIMEOUT_S) -> str | None:
-    """Make sure VTK can render off screen here; the result is kept for the process.
-
-    Parameters
-    ----------
-    timeout_s : float
-        Time limit (s) of the whole probe.
-
-    Returns
-    -------
-    str or None
-        The window class set in ``VTK_DEFAULT_OPENGL_WINDOW`` for this process, or None when
-        VTK's own choice works (a display is set).
-
-    Raises
-    ------
-    RuntimeError
-        When no window class renders (missing libraries, no display, a crash, the time limit).
-    """
-    global _probe_result
-    if _probe_result is None:
-        _probe_result = _find_window(timeout_s)
-    window, failure = _probe_result
-    if failure:
-        raise RuntimeError(failure)
-    if window:
-        os.environ[WINDOW_VAR] = window
-    return window
-
-
-def _find_window(timeout_s: float) -> tuple[str | None, str | None]:
-    if importlib.util.find_spec("pyvista") is None:
-        return None, "Off-screen rendering needs pyvista, which is not installed (pip install pyvista)."
-    deadline = time.monotonic() + timeout_s
-    tried = []
-    for window in _candidates():
-        left = deadline - time.monotonic()
-        if left <= 0:
-            break
-        failure = _probe(window, left)
-        if failure is None:
-            return window, None
-        tried.append(f"{window or 'default window'}: {failure}")
-    return None, ("VTK cannot render off screen on this machine (" + ("; ".join(tried) or "no time to probe")
-                  + "); install "
-                  "Debian's libegl1 libegl-mesa0 libgl1-mesa-dri, or set DISPLAY to a running X server.")
-
 
 # -- sector --------------------------------------------------------------------------------
 def angle_from_major_deg(x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -346,18 +244,27 @@ def render_sector(vtu: str | os.PathLike, path: str | os.PathLike, *, centre_deg
         When the sector holds no cell.
     """
     check_offscreen()
-    import pyvista as pv
-    from PIL import Image
-
     vtu, path = Path(vtu), Path(path)
-    sector = _read_sector(vtu, centre_deg, half_width_deg)
-    tri, lines = _split(sector)
-    del sector
+    tri, lines = _split(_read_sector(vtu, centre_deg, half_width_deg))
     vm_clim, p_clim = _ranges(tri, lines)
     clim, pressure_clim = clim or vm_clim, pressure_clim or p_clim
     for part in (tri, lines):
         part.points = part.points + _warp(part, exaggeration)
     facets = _facet_polylines(lines, np.asarray(lines.points)) if lines.n_cells else None
+    label = title or (f"{vtu.parent.name}: sector {centre_deg:.1f} +- {half_width_deg:.1f} deg from the "
+                      f"major axis, deformation under load x {exaggeration:g}")
+    img = _picture(tri, lines, facets, clim, pressure_clim, label, centre_deg, window_size)
+    if img is None or np.ptp(img) == 0:
+        raise RuntimeError(f"VTK rendered a blank picture of {vtu}.")
+    _write_png(img, path)
+    return path
+
+
+def _picture(tri, lines, facets, clim: tuple[float, float], pressure_clim: tuple[float, float], label: str,
+             centre_deg: float, window_size: tuple[int, int]) -> np.ndarray | None:
+    """The screenshot (rows, columns, RGB) of the warped sector: triangles by von Mises (``clim``,
+    MPa), flank ``facets`` by contact pressure (``pressure_clim``, MPa), colour bars and title."""
+    import pyvista as pv
 
     font = window_size[1] / 1000.0  # font sizes are in pixels: scale them with the picture
     plotter = pv.Plotter(off_screen=True, window_size=list(window_size))
@@ -370,47 +277,39 @@ def render_sector(vtu: str | os.PathLike, path: str | os.PathLike, *, centre_deg
         plotter.add_mesh(tri, scalars="von_mises", cmap="viridis", clim=clim, lighting=False,
                          scalar_bar_args={**bar, "title": "von Mises (MPa), nodal average", "position_x": 0.06})
         if facets is not None:
-            p = facets.cell_data["contact_pressure"]
-            idle = facets.extract_cells(np.nonzero(p <= 0)[0])
-            if idle.n_cells:  # open facets: thin grey outline of the FS flanks
-                plotter.add_mesh(idle, color=(0.55, 0.55, 0.55), line_width=1.0, lighting=False)
-            loaded = facets.extract_cells(np.nonzero(p > 0)[0])
-            if loaded.n_cells:
-                plotter.add_mesh(loaded, scalars="contact_pressure", cmap=PRESSURE_CMAP, clim=pressure_clim,
-                                 log_scale=True, line_width=8.0, lighting=False,
-                                 scalar_bar_args={**bar, "title": "contact pressure (MPa, log scale), facet mean",
-                                                  "position_x": 0.58, "fmt": "%.3g"})
-                plotter.add_mesh(_loaded_midpoints(facets), scalars="contact_pressure", cmap=PRESSURE_CMAP,
-                                 clim=pressure_clim, log_scale=True, point_size=12.0, lighting=False,
-                                 show_scalar_bar=False)
-        label = title or (f"{vtu.parent.name}: sector {centre_deg:.1f} +- {half_width_deg:.1f} deg from the "
-                          f"major axis, deformation under load x {exaggeration:g}")
+            _add_facets(plotter, facets, pressure_clim, bar)
         plotter.add_text(label, position="upper_edge", font_size=max(round(12 * font), 6), color="black")
         for actor in plotter.scalar_bars.values():
             actor.SetTextPositionToPrecedeScalarBar()  # numbers and title below the bar, clear of the picture
         _camera(plotter, np.asarray(tri.points if tri.n_points else lines.points), centre_deg,
                 window_size[0] / window_size[1])
-        img = plotter.screenshot(return_img=True)
+        return plotter.screenshot(return_img=True)
     finally:
         plotter.close()
-    if img is None or np.ptp(img) == 0:
-        raise RuntimeError(f"VTK rendered a blank picture of {vtu}.")
+
+
+def _add_facets(plotter, facets, pressure_clim: tuple[float, float], bar: dict) -> None:
+    """Open facets as a thin grey outline of the FS flanks; loaded ones as thick lines and dots
+    coloured by contact pressure on a logarithmic scale (``pressure_clim``, MPa)."""
+    p = facets.cell_data["contact_pressure"]
+    idle = facets.extract_cells(np.nonzero(p <= 0)[0])
+    if idle.n_cells:
+        plotter.add_mesh(idle, color=(0.55, 0.55, 0.55), line_width=1.0, lighting=False)
+    loaded = facets.extract_cells(np.nonzero(p > 0)[0])
+    if loaded.n_cells:
+        plotter.add_mesh(loaded, scalars="contact_pressure", cmap=PRESSURE_CMAP, clim=pressure_clim,
+                         log_scale=True, line_width=8.0, lighting=False,
+                         scalar_bar_args={**bar, "title": "contact pressure (MPa, log scale), facet mean",
+                                          "position_x": 0.58, "fmt": "%.3g"})
+        plotter.add_mesh(_loaded_midpoints(facets), scalars="contact_pressure", cmap=PRESSURE_CMAP,
+                         clim=pressure_clim, log_scale=True, point_size=12.0, lighting=False,
+                         show_scalar_bar=False)
+
+
+def _write_png(img: np.ndarray, path: Path) -> None:
+    """Write the screenshot ``img`` as a PNG at ``path``, atomically."""
+    from PIL import Image
+
     path.parent.mkdir(parents=True, exist_ok=True)
     with atomic_target(path) as tmp:
         Image.fromarray(img).save(tmp, format="PNG")
-    return path
-
-
-def main() -> int:
-    """``python -m postprocess.render``: probe off-screen rendering (the Makefile's install check)."""
-    try:
-        window = check_offscreen()
-    except RuntimeError as e:
-        print(e, file=sys.stderr)
-        return 1
-    print(f"off-screen rendering works ({window or 'VTK default window'})")
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,6 +1,6 @@
-"""Figures of the comparison report (postprocess.contact_plots, load_plots, on results read by
-postprocess.design_result) and the sector render (postprocess.render), on small synthetic results
-written to tmp_path."""
+"""Figures of the comparison report (postprocess.contact_plots and load_plots, on results read by
+postprocess.design_result) and the sector render (postprocess.render, its off-screen probe
+postprocess.offscreen), on small synthetic results written to tmp_path."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ from matplotlib.collections import PathCollection
 from matplotlib.image import imread
 
 from common.plotstyle import DPI
-from postprocess import contact_plots, design_result, load_plots, render
+from postprocess import contact_plots, design_result, load_plots, offscreen, render
 
 R_FLANK = 21.5  # mm, radius of the fake contact points
 
@@ -229,7 +229,7 @@ def test_crop_sector_keeps_exactly_the_cells_in_the_window(tmp_path, centre):
 
 def _can_render() -> None:
     try:
-        render.check_offscreen()
+        offscreen.check_offscreen()
     except RuntimeError as e:
         if os.environ.get("CI"):  # CI's machine is set up by the Makefile to render
             raise
@@ -297,22 +297,22 @@ def test_render_sector_outside_the_mesh_says_so(tmp_path):
 
 def test_probe_failure_is_one_runtime_error_not_a_hang(monkeypatch):
     pytest.importorskip("pyvista")
-    monkeypatch.setattr(render, "_probe_result", None)
-    monkeypatch.setattr(render, "_PROBE", "import time; time.sleep(60)")
+    monkeypatch.setattr(offscreen, "_probe_result", None)
+    monkeypatch.setattr(offscreen, "_PROBE", "import time; time.sleep(60)")
     import time
 
     t0 = time.monotonic()
     with pytest.raises(RuntimeError, match="cannot render off screen") as err:
-        render.check_offscreen(timeout_s=2.0)
+        offscreen.check_offscreen(timeout_s=2.0)
     # two window classes at most share the 2 s budget; 10 s leaves room for a loaded machine
     assert time.monotonic() - t0 < 10.0
     assert "\n" not in str(err.value)
     # the failure is kept: a second call fails at once, without probing again
     t1 = time.monotonic()
     with pytest.raises(RuntimeError):
-        render.check_offscreen(timeout_s=2.0)
+        offscreen.check_offscreen(timeout_s=2.0)
     assert time.monotonic() - t1 < 0.5
-    monkeypatch.setattr(render, "_PROBE", "raise SystemExit('no GL here')")
-    monkeypatch.setattr(render, "_probe_result", None)
+    monkeypatch.setattr(offscreen, "_PROBE", "raise SystemExit('no GL here')")
+    monkeypatch.setattr(offscreen, "_probe_result", None)
     with pytest.raises(RuntimeError, match="no GL here"):
-        render.check_offscreen(timeout_s=20.0)
+        offscreen.check_offscreen(timeout_s=20.0)
