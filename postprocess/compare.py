@@ -1,5 +1,6 @@
-"""The computed figures against the paper's: values, deviations and the report's leading table.
+"""The computed figures against the paper's: the figure table, values, deviations, reductions.
 
+:data:`FIGURES` is the table of compared figures (label, unit, where swg reads each).
 :func:`compare` pairs each figure swg computes (planar analysis of ``swg synth`` and the FE
 summary of ``swg solve``) with the number the paper publishes for it (the case's ``[paper]``
 table, :attr:`cases.case.Case.paper`) and returns the ``"paper"`` object of ``swg run --json``.
@@ -9,7 +10,10 @@ computed value of None.
 
 Deviations are computed minus paper: absolute in the figure's unit, and relative (percent of the
 paper value) for scalar figures whose unit is not itself a percentage. Intervals deviate end by
-end, in deg.
+end, in deg. The stress reduction of the candidate design against the baseline
+(:func:`stress_reduction_percent`, its error :func:`stress_reduction_error_percent`) is a figure
+of the table and of ``swg run --json``. The rows of the report's leading table are made by
+:mod:`postprocess.comparison_table`.
 """
 
 from __future__ import annotations
@@ -219,7 +223,7 @@ def interval_deviation(computed: list[Interval], paper: list[Interval]) -> tuple
             return [], ""
         what = "computed" if computed else "paper"
         other = "paper gives none" if computed else "swg computes none"
-        return [], f"{other}; {what}: " + ", ".join(_span(i, 3) for i in (computed or paper))
+        return [], f"{other}; {what}: " + ", ".join(span_text(i, 3) for i in (computed or paper))
     used: set[int] = set()
     out = []
     for p in paper:
@@ -227,8 +231,13 @@ def interval_deviation(computed: list[Interval], paper: list[Interval]) -> tuple
         used.add(j)
         out.append([_round(computed[j][0] - p[0]), _round(computed[j][1] - p[1])])
     extra = [computed[k] for k in range(len(computed)) if k not in used]
-    note = ("also computed: " + ", ".join(_span(i, 3) for i in extra)) if extra else ""
+    note = ("also computed: " + ", ".join(span_text(i, 3) for i in extra)) if extra else ""
     return out, note
+
+
+def span_text(i: Interval, digits: int) -> str:
+    """Display text of the interval ``i`` (deg): ``start–end`` to ``digits`` decimals."""
+    return f"{i[0]:.{digits}f}–{i[1]:.{digits}f}"
 
 
 def _round(x: float) -> float:
@@ -300,101 +309,6 @@ def compare(designs: dict[str, dict], paper: dict, z_f: int | None = None) -> di
             figures.append(_entry(fig, None, computed, paper.get(fig.name)))
     return {"baseline": bc[0] if bc else None, "candidate": bc[1] if bc else None,
             "designs": names, "figures": figures}
-
-
-# --- the report's leading table -----------------------------------------------------------
-
-@dataclass
-class Cell:
-    """One design's three columns of a row, as display text."""
-
-    computed: str = ""
-    paper: str = ""
-    deviation: str = ""
-
-
-@dataclass
-class Row:
-    """One row of the comparison table: the figure (label and unit) and a cell per design."""
-
-    figure: str
-    cells: dict[str, Cell]
-    swg_only: bool = False
-    overall: bool = False
-
-
-def _span(i: Interval, digits: int) -> str:
-    return f"{i[0]:.{digits}f}–{i[1]:.{digits}f}"
-
-
-def format_value(value: Any, kind: str, digits: int) -> str:
-    """Display text of a figure's value: numbers to ``digits`` decimals, intervals as a-b lists."""
-    if value is None:
-        return ""
-    if kind == "text":
-        return str(value)
-    if kind == "intervals":
-        return ", ".join(_span(i, digits) for i in value) if value else "none"
-    return f"{value:.{digits}f}"
-
-
-def format_deviation(entry: dict, digits: int) -> str:
-    """Display text of an entry's deviation: ``+1.23 MPa (+0.9 %)`` or ``-0.014 / +0.206`` per interval."""
-    dev = entry.get("deviation")
-    note = entry.get("note", "")
-    if dev is None:
-        return ""
-    if entry["kind"] == "intervals":
-        text = "; ".join(f"{a:+.{digits}f} / {b:+.{digits}f}" for a, b in dev) or ("match" if not note else "")
-        return "; ".join(t for t in (text, note) if t)
-    text = f"{dev:+.{digits}f}"
-    if entry.get("deviation_percent") is not None:
-        text += f" ({entry['deviation_percent']:+.1f} %)"
-    return text
-
-
-def _label(fig: Figure) -> str:
-    # counts read as counts: "teeth in mesh (teeth)" says nothing
-    text = f"{fig.label} ({fig.unit})" if fig.unit and fig.unit != "teeth" else fig.label
-    return f"{text}, swg only" if fig.swg_only else text
-
-
-def comparison_rows(comparison: dict) -> list[Row]:
-    """The rows of the report's leading table, in :data:`FIGURES` order.
-
-    Parameters
-    ----------
-    comparison : dict
-        :func:`compare`'s output.
-
-    Returns
-    -------
-    list of Row
-        Per-design figures give a cell per design; overall figures (increase, reduction) sit in
-        the candidate's cell, the baseline's reading "baseline", as in the paper's table.
-    """
-    by_key = {(e["name"], e["design"]): e for e in comparison["figures"]}
-    names = comparison["designs"]
-    rows = []
-    for fig in FIGURES:
-        cells = {}
-        if fig.scope == "design":
-            for name in names:
-                e = by_key.get((fig.name, name))
-                if e is not None:
-                    paper = format_value(e["paper"], fig.kind, fig.digits) or e.get("paper_statement", "")
-                    cells[name] = Cell(format_value(e["computed"], fig.kind, fig.digits), paper,
-                                       format_deviation(e, fig.digits))
-        else:
-            e = by_key.get((fig.name, None))
-            if e is None:
-                continue
-            cells[comparison["baseline"]] = Cell("baseline", "" if fig.swg_only else "baseline", "")
-            cells[comparison["candidate"]] = Cell(format_value(e["computed"], fig.kind, fig.digits),
-                                                  format_value(e["paper"], fig.kind, fig.digits),
-                                                  format_deviation(e, fig.digits))
-        rows.append(Row(_label(fig), cells, fig.swg_only, fig.scope == "overall"))
-    return rows
 
 
 def find(comparison: dict, name: str, design: str | None = None) -> dict | None:

@@ -27,7 +27,8 @@ from typing import Any
 
 from common.files import write_text_atomic
 
-from .compare import compare, comparison_rows, find, pair, stress_reduction_percent
+from .compare import compare, find, pair, stress_reduction_percent
+from .comparison_table import comparison_rows
 from .report_rows import fea_rows, mesh_rows, number, planar_rows
 
 ImageSpec = Path | str | None | tuple[Path | str | None, str]

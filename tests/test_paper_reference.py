@@ -11,8 +11,9 @@ from pathlib import Path
 import pytest
 
 from cases.case import CaseError, load_case, parse_case
-from postprocess.compare import (DESIGN_FIGURES, FIGURES, OVERALL_FIGURES, compare, comparison_rows, find,
-                                 interval_deviation, stress_reduction_percent)
+from postprocess.compare import (DESIGN_FIGURES, FIGURES, OVERALL_FIGURES, compare, find, interval_deviation,
+                                 stress_reduction_percent)
+from postprocess.comparison_table import comparison_rows
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "cases" / "paper.toml"
