@@ -43,7 +43,7 @@ def band_hertz(red, r: dict) -> dict:
     slave flank group's force between the two facet curvatures at its peak; plane strain
     steel), with that band's FE peak."""
     st, pair, m = r["state"], r["pair"], r["mesh"]
-    p, w = st["pressure"], st["weight"]
+    p, w = st.pressure, st.weight
     where = {int(f): k for k, name in enumerate(red.slave) for f in m.boundaries[name]}
     group = np.array([where[int(f)] for f in pair.slave.facets])
     bands = [k for k in np.unique(group) if p[group == k].max() > 0]
@@ -51,8 +51,8 @@ def band_hertz(red, r: dict) -> dict:
     for k in bands:
         inside = (group == k)[:, None] & (p > 0)
         peak = np.unravel_index(np.argmax(np.where(inside, p, -np.inf)), p.shape)
-        n = st["normal"][peak]
-        s = (st["points"] - st["points"][peak]) @ np.array([-n[1], n[0]])  # along the flank
+        n = st.normal[peak]
+        s = (st.points - st.points[peak]) @ np.array([-n[1], n[0]])  # along the flank
         pts.append([peak] + [np.unravel_index(np.argmax(np.where(inside, v, -np.inf)), p.shape) for v in (s, -s)])
         force.append(float((p[group == k] * w[group == k]).sum()))
     p0, half = band_peaks(pair, st, np.array(pts), np.array(force), STEEL.contact_modulus(STEEL, "strain"))

@@ -22,7 +22,12 @@ against R* and the band is not at a flank's end (an edge contact is singular); c
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+
+if TYPE_CHECKING:
+    from fea.core.contact import ContactState
 
 
 def line_contact(force_n_per_mm: float, kappa_sum_per_mm: float, estar_mpa: float) -> tuple[float, float]:
@@ -51,7 +56,7 @@ def facet_curvature(X: np.ndarray, xi: float, outward: np.ndarray) -> float:
     return float(-k @ (outward / np.linalg.norm(outward)))
 
 
-def band_peaks(pair, state: dict, points: np.ndarray, force_n_per_mm: np.ndarray, estar_mpa: float
+def band_peaks(pair, state: ContactState, points: np.ndarray, force_n_per_mm: np.ndarray, estar_mpa: float
                ) -> tuple[np.ndarray, np.ndarray]:
     """Hertz p0 (MPa) and half-width b (mm) of bands of a :class:`fea.core.contact.ContactPair` state.
 
@@ -66,10 +71,10 @@ def band_peaks(pair, state: dict, points: np.ndarray, force_n_per_mm: np.ndarray
     and its figure jumped between torque levels), or the flanks are conformal.
     """
     S, M = pair.slave, pair.master_set
-    n, x = state["normal"], state["points"]
+    n, x = state.normal, state.points
     fq = np.asarray(points).reshape(-1, 2)
     _, nm, m, eta = pair.closest(None, x[fq[:, 0], fq[:, 1]])
-    kappa = np.array([facet_curvature(S.X[f], float(state["xi"][f, q]), -n[f, q]) + facet_curvature(M.X[mi], float(e), nn)
+    kappa = np.array([facet_curvature(S.X[f], float(state.xi[f, q]), -n[f, q]) + facet_curvature(M.X[mi], float(e), nn)
                       for (f, q), mi, e, nn in zip(fq, m, eta, nm)]).reshape(len(points), -1)
     p0, half = np.full(len(kappa), np.nan), np.full(len(kappa), np.nan)
     for i, ((k0, *ends), P) in enumerate(zip(kappa, force_n_per_mm)):

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fea.core.contact import facet_pressure
+from fea.core.contact import ContactState, facet_pressure
 from fea.gear.gear_model import GearModel, GearSolution
 from fea.gear.stress import element_node_stress, max_principal, nodal_average, von_mises
 
@@ -75,14 +75,14 @@ def _p2_nodes(b) -> np.ndarray:
     return np.vstack([m.t[:, b.tind], m.nvertices + m.t2f[:, b.tind]])
 
 
-def contact(model: GearModel, state: dict) -> dict:
+def contact(model: GearModel, state: ContactState) -> dict:
     """Contact points, bands and the per-tooth figures of the flank contact state."""
     pair = model.flank_contact
     S = pair.slave
     ends = S.dofs[:, :2, 0]
     group = model.slave_tooth * len(SIDES) + model.slave_side
-    s, lengths = flank_coordinates(S.X, ends, group, state["xi"])
-    p, w = state["pressure"], state["weight"]
+    s, lengths = flank_coordinates(S.X, ends, group, state.xi)
+    p, w = state.pressure, state.weight
     pf = facet_pressure(state)
     peak = float(pf.max()) if pf.size else 0.0
     thickness = model.settings.face_width_mm if model.settings.plane == "stress" else 1.0
@@ -91,7 +91,7 @@ def contact(model: GearModel, state: dict) -> dict:
                corners=corners)
     _hertz(model, state, s, bl, thickness, lengths)
     f, q = (int(i) for i in np.unravel_index(np.argmax(p), p.shape)) if p.size else (0, 0)
-    x = state["points"]
+    x = state.points
     return {"s": s, "facet_pressure": pf, "bands": bl, "summary": band_summary(bl), "peak_facet": peak,
             "peak_at": {"tooth": int(model.slave_tooth[f]), "side": SIDES[model.slave_side[f]],
                         "s_mm": round(float(s[f, q]), 5),
@@ -99,14 +99,14 @@ def contact(model: GearModel, state: dict) -> dict:
             "peak_gauss": float(p.max()) if p.size else 0.0}
 
 
-def _hertz(model: GearModel, state: dict, s: np.ndarray, band_list: list, thickness: float,
+def _hertz(model: GearModel, state: ContactState, s: np.ndarray, band_list: list, thickness: float,
            lengths: dict[int, float]) -> None:
     """Each flank band's Hertz peak and half-width (postprocess.hertz.band_peaks), from its force
     per unit thickness; none at tip lands and edge contacts, nor where Hertz does not hold, nor
     for a band closer to its flank's end than its own length (a half-space no longer: on the
     paper preset such bands, 6 um from the FS tip corner, ran 23 % above their Hertz figure)."""
     st = model.settings
-    p = state["pressure"]
+    p = state.pressure
     todo = []  # (band, [(f, q) of its peak, far end, near end], its flank's facets)
     for b in band_list:
         if b.side == "tip" or b.edge:
@@ -204,9 +204,9 @@ def level_summary(model: GearModel, sol: GearSolution) -> dict:
             "newton_iterations": sol.newton_iterations}
 
 
-def write_contact_csv(model: GearModel, state: dict, c: dict, path: Path) -> None:
+def write_contact_csv(model: GearModel, state: ContactState, c: dict, path: Path) -> None:
     """One row per contact point (slave Gauss point with positive pressure)."""
-    p, g, x = state["pressure"], state["gap"], state["points"]
+    p, g, x = state.pressure, state.gap, state.points
     fi, qi = np.nonzero(p > 0)
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
@@ -228,7 +228,7 @@ def write_vtu(model: GearModel, sol: GearSolution, c: dict, st: dict, path: Path
     S = model.flank_contact.slave
     lines = np.c_[S.dofs[:, 0, 0] // 2, S.dofs[:, 1, 0] // 2, S.dofs[:, 2, 0] // 2]
     state = sol.states[1]
-    gap = np.where(np.isfinite(state["gap"]), state["gap"], np.inf).min(axis=1)
+    gap = np.where(np.isfinite(state.gap), state.gap, np.inf).min(axis=1)
     gap = np.where(np.isfinite(gap), gap, np.nan)
     nan_t = np.full(len(tri), np.nan)
     body = np.zeros(len(tri), np.int32)
@@ -242,23 +242,23 @@ def write_vtu(model: GearModel, sol: GearSolution, c: dict, st: dict, path: Path
                     "von_mises": st["field"]},
         cell_data={"contact_pressure": [nan_t, c["facet_pressure"]],
                    "gap_um": [nan_t, 1e3 * gap],
-                   "slip_um": [nan_t, 1e3 * np.abs(state.get("slip", np.zeros_like(state["gap"]))).max(axis=1)],
+                   "slip_um": [nan_t, 1e3 * np.abs(state.slip).max(axis=1)],
                    # 0 open, 1 stick (slip within the regularisation), 2 slip
                    "contact_status": [np.full(len(tri), -1.0), _status(state, model.flank_contact.delta)],
                    "body": [body.astype(float), np.zeros(len(lines))]})
     mesh.write(path, file_format="vtu")
 
 
-def _status(state: dict, delta: float) -> np.ndarray:
-    slip = np.abs(state.get("slip", np.zeros_like(state["gap"])))
-    return np.max(state["active"] * (1.0 + (slip >= delta)), axis=1)
+def _status(state: ContactState, delta: float) -> np.ndarray:
+    slip = np.abs(state.slip)
+    return np.max(state.active * (1.0 + (slip >= delta)), axis=1)
 
 
 
-def band_mask(model: GearModel, state: dict, s: np.ndarray, band) -> np.ndarray:
+def band_mask(model: GearModel, state: ContactState, s: np.ndarray, band) -> np.ndarray:
     """The slave Gauss points (F, Q) of one band: its flank, its s range, pressed."""
     flank = (model.slave_tooth == band.tooth) & (model.slave_side == SIDES.index(band.side))
-    return flank[:, None] & (s >= band.s_start_mm - 1e-12) & (s <= band.s_end_mm + 1e-12) & (state["pressure"] > 0)
+    return flank[:, None] & (s >= band.s_start_mm - 1e-12) & (s <= band.s_end_mm + 1e-12) & (state.pressure > 0)
 
 
 def submodels(model: GearModel, design, sol: GearSolution, c: dict, settings, progress=None,

@@ -50,7 +50,7 @@ def test_a_contact_that_closes_and_slides_within_the_reach_stays_in_the_reserved
     # closed further and slid by 40 um (under the 50 um reach, a fifth of a master facet)
     end = _upper_shifted(basis, m, 0.04, -2e-4)
     _, K, state = pair.assemble(end, n)
-    assert state["active"].all()
+    assert state.active.all()
     needed = _pattern(K, nonzero_only=True)
     assert needed <= reserved
     # the couplings of the starting contact alone do not cover the slid one
@@ -93,5 +93,5 @@ def test_a_later_reservation_grows_only_for_pairs_within_the_need_distance():
     assert grown is not first
     assert _pattern(first) < _pattern(grown)
     _, K, state = pair.assemble(far, n)
-    assert state["active"].any()
+    assert state.active.any()
     assert _pattern(K, nonzero_only=True) <= _pattern(grown)

@@ -54,7 +54,7 @@ def test_the_contact_force_is_minus_the_gradient_of_the_contact_energy(blocks, w
     u = _pressed(basis, m, rng)
     f, _, st = pair.assemble(u, basis.N)
     F = len(pair.slave.facets)
-    assert st["row_active"].all() and pair.n_rows == (2 * F + 1 if weighting == "node" else 6 * F)  # P2 nodes
+    assert st.row_active.all() and pair.n_rows == (2 * F + 1 if weighting == "node" else 6 * F)  # P2 nodes
     v = rng.standard_normal(basis.N)
     h = 1e-7
     dE = (pair.energy(u + h * v) - pair.energy(u - h * v)) / (2 * h)
@@ -84,7 +84,7 @@ def _assert_tangent_is_the_derivative(pair, basis, u, rng, h):
     """K v against minus the central difference of the force along a random v, every row
     pressed."""
     f, K, st = pair.assemble(u, basis.N)
-    assert st["row_active"].all()
+    assert st.row_active.all()
     v = rng.standard_normal(basis.N)
     df = (pair.assemble(u + h * v, basis.N)[0] - pair.assemble(u - h * v, basis.N)[0]) / (2 * h)
     np.testing.assert_allclose(K @ v, -df, rtol=1e-5, atol=1e-5 * np.abs(df).max())
@@ -97,10 +97,10 @@ def test_the_row_weights_integrate_the_facets_and_a_uniform_row_pressure_is_unif
     u = _pressed(basis, m, np.random.default_rng(0), dy=-1e-4)
     pair.lam[:] = 50.0
     st = pair.assemble(u, basis.N)[2]
-    assert st["row_weight"].sum() == pytest.approx(2.0, rel=1e-12)  # the interface is 2 mm long
+    assert st.row_weight.sum() == pytest.approx(2.0, rel=1e-12)  # the interface is 2 mm long
     # every row pressed by 50 MPa + eps x 0.1 um: the same pressure field at every point
-    p = st["pressure"][st["active"]]
-    np.testing.assert_allclose(p, st["row_pressure"].mean(), rtol=1e-2)
+    p = st.pressure[st.active]
+    np.testing.assert_allclose(p, st.row_pressure.mean(), rtol=1e-2)
 
 
 @pytest.mark.parametrize("eps", [1e7, 1e9])
@@ -123,13 +123,13 @@ def test_node_rows_split_the_slave_facets_where_the_master_facet_changes(blocks)
                        FacetSet.of(basis, m.boundaries["lower_top"]), EPS, weighting="node")
     u = _pressed(basis, m, np.random.default_rng(0), dy=-1e-4)
     st = pair.assemble(u, basis.N)[2]
-    xi, w = st["xi"], st["weight"]
+    xi, w = st.xi, st.weight
     assert xi.shape[1] > 6  # 0.21 mm slave facets on 0.13 mm master facets: split
     # each slave facet's rule still integrates its length (the segments tile it) ...
     length = np.linalg.norm(pair.slave.X[:, 1] - pair.slave.X[:, 0], axis=1)  # straight facets
     np.testing.assert_allclose(w.sum(axis=1), length, rtol=1e-12)
     # ... and the points of one segment (six in a row, weighted) all lie on one master facet
-    facet = pair.closest(u, st["points"])[2].reshape(len(xi), -1, 6)
+    facet = pair.closest(u, st.points)[2].reshape(len(xi), -1, 6)
     seg = w.reshape(len(xi), -1, 6) > 0
     assert all(len(set(facet[f, k][seg[f, k]])) == 1 for f in range(len(xi)) for k in range(seg.shape[1]) if seg[f, k].any())
 

@@ -18,6 +18,8 @@
   the -+ b points fails it, checked).
 """
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 
@@ -63,10 +65,10 @@ def test_the_band_estimate_of_the_hertz_verification_problem_is_its_closed_form(
     P, st = load(delta)
     pair = load.pair
     Es = steel.contact_modulus(steel, "strain")
-    n, p, w = st["normal"], st["pressure"], st["weight"]
+    n, p, w = st.normal, st.pressure, st.weight
     f, q = np.unravel_index(np.argmax(p), p.shape)
-    k_cyl = facet_curvature(pair.slave.X[f], float(st["xi"][f, q]), -n[f, q])
-    _, nm, m, eta = pair.closest(None, st["points"][f, q][None])
+    k_cyl = facet_curvature(pair.slave.X[f], float(st.xi[f, q]), -n[f, q])
+    _, nm, m, eta = pair.closest(None, st.points[f, q][None])
     k_blk = facet_curvature(pair.master_set.X[m[0]], float(eta[0]), nm[0])
     assert k_cyl == pytest.approx(1 / R, rel=1e-3) and abs(k_blk) < 1e-9
     band = 2.0 * float((p * w).sum())  # the half model's band, both halves
@@ -79,7 +81,7 @@ def test_the_band_estimate_of_the_hertz_verification_problem_is_its_closed_form(
     # extra points change nothing
     from postprocess.hertz import band_peaks
 
-    x = st["points"][..., 0]  # the quarter model's band runs along x from the symmetry axis
+    x = st.points[..., 0]  # the quarter model's band runs along x from the symmetry axis
     inside = p > 0
     ends = [np.unravel_index(np.argmax(np.where(inside, v, -np.inf)), p.shape) for v in (x, -x)]
     edges = [np.unravel_index(np.argmin(np.abs(x - t)), x.shape) for t in (x[f, q] + b, x[f, q] - b)]
@@ -98,8 +100,6 @@ def _arc(R: float, t0: float, t1: float) -> np.ndarray:
 def _above_a_flat_master(slave: np.ndarray):
     """A stand-in for fea.core.contact.ContactPair with these slave facets above a flat master at
     y = -1e-3 (curvature 0): what band_peaks reads of a pair."""
-    from types import SimpleNamespace
-
     master = np.array([[[-1.0, -1e-3], [1.0, -1e-3], [0.0, -1e-3]]])
 
     def closest(u, x):
@@ -121,7 +121,7 @@ def test_a_band_whose_curvature_changes_across_it_gets_no_hertz_figure():
     xi = np.array([[0.5, 0.3], [0.5, 0.3]])
     points = np.einsum("fqa,fak->fqk", _shape(xi)[0], slave)
     pair = _above_a_flat_master(slave)
-    state = {"normal": np.tile([0.0, 1.0], (2, 2, 1)), "points": points, "xi": xi}
+    state = SimpleNamespace(normal=np.tile([0.0, 1.0], (2, 2, 1)), points=points, xi=xi)  # what band_peaks reads
     Es = Material(206_000.0, 0.3).contact_modulus(Material(206_000.0, 0.3), "strain")
     peak, ends, beside = (0, 0), [(0, 1), (0, 1)], (1, 0)
     p0, b = band_peaks(pair, state, np.array([[peak, *ends]]), np.array([1.0]), Es)
@@ -141,8 +141,6 @@ def test_the_gear_band_estimate_checks_the_curvature_at_the_hertz_edges(beside):
     curvature at the Gauss point nearest s_peak + b refuses the figure (nan), where the band's own
     points would pass it. With one radius along the flank the figure is the closed form of the
     band's force and the peak facet's curvature, to roundoff."""
-    from types import SimpleNamespace
-
     from postprocess.contact import Band
     from postprocess.results import _hertz
 
@@ -152,8 +150,8 @@ def test_the_gear_band_estimate_checks_the_curvature_at_the_hertz_edges(beside):
     R = np.where(np.arange(F) >= 36, beside, 1.0)  # the flank's radius (mm) from s = 36 um on
     slave = np.array([_arc(r, -h / (2 * r), h / (2 * r)) for r in R])
     p = np.where((s > 0.027) & (s < 0.033), 1000.0 - 1e5 * np.abs(s - 0.030), 0.0)  # peak at s 29.75 um
-    state = {"pressure": p, "xi": xi, "normal": np.tile([0.0, 1.0], (F, 2, 1)),
-             "points": np.einsum("fqa,fak->fqk", _shape(xi)[0], slave)}
+    state = SimpleNamespace(pressure=p, xi=xi, normal=np.tile([0.0, 1.0], (F, 2, 1)),
+                            points=np.einsum("fqa,fak->fqk", _shape(xi)[0], slave))
     steel = Material(206_000.0, 0.3)
     model = SimpleNamespace(settings=SimpleNamespace(flexspline=steel, circular_spline=steel, plane="strain"),
                             slave_tooth=np.zeros(F, int), slave_side=np.zeros(F, int),

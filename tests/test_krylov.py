@@ -119,7 +119,7 @@ def test_newton_directions_from_the_held_lu_end_in_the_same_state():
             u, rep = solve_contact(model.K, np.zeros(n), model.fixed, u, [pair], penetration_tol_mm=1e-5,
                                    krylov=krylov)
             used += rep.krylov_steps
-        runs[krylov] = u, float(rep.states[0]["pressure"].max()), used
+        runs[krylov] = u, float(rep.states[0].pressure.max()), used
     (u0, p0, none), (u1, p1, used) = runs[False], runs[True]
     assert none == 0 and used >= 3
     assert np.abs(u1 - u0).max() <= 1e-5 * np.abs(u0).max()

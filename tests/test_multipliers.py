@@ -55,11 +55,11 @@ def test_multipliers_too_large_are_brought_down_to_the_contact_pressure():
                        FacetSet.of(basis, m.boundaries["lower_top"]), EPS)
     u0, rep0 = solve_contact(K, f, fixed, np.zeros(K.shape[0]), [pair], penetration_tol_mm=TOL_MM)
 
-    pair.lam = 1.8 * rep0.states[0]["row_pressure"]  # a prediction 1.8 times too large
+    pair.lam = 1.8 * rep0.states[0].row_pressure  # a prediction 1.8 times too large
     u, rep = solve_contact(K, f, fixed, u0, [pair], penetration_tol_mm=TOL_MM)
     st = rep.states[0]
     assert rep.al_updates >= 1  # the loop had to act: the first solve stands off
-    assert np.abs(st["row_gap"][st["row_active"]]).max() < TOL_MM
+    assert np.abs(st.row_gap[st.row_active]).max() < TOL_MM
     # the patch's closed form, within the 0.5 % of the verification problem
     np.testing.assert_allclose(facet_pressure(st), P, rtol=5e-3)
     # the same state as from zero multipliers: both within the gap tolerance of touching, so
@@ -93,7 +93,7 @@ def test_extrapolated_multiplier_updates_reach_the_same_state_in_fewer_updates()
         u, rep = solve_contact(K, f, fixed, np.zeros(K.shape[0]), [pair], penetration_tol_mm=1e-6, max_al=60,
                                extrapolate=x)
         st = rep.states[0]
-        assert np.abs(st["row_gap"][st["row_active"]]).max() < 1e-6
+        assert np.abs(st.row_gap[st.row_active]).max() < 1e-6
         np.testing.assert_allclose(facet_pressure(st), P, rtol=5e-3)
         runs[x] = u, rep.al_updates
     assert runs[True][1] <= runs[False][1] / 2
@@ -131,7 +131,7 @@ def test_a_load_level_from_zero_multipliers_ends_where_one_step_ends():
             u[top] = -d
             u, rep = solve_contact(K, np.zeros(K.shape[0]), fixed, u, [pair], penetration_tol_mm=tol, max_al=40)
         line_load = -2.0 * float((K @ u)[top].sum())  # N/mm, both halves
-        return float(rep.states[0]["pressure"].max()), line_load
+        return float(rep.states[0].pressure.max()), line_load
 
     one, P = push([delta], False)
     path, _ = push([delta / 4, delta / 2, delta], False)
@@ -157,7 +157,7 @@ def test_the_contact_energy_of_an_assembled_state_is_the_contact_energy():
     u[upper.nodal["u^2"]] = u[upper.facet["u^2"]] = -2e-4
     pair.lam[:] = 1.0
     _, _, state = pair.assemble(u, basis.N)
-    assert state["active"].all() and np.abs(state["slip"]).max() > 0
+    assert state.active.all() and np.abs(state.slip).max() > 0
     assert pair.state_energy(state) == pair.energy(u)
 
 

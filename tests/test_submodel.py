@@ -1,5 +1,7 @@
 """Submodels: the global field's interpolation at patch points, and the patch cut."""
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 from skfem import Basis, ElementTriP2, ElementVector
@@ -52,7 +54,7 @@ def test_force_match_meets_a_hardening_contact_force():
 
     class Rep:
         def __init__(self, F):
-            self.states = [{"pressure": np.array([F]), "weight": np.array([1.0])}]
+            self.states = [SimpleNamespace(pressure=np.array([F]), weight=np.array([1.0]))]
             self.newton_iterations = 1
 
     a, t0 = 2.0e6, 1e-4

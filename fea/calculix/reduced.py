@@ -183,10 +183,10 @@ def solve_swg(model: Reduced, theta: float, eps: float, material: Material = STE
     g_node = pair.master(u, pair.slave.positions(u))[0]
     return {"torque": float(np.sum(X[:, 0] * R[ry] - X[:, 1] * R[rx])),
             "rim_force": float(np.hypot(R[rx].sum(), R[ry].sum())),
-            "peak_facet": float(facet_pressure(st).max()), "peak_gauss": float(st["pressure"].max()),
-            "peak_row": float(st["row_pressure"].max()),
+            "peak_facet": float(facet_pressure(st).max()), "peak_gauss": float(st.pressure.max()),
+            "peak_row": float(st.row_pressure.max()),
             "peak_nodal": float(eps * max(0.0, -np.min(g_node))),
-            "active_facets": int(st["active"].any(axis=1).sum()), "penetration": rep.max_penetration_mm,
+            "active_facets": int(st.active.any(axis=1).sum()), "penetration": rep.max_penetration_mm,
             "newton": rep.newton_iterations, "seconds": time.perf_counter() - t0,
             "state": st, "pair": pair, "mesh": m}  # for post-processing (benchmarks/study_tolerance.py)
 

@@ -21,13 +21,112 @@ full Coulomb traction; below it the contact sticks elastically. Its tangent is n
 
 from __future__ import annotations
 
+from dataclasses import dataclass, replace
+
 import numpy as np
-from scipy.sparse import coo_matrix, diags
+from scipy.sparse import coo_matrix, csr_matrix, diags
 from scipy.spatial import cKDTree
 
 from .facets import FacetSet, _kink, _project, _shape
 
 GAUSS = 6
+
+
+# eq=False: the fields are arrays, whose == is elementwise; a state compares (and hashes) by identity
+@dataclass(frozen=True, eq=False)
+class _Coupling:
+    """How the slave points of a :class:`ContactState` feed the constraint rows and the dofs:
+    the assembly's data, internal to this module.
+
+    Attributes
+    ----------
+    rows : int array (F, Q, m)
+        The constraint rows each point feeds (m = 3, the facet's nodes, for node rows; 1 for
+        point rows).
+    row_coef : array (F, Q, m)
+        The point's coefficient in each of those rows (the slave shape function for node rows, 1
+        for point rows).
+    weight : array (F, Q)
+        Arc-length weight (mm) of the point, zero where it found no master (it does not count).
+    found : bool array (F, Q)
+        The point found a master (a finite gap).
+    coef : array (F, Q, k)
+        d(gap)/d(dofs) along the normal: the slave facet's shape functions, then minus the
+        master facet's (k = 6 on a deformable master, 3 on a rigid one).
+    dofs : int array (F, Q, k, 2)
+        The (x, y) dofs those coefficients act on.
+    tangent : array (F, Q, 2) or None
+        Unit tangent of the friction slip; None without friction or before a reference.
+    """
+
+    rows: np.ndarray
+    row_coef: np.ndarray
+    weight: np.ndarray
+    found: np.ndarray
+    coef: np.ndarray
+    dofs: np.ndarray
+    tangent: np.ndarray | None
+
+
+@dataclass(frozen=True, eq=False)
+class ContactState:
+    """The contact of one slave facet set at one displacement (:meth:`_SlaveContact.assemble`).
+
+    F slave facets, Q points per facet (the Gauss points, or with segment rules the points of
+    every segment, padded with weightless copies), n_rows constraint rows (``n_rows`` of the
+    contact: a row per slave node or per slave point).
+
+    Attributes
+    ----------
+    gap : array (F, Q)
+        Normal gap (mm) of every slave point to its master, negative in penetration; inf where
+        no master is in reach.
+    pressure : array (F, Q)
+        Contact pressure (MPa) at the points, interpolated from the rows' pressures; zero at
+        points without a master and at weightless ones.
+    weight : array (F, Q)
+        Arc-length quadrature weight (mm) of the points on the undeformed slave boundary.
+    points : array (F, Q, 2)
+        Current position (mm) of the points.
+    xi : array (F, Q)
+        Parameter of the points on their slave facet, in [0, 1].
+    normal : array (F, Q, 2)
+        Unit normal of the master at the points' projections, towards its free side (the
+        slave); zero where no master is in reach.
+    active : bool array (F, Q)
+        The point has a master, a weight and feeds a pressed (active) row.
+    slip : array (F, Q)
+        Tangential relative displacement (mm) since the friction reference, zero at the points
+        not active and without friction.
+    row_gap : array (n_rows,)
+        Weighted gap (mm) of every row, ``int N_A g / int N_A``; inf for rows with no weight.
+    row_weight : array (n_rows,)
+        Weight W_A (mm) of every row, ``int N_A`` over the points with a master.
+    row_pressure : array (n_rows,)
+        Pressure (MPa) of every row, ``max(0, lambda - eps g_A)`` where active.
+    row_active : bool array (n_rows,)
+        The row is pressed or closed (``lambda - eps g_A >= 0``).
+    row_slip : array (n_rows,)
+        Weighted tangential slip (mm) of every row; zero without friction.
+    coupling : _Coupling or None
+        The assembly's data, internal to this module; None in the states
+        :meth:`_SlaveContact.assemble` returns.
+    """
+
+    gap: np.ndarray
+    pressure: np.ndarray
+    weight: np.ndarray
+    points: np.ndarray
+    xi: np.ndarray
+    normal: np.ndarray
+    active: np.ndarray
+    slip: np.ndarray
+    row_gap: np.ndarray
+    row_weight: np.ndarray
+    row_pressure: np.ndarray
+    row_active: np.ndarray
+    row_slip: np.ndarray
+    coupling: _Coupling | None = None
 
 
 class _SlaveContact:
@@ -108,109 +207,107 @@ class _SlaveContact:
             return np.broadcast_to(self._facet_rows[:, None, :], (F, Q, 3)), N
         return self._facet_rows[..., None], np.ones((F, Q, 1))
 
-    def _rows(self, st: dict, values: np.ndarray) -> np.ndarray:
+    def _rows(self, c: _Coupling, values: np.ndarray) -> np.ndarray:
         """Row integrals sum_q c_Aq w_q values_q of a point field (F, Q)."""
-        rix, rco = st["_rix"], st["_rco"]
-        return np.bincount(rix.ravel(), weights=(rco * (st["_wf"] * values)[..., None]).ravel(),
+        return np.bincount(c.rows.ravel(), weights=(c.row_coef * (c.weight * values)[..., None]).ravel(),
                            minlength=self.n_rows)
 
     @staticmethod
-    def _at_points(st: dict, rows: np.ndarray) -> np.ndarray:
+    def _at_points(c: _Coupling, rows: np.ndarray) -> np.ndarray:
         """A row field interpolated at the points (F, Q): sum_A c_Aq rows_A."""
-        return np.einsum("fqm,fqm->fq", st["_rco"], rows[st["_rix"]])
+        return np.einsum("fqm,fqm->fq", c.row_coef, rows[c.rows])
 
     def row_facets(self, rows: np.ndarray) -> np.ndarray:
         """The slave facets that the constraint rows flagged in ``rows`` (bool, n_rows) act on."""
         return np.nonzero(rows[self._facet_rows].any(axis=1))[0]
 
-    def _evaluate(self, u: np.ndarray) -> dict:
+    def _evaluate(self, u: np.ndarray) -> ContactState:
         """Points, their projections, the row gaps and pressures, and the slip at ``u``."""
         xi, wq, x, (g, n, cm, dm) = self._quadrature(u)
         Ns = _shape(xi)[0]
         rix, rco = self._row_map(Ns)
         found = np.isfinite(g)
-        st = {"_rix": rix, "_rco": rco, "_wf": np.where(found, wq, 0.0)}  # points without a master do not count
-        W = self._rows(st, np.ones_like(g))
-        on = W > 0
-        g_row = np.full(self.n_rows, np.inf)
-        g_row[on] = self._rows(st, np.where(found, g, 0.0))[on] / W[on]
-        trial = self.lam - self.eps * np.where(on, g_row, 0.0)
-        # closed (touching) rows count as active so a body held only by contact is not free
-        active = on & (trial >= 0.0)
-        p_row = np.where(active, trial, 0.0)
         Fs, Q = g.shape
         # B: d(gap)/d(dofs): slave shape functions along n, master ones against it
         coef = np.concatenate([Ns, -cm], axis=-1)
         dofs = np.concatenate([np.broadcast_to(self.slave.dofs[:, None], (Fs, Q, 3, 2)), dm], axis=2)
+        friction = self.mu > 0 and self.u_ref is not None
+        gt, t = self._slip(u, coef, dofs, np.where(found[..., None], n, 0.0)) if friction else (None, None)
+        # points without a master do not count
+        c = _Coupling(rix, rco, np.where(found, wq, 0.0), found, coef, dofs, t)
+        W = self._rows(c, np.ones_like(g))
+        on = W > 0
+        g_row = np.full(self.n_rows, np.inf)
+        g_row[on] = self._rows(c, np.where(found, g, 0.0))[on] / W[on]
+        trial = self.lam - self.eps * np.where(on, g_row, 0.0)
+        # closed (touching) rows count as active so a body held only by contact is not free
+        active = on & (trial >= 0.0)
+        p_row = np.where(active, trial, 0.0)
         slip, slip_row = np.zeros_like(g), np.zeros(self.n_rows)
-        if self.mu > 0 and self.u_ref is not None:
-            gt, t = self._slip(u, coef, dofs, np.where(found[..., None], n, 0.0))
+        if friction:
             slip = np.where(found, gt, 0.0)
-            slip_row[on] = self._rows(st, slip)[on] / W[on]
-        else:
-            t = None
+            slip_row[on] = self._rows(c, slip)[on] / W[on]
         found_w = found & (wq > 0)  # weightless points (padding) carry no pressure
         pt_active = found_w & (active[rix] & (rco != 0)).any(axis=-1)
-        st.update({"gap": g, "pressure": np.where(found_w, self._at_points(st, p_row), 0.0), "weight": wq,
-                   "points": x, "xi": xi, "normal": n, "active": pt_active, "slip": np.where(pt_active, slip, 0.0),
-                   "row_gap": g_row, "row_weight": W, "row_pressure": p_row, "row_active": active,
-                   "row_slip": slip_row, "_found": found, "_coef": coef, "_dofs": dofs, "_t": t})
-        return st
+        return ContactState(gap=g, pressure=np.where(found_w, self._at_points(c, p_row), 0.0), weight=wq,
+                            points=x, xi=xi, normal=n, active=pt_active, slip=np.where(pt_active, slip, 0.0),
+                            row_gap=g_row, row_weight=W, row_pressure=p_row, row_active=active,
+                            row_slip=slip_row, coupling=c)
 
-    def _row_matrix(self, vec: np.ndarray, st: dict, rows: np.ndarray, ndofs: int):
+    def _row_matrix(self, vec: np.ndarray, c: _Coupling, rows: np.ndarray, ndofs: int):
         """Sparse (len(rows), ndofs) matrix of sum_q c_Aq w_q vec_q (vec: (F, Q, 2) direction
         along which the points' coefficients act), for the given rows."""
-        coef, dofs, rix, rco = st["_coef"], st["_dofs"], st["_rix"], st["_rco"]
+        coef, dofs, rix, rco = c.coef, c.dofs, c.rows, c.row_coef
         k = 2 * coef.shape[-1]
         compact = np.full(self.n_rows, -1)
         compact[rows] = np.arange(len(rows))
-        sel = st["_found"][..., None] & (compact[rix] >= 0) & (rco != 0)  # (F, Q, m)
+        sel = c.found[..., None] & (compact[rix] >= 0) & (rco != 0)  # (F, Q, m)
         f, q, m = np.nonzero(sel)
         B = (coef[f, q, :, None] * vec[f, q, None, :]).reshape(-1, k)
-        val = (rco[f, q, m] * st["_wf"][f, q])[:, None] * B
+        val = (rco[f, q, m] * c.weight[f, q])[:, None] * B
         r = np.repeat(compact[rix[f, q, m]], k)
         return coo_matrix((val.ravel(), (r, dofs[f, q].reshape(-1, k).ravel())), shape=(len(rows), ndofs)).tocsr()
 
     @staticmethod
-    def _point_force(st: dict, vec: np.ndarray, traction: np.ndarray, ndofs: int) -> np.ndarray:
+    def _point_force(c: _Coupling, vec: np.ndarray, traction: np.ndarray, ndofs: int) -> np.ndarray:
         """int traction B along vec (F, Q, 2): the nodal force of a traction given at the points."""
-        f, q = np.nonzero(st["_found"] & (traction != 0))
-        coef, dofs = st["_coef"][f, q], st["_dofs"][f, q]  # (P, k), (P, k, 2)
-        val = (coef[:, :, None] * vec[f, q, None, :]) * (traction[f, q] * st["_wf"][f, q])[:, None, None]
+        f, q = np.nonzero(c.found & (traction != 0))
+        coef, dofs = c.coef[f, q], c.dofs[f, q]  # (P, k), (P, k, 2)
+        val = (coef[:, :, None] * vec[f, q, None, :]) * (traction[f, q] * c.weight[f, q])[:, None, None]
         return np.bincount(dofs.ravel(), weights=val.ravel(), minlength=ndofs)
 
-    def assemble(self, u: np.ndarray, ndofs: int):
+    def assemble(self, u: np.ndarray, ndofs: int) -> tuple[np.ndarray, csr_matrix, ContactState]:
         """Contact force vector (added to the external load side) and penalty tangent.
 
-        Returns ``(f_c, K_c, state)``: f_c (ndofs,), K_c sparse (ndofs, ndofs), and a dict with,
-        per slave point (F, Q), gap, pressure (the interpolated field), weights, points, normals,
-        active and slip, and per constraint row gap, weight, pressure, active and slip.
+        Returns ``(f_c, K_c, state)``: f_c (ndofs,) in N per unit thickness, K_c sparse (ndofs,
+        ndofs) in N/mm per unit thickness, and the :class:`ContactState` at ``u`` (without its
+        coupling: the assembly's data stays here).
         """
         st = self._evaluate(u)
-        n = st["normal"]
+        c = st.coupling
+        n = st.normal
         # the force is int p B with p interpolated from the rows: per point, as with one row each
-        f = self._point_force(st, n, st["pressure"], ndofs)
-        act = np.nonzero(st["row_active"])[0]
-        G = self._row_matrix(n, st, act, ndofs)
-        W = st["row_weight"][act]
+        f = self._point_force(c, n, st.pressure, ndofs)
+        act = np.nonzero(st.row_active)[0]
+        G = self._row_matrix(n, c, act, ndofs)
+        W = st.row_weight[act]
         K = G.T @ diags(self.eps / W) @ G
         if self.mu > 0 and self.u_ref is not None and len(act):
-            ga, pa = st["row_slip"][act], st["row_pressure"][act]
+            ga, pa = st.row_slip[act], st.row_pressure[act]
             root = np.sqrt(ga ** 2 + self.delta ** 2)
             phi, dphi = ga / root, self.delta ** 2 / root ** 3
-            t = st["_t"]
-            fric = -self.mu * self._at_points(st, _scatter(self.n_rows, act, pa * phi))
-            f += self._point_force(st, t, fric, ndofs)
-            T = self._row_matrix(t, st, act, ndofs)
+            t = c.tangent
+            fric = -self.mu * self._at_points(c, _scatter(self.n_rows, act, pa * phi))
+            f += self._point_force(c, t, fric, ndofs)
+            T = self._row_matrix(t, c, act, ndofs)
             # K = sum_A [eps/W G G^T - mu phi eps/W T G^T + mu p phi'/W T T^T]  (not symmetric)
             K = K + T.T @ diags(-self.mu * self.eps * phi / W) @ G + T.T @ diags(self.mu * pa * dphi / W) @ T
         geometric = self._geometric(st, u, ndofs)
         if geometric is not None:
             K = K + geometric
-        state = {key: v for key, v in st.items() if not key.startswith("_")}
-        return f, K.tocsr(), state
+        return f, K.tocsr(), replace(st, coupling=None)
 
-    def _geometric(self, st: dict, u: np.ndarray, ndofs: int):
+    def _geometric(self, st: ContactState, u: np.ndarray, ndofs: int):
         """The tangent's terms from the variation of the normal and of the projection
         (``- sum_q w_q p_q d2g_q / du2``), or None where they are left out: the rigid
         generator's (of order p / R, by an estimate 1e-5 of its penalty) and, unless asked
@@ -226,19 +323,19 @@ class _SlaveContact:
         """
         return self.state_energy(self._evaluate(u))
 
-    def state_energy(self, state: dict) -> float:
-        """:meth:`energy` at the displacement :meth:`assemble` returned ``state`` for, from its
-        row pressures and slips (no second projection)."""
-        p, w = state["row_pressure"], state["row_weight"]
+    def state_energy(self, state: ContactState) -> float:
+        """:meth:`energy` (N mm per unit thickness) at the displacement :meth:`assemble` returned
+        ``state`` for, from its row pressures and slips (no second projection)."""
+        p, w = state.row_pressure, state.row_weight
         e = float(np.sum(w * p ** 2) / (2.0 * self.eps))
         if self.mu > 0 and self.u_ref is not None:
-            e += float(np.sum(w * self.mu * p * (np.sqrt(state["row_slip"] ** 2 + self.delta ** 2) - self.delta)))
+            e += float(np.sum(w * self.mu * p * (np.sqrt(state.row_slip ** 2 + self.delta ** 2) - self.delta)))
         return e
 
     def update_multipliers(self, u: np.ndarray) -> float:
         """Augmented-Lagrangian update lambda <- max(0, lambda - eps g) of every row; returns
         the max penetration of the rows left pressed."""
-        g = self._evaluate(u)["row_gap"]
+        g = self._evaluate(u).row_gap
         on = np.isfinite(g)
         self.lam = np.where(on, np.maximum(0.0, self.lam - self.eps * np.where(on, g, 0.0)), 0.0)
         pen = -g[self.lam > 0]
@@ -305,7 +402,7 @@ class ContactPair(_SlaveContact):
         super().set_reference(u)
         self.reserve(u, len(u))
 
-    def _geometric(self, st: dict, u: np.ndarray, ndofs: int):
+    def _geometric(self, st: ContactState, u: np.ndarray, ndofs: int):
         """``- sum_q w_q p_q H_q``, H_q the Hessian of the gap of pressed point q in the dofs of
         its slave facet and master facet: the normal turns and the closest point slides with
         them. With d = x_s - x_m(xi), L^2 = |x_m,xi|^2, kappa = n . x_m,xi,xi, A = L^2 - g kappa,
@@ -322,9 +419,10 @@ class ContactPair(_SlaveContact):
         Only with ``geometric_tangent``, which is off (see there)."""
         if not self.geometric_tangent:
             return None
-        p, w = st["pressure"], st["_wf"]
-        f, q = np.nonzero(st["_found"] & (p > 0) & (w > 0))
-        coef, dofs = st["_coef"][f, q], st["_dofs"][f, q]  # (P, 6), (P, 6, 2)
+        c = st.coupling
+        p, w = st.pressure, c.weight
+        f, q = np.nonzero(c.found & (p > 0) & (w > 0))
+        coef, dofs = c.coef[f, q], c.dofs[f, q]  # (P, 6), (P, 6, 2)
         Nm = -coef[:, 3:]
         eta = Nm[:, 1] + 0.5 * Nm[:, 2]  # P2 shape functions reproduce the parameter
         inner = (eta > 1e-9) & (eta < 1.0 - 1e-9)
@@ -336,7 +434,7 @@ class ContactPair(_SlaveContact):
         dN = _shape(eta)[1]
         t = np.einsum("pa,pak->pk", dN, xm)
         tt = 4.0 * (xm[:, 0] + xm[:, 1] - 2.0 * xm[:, 2])
-        n, g = st["normal"][f, q], st["gap"][f, q]
+        n, g = st.normal[f, q], st.gap[f, q]
         L2 = np.einsum("pk,pk->p", t, t)
         kappa = np.einsum("pk,pk->p", n, tt)
         A = L2 - g * kappa
@@ -544,6 +642,6 @@ class RigidContact(_SlaveContact):
         return g.reshape(shp), n.reshape(shp + (2,)), np.zeros(shp + (0,)), np.zeros(shp + (0, 2), dtype=int)
 
 
-def facet_pressure(state: dict) -> np.ndarray:
-    """Facet-averaged contact pressure (MPa) of every slave facet: integral of p / length."""
-    return (state["pressure"] * state["weight"]).sum(axis=1) / state["weight"].sum(axis=1)
+def facet_pressure(state: ContactState) -> np.ndarray:
+    """Facet-averaged contact pressure (MPa, (F,)) of every slave facet: integral of p / length."""
+    return (state.pressure * state.weight).sum(axis=1) / state.weight.sum(axis=1)

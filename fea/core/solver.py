@@ -8,7 +8,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .contact import ContactPair
+from .contact import ContactPair, ContactState
 from .elasticity import LinearBulk
 from .constraints import solve_bordered
 from .linsolve import solve
@@ -50,7 +50,7 @@ class SolveReport:
     al_updates: int = 0
     max_penetration_mm: float = 0.0
     history: list[float] = field(default_factory=list)
-    states: list[dict] = field(default_factory=list)  # per pair, consistent with the returned u
+    states: list[ContactState] = field(default_factory=list)  # per pair, consistent with the returned u
     reaction: float = 0.0  # generalised reaction of the constraint (torque, N mm per unit thickness)
     scale: float = 0.0     # largest force norm seen (the residual's reference)
     chatter: list[int] = field(default_factory=list)  # contact points that switched, per iteration
@@ -131,8 +131,8 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
             resumed = True
             # the (weighted) gaps of the pressed constraint rows: a pressed row must touch, neither
             # penetrate nor, with a multiplier larger than its pressure (a predicted one), stand off
-            pen = max((float(np.max(-st["row_gap"][st["row_active"]], initial=0.0)) for st in states), default=0.0)
-            err = max((float(np.max(np.abs(st["row_gap"][st["row_active"]]), initial=0.0)) for st in states),
+            pen = max((float(np.max(-st.row_gap[st.row_active], initial=0.0)) for st in states), default=0.0)
+            err = max((float(np.max(np.abs(st.row_gap[st.row_active]), initial=0.0)) for st in states),
                       default=0.0)
             if err >= penetration_tol_mm or target <= tol:
                 break
@@ -164,7 +164,7 @@ class Terms(NamedTuple):
 
     fc: np.ndarray      # contact force
     Kc: list            # the pairs' contact tangents
-    states: list        # the pairs' contact states
+    states: list[ContactState]  # the pairs' contact states
     f_int: np.ndarray   # internal force
     K: object           # internal tangent (terms)
     potential: float    # the line search's merit, less the constraint's work
@@ -186,7 +186,7 @@ def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, repo
         t0 = time.perf_counter()
         terms = at if at is not None else _terms(bulk, pairs, u, n, f_ext)
         at = None
-        act = [st["row_active"] for st in terms.states]
+        act = [st.row_active for st in terms.states]
         r, res = _residual(terms, f_ext, free, constraint, report)
         seen.append(res)
         stable = prev_active is not None and _equal(act, prev_active)

@@ -29,7 +29,7 @@ from skfem import Basis, ElementTriP2, ElementVector
 from synthesis.gear import Gear
 
 from ..core.constraints import mean_rotation
-from ..core.contact import ContactPair, RigidContact
+from ..core.contact import ContactPair, ContactState, RigidContact
 from ..core.elasticity import LinearBulk, SumBulk, SVKBulk
 from ..core.facets import FacetSet
 from ..core.fastasm import small_strain_stiffness
@@ -103,7 +103,7 @@ class GearSolution:
 
     u: np.ndarray
     u_mounted: np.ndarray
-    states: list[dict]          # [generator, flanks]: contact state dicts (see fea.core.contact)
+    states: list[ContactState]  # [generator, flanks]: their contact states
     steps: list[StepLog] = field(default_factory=list)
     history: list[float] = field(default_factory=list)
     rotation_rad: float = 0.0   # mean FS rim rotation from the mounted state

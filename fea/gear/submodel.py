@@ -26,7 +26,7 @@ from scipy.sparse import coo_matrix
 from scipy.spatial import cKDTree
 from skfem import Basis, ElementTriP2, ElementVector
 
-from ..core.contact import ContactPair
+from ..core.contact import ContactPair, ContactState
 from ..core.elasticity import LinearBulk, SumBulk, SVKBulk
 from ..core.facets import FacetSet
 from ..core.fastasm import small_strain_stiffness
@@ -142,7 +142,7 @@ class SubmodelResult:
     seconds: float
     newton_iterations: int
     u: np.ndarray
-    state: dict
+    state: ContactState  # the patch's flank contact, without its coupling
     driven_force_n_per_mm: float = float("nan")  # before any force match: the check of the cut
     shift_um: float = 0.0  # the slave cut's move that met the global band force
 
@@ -193,7 +193,7 @@ def solve_patch(problem: PatchProblem, tol: float = 1e-9, progress=None) -> Subm
         u, rep = solve_contact(bulk, np.zeros(basis.N), fixed, u, [pair], tol=tol, progress=progress,
                                penetration_tol_mm=gap_tol_um * 1e-3 if last else np.inf)
         newton += rep.newton_iterations
-    peak = float(rep.states[0]["pressure"].max(initial=0.0))
+    peak = float(rep.states[0].pressure.max(initial=0.0))
     band_tol_um = BAND_TOLERANCE * band_deformation_um(problem.bodies, peak, _width_um(rep.states[0], peak))
     if 0.0 < band_tol_um < gap_tol_um:
         gap_tol_um = band_tol_um
@@ -213,20 +213,19 @@ def solve_patch(problem: PatchProblem, tol: float = 1e-9, progress=None) -> Subm
         u, rep, shift, n = force_match(solve, u, rep, move, problem.force_n_per_mm)
         newton += n
     st = rep.states[0]
-    peak = float(st["pressure"].max(initial=0.0))
-    keep = {k: v for k, v in st.items() if k in ("pressure", "weight", "points", "gap", "xi")}
+    peak = float(st.pressure.max(initial=0.0))
     return SubmodelResult(peak, _force(st), _width_um(st, peak),
                           rep.max_penetration_mm * 1e3, int(basis.N), int(m.t.shape[1]),
-                          time.perf_counter() - t0, newton, u, keep, driven, 1e3 * shift)
+                          time.perf_counter() - t0, newton, u, st, driven, 1e3 * shift)
 
 
-def _force(state: dict) -> float:
-    return float(np.sum(state["pressure"] * state["weight"]))
+def _force(state: ContactState) -> float:
+    return float(np.sum(state.pressure * state.weight))
 
 
-def _width_um(state: dict, peak: float) -> float:
+def _width_um(state: ContactState, peak: float) -> float:
     """The band's width (um): the length of its points above MIN_FRACTION of ``peak``."""
-    return 1e3 * float(np.sum(state["weight"][state["pressure"] > MIN_FRACTION * peak]))
+    return 1e3 * float(np.sum(state.weight[state.pressure > MIN_FRACTION * peak]))
 
 
 def band_deformation_um(bodies: list[PatchBody], peak_mpa: float, width_um: float) -> float:
@@ -331,7 +330,7 @@ def _reference(model, u: np.ndarray, x: np.ndarray, body: int, iterations: int =
     return X
 
 
-def band_submodel(model, design, u: np.ndarray, state: dict, mask: np.ndarray,
+def band_submodel(model, design, u: np.ndarray, state: ContactState, mask: np.ndarray,
                   settings: SubmodelSettings = SubmodelSettings()) -> BandSubmodel:
     """The submodel of one loaded band of the solved gear model, meshed and driven, ready for
     :func:`solve_patch`.
@@ -343,7 +342,7 @@ def band_submodel(model, design, u: np.ndarray, state: dict, mask: np.ndarray,
         The design the model was meshed from (its exact flank geometry).
     u : array
         The global displacement (mm) of the state to resolve.
-    state : dict
+    state : fea.core.contact.ContactState
         Its flank contact state (``model.flank_contact``).
     mask : bool array (F, Q)
         The band's slave Gauss points.
@@ -352,12 +351,12 @@ def band_submodel(model, design, u: np.ndarray, state: dict, mask: np.ndarray,
 
     from ..core.facets import _shape
 
-    p, w = state["pressure"], state["weight"]
+    p, w = state.pressure, state.weight
     f, q = np.unravel_index(np.argmax(np.where(mask, p, -np.inf)), p.shape)
     S = model.flank_contact.slave
-    N = _shape(state["xi"])[0]  # (F, Q, 3)
+    N = _shape(state.xi)[0]  # (F, Q, 3)
     X_fs = np.einsum("fqi,fid->fqd", N, S.X)[mask].T
-    x = state["points"][mask].T
+    x = state.points[mask].T
     X_cs = _reference(model, u, x, 1)
     peak = int(np.argmax(p[mask]))
     tooth = int(model.slave_tooth[f])
@@ -374,7 +373,7 @@ def band_submodel(model, design, u: np.ndarray, state: dict, mask: np.ndarray,
         bodies.append(PatchBody(name, lam, mu, model.body_formulation(k)))
         drives[name] = lambda X, els=basis_k.tind: (probe_matrix(model.basis, X, els) @ u).reshape(2, -1)
     force = float(np.sum((p * w)[mask]))
-    n = state["normal"][f, q]
+    n = state.normal[f, q]
     problem = PatchProblem(pm.data, patch_start(pm, drives), bodies, "fs_body", "cs_body", settings.penalty,
                            model.settings.search_um * 1e-3, eps_start=min(model.settings.flank_penalty, settings.penalty),
                            penetration_tol_um=settings.penetration_tol_um,

@@ -7,6 +7,7 @@ form, error in per cent and the tolerance it must meet.
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from skfem import Basis, ElementTriP2, ElementVector, FacetBasis, asm, condense, solve
@@ -14,6 +15,9 @@ from skfem import Basis, ElementTriP2, ElementVector, FacetBasis, asm, condense,
 from ..core.elasticity import pressure, stiffness, stress_at_points
 from ..core.material import Material
 from .shapes import cylinder_on_block, mesh, polar_stress, quarter_annulus, stacked_blocks
+
+if TYPE_CHECKING:
+    from ..core.contact import ContactState
 
 
 @dataclass
@@ -128,7 +132,7 @@ def patch(p: float = 10.0, eps: float = 1e5, upper: Material = Material(210_000.
     state = rep.states[0]
     pf = facet_pressure(state)
     worst = pf[np.argmax(np.abs(pf - p))]
-    total = float((state["pressure"] * state["weight"]).sum())
+    total = float((state.pressure * state.weight).sum())
     return [Check("patch", "facet pressure, worst slave facet (MPa)", float(worst), p, 0.5),
             Check("patch", "resultant contact force (N/mm)", total, p * 2.0, 0.5)]
 
@@ -162,7 +166,7 @@ def friction(p: float = 10.0, mu: float = 0.1, slide_um: float = 5.0, eps: float
     u, rep = solve_contact(K, f, np.r_[bottom, drag], u, [pair])
     fc, _, state = pair.assemble(u, n)
     reaction = float(np.sum((K @ u - f - fc)[drag]))
-    slip = np.abs(state["slip"][state["active"]])
+    slip = np.abs(state.slip[state.active])
     return [Check("friction", "tangential reaction of the dragged face (N/mm)", reaction, mu * p * W, 0.5),
             Check("friction", "smallest interface slip / regularisation", float(slip.min() / pair.delta),
                   float(slide_um * 1e-3 / pair.delta), 100.0 * (1.0 - 10.0 * pair.delta / (slide_um * 1e-3)))]
@@ -177,12 +181,12 @@ def _two_body_stiffness(m, e, materials: dict[str, Material], plane: str = "stra
     return K
 
 
-def hertz_fit(state: dict) -> tuple[float, float]:
+def hertz_fit(state: ContactState) -> tuple[float, float]:
     """Peak pressure p0 (MPa) and half-width b (mm) of a Hertz ellipse fitted to the Gauss-point
     pressures: p^2 = p0^2 (1 - x^2 / b^2), least squares over the points above 30 % of the peak
     (the edge of the band is resolved only to an element)."""
-    p = state["pressure"].ravel()
-    x = state["points"][..., 0].ravel()
+    p = state.pressure.ravel()
+    x = state.points[..., 0].ravel()
     sel = p > 0.3 * p.max()
     A = np.c_[np.ones(sel.sum()), x[sel] ** 2]
     c0, c1 = np.linalg.lstsq(A, p[sel] ** 2, rcond=None)[0]
@@ -249,7 +253,7 @@ def _cylinder_on_block(R: float, W: float, H: float, cyl: Material, block: Mater
     return load
 
 
-def _hertz_checks(problem: str, P: float, R: float, Es: float, state: dict, tol_p0: float, tol_b: float,
+def _hertz_checks(problem: str, P: float, R: float, Es: float, state: ContactState, tol_p0: float, tol_b: float,
                   p0_ref: float | None = None) -> list[Check]:
     from ..core.contact import facet_pressure
 
@@ -257,7 +261,7 @@ def _hertz_checks(problem: str, P: float, R: float, Es: float, state: dict, tol_
     b_h = np.sqrt(4 * P * R / (np.pi * Es))
     p0, b = hertz_fit(state)
     return [Check(problem, "peak facet-averaged pressure (MPa)", float(facet_pressure(state).max()), float(p0_h), tol_p0),
-            Check(problem, "peak Gauss-point pressure (MPa)", float(state["pressure"].max()), float(p0_h), tol_p0),
+            Check(problem, "peak Gauss-point pressure (MPa)", float(state.pressure.max()), float(p0_h), tol_p0),
             Check(problem, "peak pressure p0, Hertz fit (MPa)", p0, float(p0_h), tol_p0),
             Check(problem, "half-width b (mm)", b, float(b_h), tol_b)]
 
@@ -345,23 +349,23 @@ def ring_mounting(r_m: float = 21.024, s: float = 0.43, w: float = 0.268, size: 
         u, rep = solve_contact(K, np.zeros(n), fixed, u, [contact], progress=progress)
     st = rep.states[0]
     f_c, _, _ = contact.assemble(u, n)
-    total = float(np.sum(st["pressure"] * st["weight"]))
+    total = float(np.sum(st.pressure * st.weight))
     resultant = np.array([f_c[nd[0]].sum() + f_c[basis.facet_dofs[0]].sum(),
                           f_c[nd[1]].sum() + f_c[basis.facet_dofs[1]].sum()])
     reaction = K @ u - f_c
     held = float(np.abs(reaction[fixed]).max())
-    x = st["points"].reshape(-1, 2)
-    p = st["pressure"].ravel()
+    x = st.points.reshape(-1, 2)
+    p = st.pressure.ravel()
     ang = np.degrees(np.arctan2(np.abs(x[:, 0]), np.abs(x[:, 1])))  # 0 at the major axis
     lift = float(ang[p > 0].max())
-    gap_minor = float(st["gap"].ravel()[np.argmax(ang)] * 1e3)
+    gap_minor = float(st.gap.ravel()[np.argmax(ang)] * 1e3)
     top = np.argmin(ang)
     minor = ang > ang.max() - 1.0  # Gauss points within 1 deg of the minor axis
     checks = [
         Check("mounting", "contact force resultant / total contact force", float(np.linalg.norm(resultant)) / total,
               0.0, 1e-6, 1.0),
         Check("mounting", "load on the holding nodes / total contact force", held / total, 0.0, 1e-6, 1.0),
-        Check("mounting", "inner surface on the contour at the major axis: gap (um)", float(st["gap"].ravel()[top] * 1e3),
+        Check("mounting", "inner surface on the contour at the major axis: gap (um)", float(st.gap.ravel()[top] * 1e3),
               0.0, 0.01, 1.0),
         Check("mounting", "lift-off: contact pressure at the minor axis (MPa)", float(p[minor].max()), 0.0, 1e-9, 1.0),
     ]
@@ -448,7 +452,7 @@ def submodel(R: float = 10.0, delta: float = 6e-3, eps: float = 1e7, steel: Mate
     Es = steel.contact_modulus(steel, "strain")
     p0 = float(np.sqrt(P * Es / (np.pi * R)))
     if progress:
-        progress(f"submodel: global model {n} dofs, peak {rep.states[0]['pressure'].max():.2f} MPa (Hertz {p0:.2f})")
+        progress(f"submodel: global model {n} dofs, peak {rep.states[0].pressure.max():.2f} MPa (Hertz {p0:.2f})")
     b = float(np.sqrt(4 * P * R / (np.pi * Es)))
     lam, mu = steel.lame("strain")
     m = g.mesh
