@@ -36,7 +36,7 @@ from convergence_sector import case_sector  # noqa: E402
 from study_tolerance import band_hertz  # noqa: E402
 
 from fea.calculix.reduced import sector_system  # noqa: E402
-from fea.core.contact import ContactPair  # noqa: E402
+from fea.core.contact_pair import ContactPair  # noqa: E402
 from fea.core.facets import FacetSet  # noqa: E402
 from fea.core.solver import solve_contact  # noqa: E402
 

@@ -26,7 +26,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from convergence_sector import synthesized  # noqa: E402  (benchmarks/)
-from fea.core.contact import RigidContact  # noqa: E402
+from fea.core.contact_rigid import RigidContact  # noqa: E402
 from fea.core.elasticity import LinearBulk, SVKBulk, stiffness  # noqa: E402
 from fea.core.facets import FacetSet  # noqa: E402
 from fea.core.material import STEEL  # noqa: E402

@@ -73,7 +73,7 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--centre-tooth", type=int, default=-11,
                     help="FS tooth at the sector's centre (-11: the paper case's, see convergence_sector.py)")
     ap.add_argument("--weighting", default="point", choices=("point", "node"),
-                    help="constraint rows: slave nodes (mortar) or Gauss points (fea.core.contact)")
+                    help="constraint rows: slave nodes (mortar) or Gauss points (fea.core.contact_base)")
     ap.add_argument("--friction", type=float, default=0.0, help="Coulomb coefficient of the flanks (default 0)")
     ap.add_argument("--extrapolate", action="store_true", help="extrapolated multiplier updates (fea.core.solver)")
     ap.add_argument("--pairs", type=float, nargs="+", help="penalty tolerance ... (default: the table's)")

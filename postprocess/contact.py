@@ -149,7 +149,7 @@ def bands(s: np.ndarray, p: np.ndarray, w: np.ndarray, tooth: np.ndarray, side: 
     for k in np.unique(key[hot.any(axis=1)]):
         sel = key == k
         ss, pp, ww, hh = s[sel].ravel(), p[sel].ravel(), w[sel].ravel(), hot[sel].ravel()
-        # weightless points (the padding of segment rules, fea.core.contact) carry nothing and must
+        # weightless points (the padding of segment rules, fea.core.contact_pair) carry nothing and must
         # neither start a band nor split one
         real = ww > 0
         ss, pp, ww, hh = ss[real], pp[real], ww[real], hh[real]

@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:
-    from fea.core.contact import ContactState
+    from fea.core.contact_state import ContactState
 
 
 def line_contact(force_n_per_mm: float, kappa_sum_per_mm: float, estar_mpa: float) -> tuple[float, float]:
@@ -58,7 +58,7 @@ def facet_curvature(X: np.ndarray, xi: float, outward: np.ndarray) -> float:
 
 def band_peaks(pair, state: ContactState, points: np.ndarray, force_n_per_mm: np.ndarray, estar_mpa: float
                ) -> tuple[np.ndarray, np.ndarray]:
-    """Hertz p0 (MPa) and half-width b (mm) of bands of a :class:`fea.core.contact.ContactPair` state.
+    """Hertz p0 (MPa) and half-width b (mm) of bands of a :class:`fea.core.contact_pair.ContactPair` state.
 
     ``points`` (B, K, 2): per band the (slave facet, Gauss point) of its peak, then of the
     points across the band where the curvature must hold (its two ends, and where the FE band is

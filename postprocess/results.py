@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fea.core.contact import ContactState, facet_pressure
+from fea.core.contact_state import ContactState, facet_pressure
 from fea.gear.gear_model import GearModel, GearSolution
 from fea.gear.stress import element_node_stress, max_principal, nodal_average, von_mises
 

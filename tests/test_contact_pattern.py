@@ -1,4 +1,4 @@
-"""The contact's reserved couplings (fea/core/contact.py ``ContactPair.reserve``, fea/core/system.py
+"""The contact's reserved couplings (fea/core/contact_pair.py ``ContactPair.reserve``, fea/core/system.py
 ``SystemMatrix.reserve``).
 
 Each coupling the tangent has not had before grows the Newton system's pattern, and each growth
@@ -15,7 +15,7 @@ grow for them; and a later step's reservation grows only where a pair within
 import numpy as np
 from skfem import Basis, ElementTriP2, ElementVector
 
-from fea.core.contact import ContactPair
+from fea.core.contact_pair import ContactPair
 from fea.core.facets import FacetSet
 from fea.core.system import SystemMatrix
 from fea.verification.shapes import mesh, stacked_blocks

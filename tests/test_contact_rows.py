@@ -1,4 +1,4 @@
-"""The contact's constraint rows (fea/core/contact.py): mortar-weighted gaps at the slave nodes.
+"""The contact's constraint rows (fea/core/contact_base.py): mortar-weighted gaps at the slave nodes.
 
 The rows' discrete potential ``sum_A W_A <lambda_A - eps g_A>^2 / (2 eps)`` must be what the
 assembled force and tangent derive from, or Newton's line search judges a different function
@@ -21,7 +21,8 @@ import numpy as np
 import pytest
 from skfem import Basis, ElementTriP2, ElementVector
 
-from fea.core.contact import ContactPair, RigidContact
+from fea.core.contact_pair import ContactPair
+from fea.core.contact_rigid import RigidContact
 from fea.core.facets import FacetSet
 from fea.verification.shapes import mesh, stacked_blocks
 

@@ -98,7 +98,7 @@ def _arc(R: float, t0: float, t1: float) -> np.ndarray:
 
 
 def _above_a_flat_master(slave: np.ndarray):
-    """A stand-in for fea.core.contact.ContactPair with these slave facets above a flat master at
+    """A stand-in for fea.core.contact_pair.ContactPair with these slave facets above a flat master at
     y = -1e-3 (curvature 0): what band_peaks reads of a pair."""
     master = np.array([[[-1.0, -1e-3], [1.0, -1e-3], [0.0, -1e-3]]])
 

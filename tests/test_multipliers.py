@@ -28,7 +28,8 @@ import numpy as np
 import pytest
 from skfem import Basis, ElementTriP2, ElementVector, FacetBasis, asm
 
-from fea.core.contact import ContactPair, facet_pressure
+from fea.core.contact_pair import ContactPair
+from fea.core.contact_state import facet_pressure
 from fea.core.elasticity import pressure
 from fea.core.facets import FacetSet
 from fea.core.material import Material

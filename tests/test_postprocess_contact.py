@@ -57,7 +57,7 @@ def test_two_bands_on_one_flank_and_edge_flag():
 
 
 def test_weightless_points_neither_split_nor_make_a_band():
-    # segment rules pad each facet with weightless copies of its end point (fea.core.contact): inside
+    # segment rules pad each facet with weightless copies of its end point (fea.core.contact_pair): inside
     # a band they must not split it, alone they must not form one (their force would be 0 / 0)
     F, Q = 10, 8
     s = np.linspace(0, 1, F * Q).reshape(F, Q)

@@ -154,14 +154,15 @@ def solve_swg(model: Reduced, theta: float, eps: float, material: Material = STE
               friction: float = 0.0) -> dict:
     """swg's solution: reaction torque (N mm per mm of thickness), peak facet-averaged,
     Gauss-point and constraint-row pressures (MPa; the rows are the slave nodes with
-    ``weighting="node"``, see :mod:`fea.core.contact`), the active slave facets and the largest
+    ``weighting="node"``, see :mod:`fea.core.contact_base`), the active slave facets and the largest
     penetration (mm); and the contact state, the pair and the skfem mesh.
 
     Pure penalty by default (as ccx); a finite ``penetration_tol_mm`` adds augmented-Lagrangian
     updates until the penetration is below it (the mesh convergence study). ``friction``: the
     Coulomb coefficient of the flanks, slip counted from the unloaded state (frictionless by
     default, as the mesh study)."""
-    from ..core.contact import ContactPair, facet_pressure
+    from ..core.contact_pair import ContactPair
+    from ..core.contact_state import facet_pressure
     from ..core.facets import FacetSet
     from ..core.solver import solve_contact
 

@@ -2,7 +2,7 @@
 
 :class:`FacetSet` (a body's boundary facets: dofs, reference nodes, outward sign), the quadratic
 shape functions on a facet, the closest-point projection onto facets and the parameter where the
-closest master facet changes (:mod:`fea.core.contact` builds its pairs on them).
+closest master facet changes (:mod:`fea.core.contact_pair` builds its pairs on them).
 """
 
 from __future__ import annotations

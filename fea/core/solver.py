@@ -8,7 +8,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .contact import ContactPair, ContactState
+from .contact_pair import ContactPair
+from .contact_state import ContactState
 from .elasticity import LinearBulk
 from .constraints import solve_bordered
 from .linsolve import solve

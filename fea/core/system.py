@@ -56,7 +56,7 @@ class SystemMatrix:
 
     def reserve(self, pattern) -> None:
         """Put the entries of ``pattern`` (sparse, n x n; its values are ignored) into the
-        pattern: couplings that later terms may have (the contact's, :meth:`fea.core.contact.ContactPair.reserve`).
+        pattern: couplings that later terms may have (the contact's, :meth:`fea.core.contact_pair.ContactPair.reserve`).
         Each pattern object is taken once; missing entries are inserted as one growth."""
         if pattern is None or any(pattern is p for p in self._reserved):
             return

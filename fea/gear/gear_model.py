@@ -29,7 +29,9 @@ from skfem import Basis, ElementTriP2, ElementVector
 from synthesis.gear import Gear
 
 from ..core.constraints import mean_rotation
-from ..core.contact import ContactPair, ContactState, RigidContact
+from ..core.contact_pair import ContactPair
+from ..core.contact_rigid import RigidContact
+from ..core.contact_state import ContactState
 from ..core.elasticity import LinearBulk, SumBulk, SVKBulk
 from ..core.facets import FacetSet
 from ..core.fastasm import small_strain_stiffness
@@ -68,7 +70,7 @@ class FEASettings:
     wave_generator_penalty: float = 1e5  # MPa/mm
     flank_penalty: float = 1e7           # MPa/mm
     penetration_tol_um: float = 0.05
-    contact_weighting: str = "point"     # constraint rows: "point" or "node" (mortar), fea.core.contact
+    contact_weighting: str = "point"     # constraint rows: "point" or "node" (mortar), fea.core.contact_base
     extrapolate_multipliers: bool = False  # fea.core.solver.solve_contact(extrapolate=...)
     krylov_directions: bool = True       # fea.core.solver.solve_contact(krylov=...): Newton directions from an older LU
     search_um: float = 30.0

@@ -26,7 +26,8 @@ from scipy.sparse import coo_matrix
 from scipy.spatial import cKDTree
 from skfem import Basis, ElementTriP2, ElementVector
 
-from ..core.contact import ContactPair, ContactState
+from ..core.contact_pair import ContactPair
+from ..core.contact_state import ContactState
 from ..core.elasticity import LinearBulk, SumBulk, SVKBulk
 from ..core.facets import FacetSet
 from ..core.fastasm import small_strain_stiffness
@@ -122,7 +123,7 @@ class PatchProblem:
     eps: float                # penalty (MPa/mm)
     search_mm: float
     eps_start: float = 1e7    # the first rung of the penalty ladder (penalty_ladder)
-    weighting: str = "node"   # constraint rows (fea.core.contact): "node" (mortar) or "point"
+    weighting: str = "node"   # constraint rows (fea.core.contact_base): "node" (mortar) or "point"
     force_n_per_mm: float | None = None  # the band force to meet by moving the slave's cut (force_match)
     approach: tuple[float, float] = (0.0, 0.0)  # unit direction of that move (into the master)
     penetration_tol_um: float = 0.001
@@ -342,7 +343,7 @@ def band_submodel(model, design, u: np.ndarray, state: ContactState, mask: np.nd
         The design the model was meshed from (its exact flank geometry).
     u : array
         The global displacement (mm) of the state to resolve.
-    state : fea.core.contact.ContactState
+    state : fea.core.contact_state.ContactState
         Its flank contact state (``model.flank_contact``).
     mask : bool array (F, Q)
         The band's slave Gauss points.

@@ -17,7 +17,7 @@ from ..core.material import Material
 from .shapes import cylinder_on_block, mesh, polar_stress, quarter_annulus, stacked_blocks
 
 if TYPE_CHECKING:
-    from ..core.contact import ContactState
+    from ..core.contact_state import ContactState
 
 
 @dataclass
@@ -112,7 +112,8 @@ def patch(p: float = 10.0, eps: float = 1e5, upper: Material = Material(210_000.
         return patch(p, eps, upper, lower, "point") + [
             Check(c.problem, f"mortar rows, 1e7 MPa/mm: {c.quantity}", c.computed, c.closed_form, c.tolerance_percent)
             for c in patch(p, 1e7, upper, lower, "node")]
-    from ..core.contact import ContactPair, facet_pressure
+    from ..core.contact_pair import ContactPair
+    from ..core.contact_state import facet_pressure
     from ..core.facets import FacetSet
     from ..core.solver import solve_contact
 
@@ -143,7 +144,7 @@ def friction(p: float = 10.0, mu: float = 0.1, slide_um: float = 5.0, eps: float
     slides, so the tangential reaction of the dragged face is mu times the normal force p W,
     whatever the pressure distribution. Checked: that reaction, 0.5 %; and the interface
     slip, which must exceed the regularisation everywhere (full sliding)."""
-    from ..core.contact import ContactPair
+    from ..core.contact_pair import ContactPair
     from ..core.facets import FacetSet
     from ..core.solver import solve_contact
 
@@ -207,7 +208,7 @@ class CylinderOnBlock:
 
     def pair(self, eps: float, search_mm: float, weighting: str = "point"):
         """The contact of the cylinder's arc (slave) on the block's top (master)."""
-        from ..core.contact import ContactPair
+        from ..core.contact_pair import ContactPair
         from ..core.facets import FacetSet
 
         b = self.mesh.boundaries
@@ -255,7 +256,7 @@ def _cylinder_on_block(R: float, W: float, H: float, cyl: Material, block: Mater
 
 def _hertz_checks(problem: str, P: float, R: float, Es: float, state: ContactState, tol_p0: float, tol_b: float,
                   p0_ref: float | None = None) -> list[Check]:
-    from ..core.contact import facet_pressure
+    from ..core.contact_state import facet_pressure
 
     p0_h = np.sqrt(P * Es / (np.pi * R)) if p0_ref is None else p0_ref
     b_h = np.sqrt(4 * P * R / (np.pi * Es))
@@ -322,7 +323,7 @@ def ring_mounting(r_m: float = 21.024, s: float = 0.43, w: float = 0.268, size: 
     sits on the contour at the major axis; the ring must lift off near the minor axis (reported
     with the lift-off angle).
     """
-    from ..core.contact import RigidContact
+    from ..core.contact_rigid import RigidContact
     from ..core.facets import FacetSet
     from ..core.solver import solve_contact
     from ..gear.wave_generator import WaveGenerator
@@ -436,7 +437,7 @@ def submodel(R: float = 10.0, delta: float = 6e-3, eps: float = 1e7, steel: Mate
     """
     from meshing.submodel import Patch, PatchSizes, patch_mesh
 
-    from ..core.contact import facet_pressure
+    from ..core.contact_state import facet_pressure
     from ..core.solver import solve_contact
     from ..gear.submodel import PatchBody, PatchProblem, patch_start, probe_matrix, solve_patch
 
