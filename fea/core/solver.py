@@ -122,22 +122,23 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
     # a few steps but left the NAFEMS roller's multiplier loop stalled at 0.125 um (tolerance
     # 0.05 um) after its 20 updates.
     loose = max(tol, loose_tol)
+
+    def newton(v: np.ndarray, target: float, resumed: bool) -> tuple[np.ndarray, list[ContactState]]:
+        return _newton(bulk, f_ext, free, v, pairs, system, target, max_iter, constraint, report, say,
+                       potential, floor=loose, krylov=tol if krylov else None, resumed=resumed)
+
+    return _multiplier_loop(newton, u, pairs, report, say, (loose, tol), penetration_tol_mm, max_al, extrapolate)
+
+
+def _multiplier_loop(newton, u: np.ndarray, pairs, report: SolveReport, say, targets: tuple[float, float],
+                     penetration_tol_mm: float, max_al: int, extrapolate: bool) -> tuple[np.ndarray, SolveReport]:
+    """:func:`solve_contact`'s augmented-Lagrangian loop: a :func:`_pass` of ``newton(u, target,
+    resumed)`` per multiplier update until no pressed row penetrates or stands off by
+    ``penetration_tol_mm``, at most ``max_al`` updates (else :class:`ConvergenceError`)."""
     steps, last_err = {}, np.inf  # per pair: the last multiplier update (extrapolate)
-    resumed = False  # whether a Newton loop of this load has run (its LU is of nearly this matrix)
     for al in range(max_al + 1):
-        target = loose
-        while True:
-            u, states = _newton(bulk, f_ext, free, u, pairs, system, target, max_iter, constraint, report, say,
-                                potential, floor=loose, krylov=tol if krylov else None, resumed=resumed)
-            resumed = True
-            # the (weighted) gaps of the pressed constraint rows: a pressed row must touch, neither
-            # penetrate nor, with a multiplier larger than its pressure (a predicted one), stand off
-            pen = max((float(np.max(-st.row_gap[st.row_active], initial=0.0)) for st in states), default=0.0)
-            err = max((float(np.max(np.abs(st.row_gap[st.row_active]), initial=0.0)) for st in states),
-                      default=0.0)
-            if err >= penetration_tol_mm or target <= tol:
-                break
-            target = tol
+        # the first pass starts a new load; later ones resume it (their LU is of nearly this matrix)
+        u, states, pen, err = _pass(newton, u, targets, penetration_tol_mm, resumed=al > 0)
         if al == 0:
             report.first_pass = u.copy()
         report.states = states
@@ -146,18 +147,36 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
         say(f"  augmented Lagrangian {al}: max penetration {pen * 1e3:.3e} um"
             + (f", max gap of a pressed point {err * 1e3:.3e} um" if err > pen else ""))
         if err < penetration_tol_mm:
-            break
+            return u, report
+        improved = err <= last_err
         for i, p in enumerate(pairs):
             before = p.lam.copy() if extrapolate else None
             p.update_multipliers(u)
             if extrapolate:
-                p.lam = _extrapolated(before, p.lam, steps, i, err <= last_err)
+                p.lam = _extrapolated(before, p.lam, steps, i, improved)
         last_err = err
         report.last_active = None  # new multipliers: the active set must settle again
-    else:
-        raise ConvergenceError(f"the gap of the pressed points stayed at {err * 1e3:.3g} um after {max_al} "
-                               f"multiplier updates (tolerance {penetration_tol_mm * 1e3:.3g} um)", report.history)
-    return u, report
+    raise ConvergenceError(f"the gap of the pressed points stayed at {err * 1e3:.3g} um after {max_al} "
+                           f"multiplier updates (tolerance {penetration_tol_mm * 1e3:.3g} um)", report.history)
+
+
+def _pass(newton, u: np.ndarray, targets: tuple[float, float], penetration_tol_mm: float, resumed: bool):
+    """One multiplier pass: Newton to the loose target, then to the tight one when the pressed
+    rows' gaps are already within ``penetration_tol_mm``. Returns (u, states, the largest
+    penetration, the largest gap of a pressed row) in mm."""
+    loose, tol = targets
+    target = loose
+    while True:
+        u, states = newton(u, target, resumed)
+        resumed = True
+        # the (weighted) gaps of the pressed constraint rows: a pressed row must touch, neither
+        # penetrate nor, with a multiplier larger than its pressure (a predicted one), stand off
+        pen = max((float(np.max(-st.row_gap[st.row_active], initial=0.0)) for st in states), default=0.0)
+        err = max((float(np.max(np.abs(st.row_gap[st.row_active]), initial=0.0)) for st in states),
+                  default=0.0)
+        if err >= penetration_tol_mm or target <= tol:
+            return u, states, pen, err
+        target = tol
 
 
 class Terms(NamedTuple):
