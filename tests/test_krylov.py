@@ -129,7 +129,7 @@ def test_newton_directions_from_the_held_lu_end_in_the_same_state():
 def test_the_forcing_term_asks_for_a_third_of_what_the_step_should_leave():
     # eta r <= 0.3 max(tol, q r): the direction's error stays below a third of the residual the
     # step is expected to leave (q the last contraction), or of the target once that is near
-    from fea.core.solver import KRYLOV_ETA, _forcing
+    from fea.core.newton_step import KRYLOV_ETA, _forcing
 
     assert KRYLOV_ETA == 1e-2
     assert _forcing(1e-3, None, 1e-7) == KRYLOV_ETA           # a loop's first step: the cap
