@@ -41,8 +41,8 @@ class ContactPair(_SlaveContact):
         self.master_set, self.search_mm = master, search_mm
         # slave points this close (mm) to the master at a step's start reserve their couplings
         # with every master facet this close: more than a load step closes and slides (the full
-        # torque turns the teeth by about 6 um). 20 um reserves 3.3 M entries on the paper-preset
-        # model against 0.9 M at 10 um, for the same LU time (benchmarks/bench_reach.py)
+        # torque turns the teeth by about 6 um); a wider reach costs entries, not LU time
+        # (docs/studies/reserved_couplings.md, benchmarks/bench_reach.py)
         self.pattern_reach_mm = 0.02
         # a later step adds to the reservation only where a pair this close (mm) is missing: the
         # pairs the last reservation left out that drift into the reach without coming near
@@ -52,11 +52,8 @@ class ContactPair(_SlaveContact):
         # a pair that does close from farther still enters the pattern, as one growth
         self.pattern_need_mm = 0.005
         # the gap's second derivative in the tangent (_geometric): off, because it made the gear
-        # solves slower. It makes the tangent exact (the quick model's Newton direction missed
-        # the force's change by 11 % without it, 0.01 % with it) and the last steps of a pass
-        # quadratic, but the active set then took longer to settle: quick preset, traditional,
-        # 25 % level 41 Newton steps against 23 (frictionless) and the 200 % level cut back
-        # after 40 (friction 0.1); conjugate, the same 48 steps (docs/studies/newton.md)
+        # solves slower. It makes the tangent exact and the last steps of a pass quadratic, but
+        # the active set then takes longer to settle (docs/studies/newton.md)
         self.geometric_tangent = False
         self._pairs = np.zeros(0, dtype=np.int64)  # slave facet * M + master facet, reserved
         self._ref = None  # reference coordinate of every master dof (_dof_reference)
@@ -133,7 +130,7 @@ class ContactPair(_SlaveContact):
 
         The Newton system puts them into its pattern once (:meth:`fea.core.system.SystemMatrix.reserve`),
         so a contact zone that spreads or slides during the step finds its entries in place: each
-        new coupling costs PARDISO a new symbolic analysis (10-15 s at the paper preset), and the
+        new coupling costs PARDISO a new symbolic analysis (seconds at the paper preset), and the
         closest facets of the open points, a set that changed with every assembly, grew the
         pattern in most Newton steps. Once a reservation is made, a later one adds to it only
         when a pair within ``pattern_need_mm`` is missing.

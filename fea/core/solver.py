@@ -17,10 +17,7 @@ from .system import SystemMatrix
 
 # The relative residual below which a frictional Newton step is taken whole, without the line
 # search: the merit (potential plus a friction term) is not the residual's potential, and near
-# the solution it rejects Newton's step. Below 1e-4 the backtracking ran down to 1e-3 and then took
-# the full step anyway; between 1e-4 and 1e-3 the paper preset's 22 N m level accepted steps of
-# 1/16 and less that left the residual at 6.0e-4 for three iterations, until the floor of the
-# backtracking took the full step (docs/studies/load_path.md).
+# the solution it rejects Newton's step or accepts tiny ones (docs/studies/load_path.md).
 FRICTION_FULL_STEP = 1e-3
 
 # When the Krylov iterations are tried: after a step that switched at most this many contact rows,
@@ -102,7 +99,7 @@ def solve_contact(bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pai
     n = len(u)
     held = np.zeros(n, bool)
     held[np.asarray(fixed, dtype=np.int64)] = True
-    free = np.nonzero(~held)[0]  # a mask, not setdiff1d: 2.2 s for the mounting's 580k held dofs
+    free = np.nonzero(~held)[0]  # a mask: setdiff1d is slow on the mounting's held dofs
     if system is None or not np.array_equal(system.fixed, held):
         system = SystemMatrix(n, fixed)
     report = SolveReport()
