@@ -30,7 +30,7 @@ from fea.core.linsolve import solve  # noqa: E402
 from fea.gear.gear_model import GearModel  # noqa: E402
 from meshing.io import to_skfem  # noqa: E402
 from meshing.pipeline import mesh_alone  # noqa: E402
-from postprocess.convergence import richardson  # noqa: E402
+from postprocess.convergence import write_sequence  # noqa: E402
 from postprocess.results import evaluate  # noqa: E402
 from synthesis.pipeline import synthesize  # noqa: E402
 
@@ -87,14 +87,9 @@ def main() -> None:
         print(json.dumps(row), flush=True)
         rows.append(row)
         del model, sol, mres
-    out = {"design": args.design, "preset": args.preset, "rows": rows}
-    if len(rows) >= 3:
-        hs = [r["flank_size_um"] for r in rows]
-        out["richardson_peak"] = richardson(hs, [r["peak_contact_pressure_mpa"] for r in rows])
-        out["richardson_flank_peak"] = richardson(hs, [r["peak_flank_pressure_mpa"] for r in rows])
-    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.out).write_text(json.dumps(out, indent=2) + "\n")
-    print(json.dumps(out, indent=2))
+    write_sequence({"design": args.design, "preset": args.preset}, rows,
+                   {"richardson_peak": "peak_contact_pressure_mpa", "richardson_flank_peak": "peak_flank_pressure_mpa"},
+                   args.out)
 
 
 if __name__ == "__main__":

@@ -25,7 +25,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from postprocess.convergence import richardson  # noqa: E402
+from postprocess.convergence import write_sequence  # noqa: E402
 from cases.case import load_case  # noqa: E402
 from fea.calculix.reduced import Reduced, build, solve_swg  # noqa: E402
 from meshing.pipeline import mesh_alone  # noqa: E402
@@ -89,15 +89,9 @@ def main() -> None:
                "mesh_seconds": round(t1 - t0, 1), "solve_seconds": round(time.perf_counter() - t1, 1)}
         print(json.dumps(row), flush=True)
         rows.append(row)
-    out = {"design": args.design, "theta_urad": args.theta_urad, "rows": rows}
-    if len(rows) >= 3:
-        hs = [r["flank_size_um"] for r in rows]
-        out["richardson_facet"] = richardson(hs, [r["peak_facet_mpa"] for r in rows])
-        out["richardson_gauss"] = richardson(hs, [r["peak_gauss_mpa"] for r in rows])
-        out["richardson_torque"] = richardson(hs, [r["torque_n_mm_per_mm"] for r in rows])
-    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.out).write_text(json.dumps(out, indent=2) + "\n")
-    print(json.dumps(out, indent=2))
+    write_sequence({"design": args.design, "theta_urad": args.theta_urad}, rows,
+                   {"richardson_facet": "peak_facet_mpa", "richardson_gauss": "peak_gauss_mpa",
+                    "richardson_torque": "torque_n_mm_per_mm"}, args.out)
 
 
 if __name__ == "__main__":
