@@ -42,30 +42,18 @@ def test_conjugate_fit_residual_far_below_a_micron(paper_result, body):
     assert np.abs(flank.envelope.residual).max() < 1e-10
 
 
-def test_conjugate_cs_dedendum_touches_the_swept_fs_addendum(paper_result, gear):
-    # conjugacy: over the action range the swept FS addendum touches the CS dedendum (zero
+@pytest.mark.parametrize("dedendum_of, addendum_of", [("cs", "fs"), ("fs", "cs")])
+def test_conjugate_dedendum_touches_the_swept_mate_addendum(paper_result, gear, dedendum_of, addendum_of):
+    # conjugacy: over the action range the mate's swept addendum touches the dedendum (zero
     # clearance, up to the fit residual) and never cuts into it
     design = paper_result.designs["conjugate"]
     kin = gear.kinematics
-    a, b = design.info["conjugate_action_phi1_deg"]["cs_dedendum"]
-    ded = design.cs.dedendum
-    fs_add = design.fs.addendum.sample(800)
-    gaps = []
-    for ph in np.radians(np.linspace(a + 0.2, b - 0.2, 25)):
-        _, d = ded.project(kin.to_cs(fs_add, ph))
-        gaps.append(d.min())
-    gaps = np.array(gaps) / UM
+    to_dedendum_frame = kin.to_cs if dedendum_of == "cs" else kin.to_fs
+    a, b = design.info["conjugate_action_phi1_deg"][f"{dedendum_of}_dedendum"]
+    ded = getattr(design, dedendum_of).dedendum
+    add = getattr(design, addendum_of).addendum.sample(800)
+    gaps = [ded.project(to_dedendum_frame(add, ph))[1].min() for ph in np.radians(np.linspace(a + 0.2, b - 0.2, 25))]
     # sampling 800 points leaves < 1e-3 um at a tangential minimum (curvature of the gap ~ 1/mm)
-    assert np.abs(gaps).max() < 5e-3
-
-
-def test_conjugate_fs_dedendum_touches_the_swept_cs_addendum(paper_result, gear):
-    design = paper_result.designs["conjugate"]
-    kin = gear.kinematics
-    a, b = design.info["conjugate_action_phi1_deg"]["fs_dedendum"]
-    ded = design.fs.dedendum
-    cs_add = design.cs.addendum.sample(800)
-    gaps = [ded.project(kin.to_fs(cs_add, ph))[1].min() for ph in np.radians(np.linspace(a + 0.2, b - 0.2, 25))]
     assert np.abs(np.array(gaps) / UM).max() < 5e-3
 
 

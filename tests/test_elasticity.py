@@ -41,12 +41,17 @@ def test_rigid_rotation_is_stress_free():
     assert abs(svk_energy.assemble(b, u=b.interpolate(u), lam=LAM, mu=MU)) < 1e-12 * LAM
 
 
+def _state_and_direction(seed: int):
+    """The basis, a random displacement of about 1 % strain and a random direction."""
+    b = _basis()
+    rng = np.random.default_rng(seed)
+    return b, 1e-2 * rng.standard_normal(b.N), rng.standard_normal(b.N)
+
+
 def test_tangent_is_consistent():
     # central differences of the internal force along a random direction, step 1e-6:
     # truncation O(h^2) and roundoff ~1e-16 / h leave about 1e-9 relative
-    b = _basis()
-    rng = np.random.default_rng(0)
-    u, du = 1e-2 * rng.standard_normal(b.N), rng.standard_normal(b.N)
+    b, u, du = _state_and_direction(0)
     K = asm(svk_tangent, b, u=b.interpolate(u), lam=LAM, mu=MU)
     h = 1e-6
     f = [asm(svk_internal, b, u=b.interpolate(u + s * h * du), lam=LAM, mu=MU) for s in (1, -1)]
@@ -55,9 +60,7 @@ def test_tangent_is_consistent():
 
 
 def test_internal_force_is_the_energy_gradient():
-    b = _basis()
-    rng = np.random.default_rng(1)
-    u, du = 1e-2 * rng.standard_normal(b.N), rng.standard_normal(b.N)
+    b, u, du = _state_and_direction(1)
     f = asm(svk_internal, b, u=b.interpolate(u), lam=LAM, mu=MU)
     h = 1e-6
     W = [svk_energy.assemble(b, u=b.interpolate(u + s * h * du), lam=LAM, mu=MU) for s in (1, -1)]
