@@ -25,6 +25,7 @@ from cases.stages import summary as synth_summary, synthesize_case, warnings as 
 from common.errors import InputError
 from common.files import publish, staging
 from fea.gear.gear_model import ModelError
+from postprocess.summary import DESIGN, DesignSummary
 from synthesis.designs import DESIGNS
 from synthesis.pipeline import synthesize
 
@@ -134,20 +135,24 @@ def cmd_solve(args: argparse.Namespace) -> int:
             msg = str(e)
             raise ModelError(msg if msg.startswith(f"{name}: ") else f"{name}: {msg}") from None
     if args.json:
-        print(json.dumps({"designs": summary}, indent=2))
+        print(json.dumps({"designs": {n: s.to_json() for n, s in summary.items()}}, indent=2))
     else:
         _print_fea_table(summary)
     return 0
 
 
-def _print_fea_table(summary: dict) -> None:
-    keys = ("peak_contact_pressure_mpa", "peak_flank_pressure_mpa", "hertz_peak_mpa", "teeth_in_contact", "two_band_teeth",
-            "max_von_mises_mpa", "reaction_torque_nm", "wave_generator_torque_nm", "max_penetration_um",
-            "newton_iterations", "dofs", "seconds")
+# the rows of the FE table ``swg solve`` and ``swg run`` print
+_FEA_TABLE = (DESIGN.peak_contact_pressure_mpa, DESIGN.peak_flank_pressure_mpa, DESIGN.hertz_peak_mpa,
+              DESIGN.teeth_in_contact, DESIGN.two_band_teeth, DESIGN.max_von_mises_mpa, DESIGN.reaction_torque_nm,
+              DESIGN.wave_generator_torque_nm, DESIGN.max_penetration_um, DESIGN.newton_iterations, DESIGN.dofs,
+              DESIGN.seconds)
+
+
+def _print_fea_table(summary: dict[str, DesignSummary]) -> None:
     names = list(summary)
     print(f"{'':<28}" + "".join(f"  {n:>14}" for n in names))
-    for k in keys:
-        print(f"{k:<28}" + "".join(f"  {str(summary[n].get(k)):>14}" for n in names))
+    for k in _FEA_TABLE:
+        print(f"{k:<28}" + "".join(f"  {str(getattr(summary[n], k)):>14}" for n in names))
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -163,7 +168,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(run, indent=2))
     else:
-        _print_fea_table({n: d["fea"] for n, d in run["designs"].items()})
+        _print_fea_table({n: DesignSummary.from_json(d["fea"]) for n, d in run["designs"].items()})
         if "stress_reduction_percent" in run:
             print(f"peak contact pressure reduction, conjugate against traditional: "
                   f"{run['stress_reduction_percent']:.2f} % (paper {case.paper.get('stress_reduction_percent', '-')} %)")

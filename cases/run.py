@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Iterator
 
 from common.files import publish, staging
+from postprocess.summary import DESIGN, DesignSummary
 from synthesis.pipeline import SynthesisResult
 
 
@@ -72,7 +73,7 @@ def design_mesh(case, name: str, design, analysis, preset: str, out: Path, tmp: 
     return res.data
 
 
-def solve_design(case, name: str, design, analysis, preset: str, out: Path, say) -> dict:
+def solve_design(case, name: str, design, analysis, preset: str, out: Path, say) -> DesignSummary:
     """Mesh (or reuse), mount, load and evaluate one design; publish out/<design>/ (result.vtu,
     contact.csv, summary.json with the torque sweep, solve.key). Returns the summary. Raises
     fea.gear.gear_model.ModelError when the model cannot be solved as set up."""
@@ -104,7 +105,7 @@ def numerical_failures_as_model_errors(name: str) -> Iterator[None]:
                          "check the [fea] load and contact inputs") from None
 
 
-def _solve(case, name: str, design, data, fea, preset: str, t0: float, tmp: Path, say) -> dict:
+def _solve(case, name: str, design, data, fea, preset: str, t0: float, tmp: Path, say) -> DesignSummary:
     """Mount, load and evaluate one meshed design; write its results into ``tmp``."""
     from fea.gear.gear_model import GearModel
     from meshing.io import to_skfem
@@ -120,20 +121,19 @@ def _solve(case, name: str, design, data, fea, preset: str, t0: float, tmp: Path
     sweep = []
     sol = model.load(u0, progress=say, on_level=lambda lv: sweep.append(level_summary(model, lv)))
     s, c, st = evaluate(model, sol, time.perf_counter() - t0)
-    s["mounted_overlap_um"] = round(overlap, 4)
-    s["mounting_newton_iterations"] = rep.newton_iterations
-    s["preset"] = preset
-    s["sweep"] = sweep
-    s.update(torsional_stiffness(sweep, fea.torque_nm))
+    curve, stiffness = torsional_stiffness(sweep, fea.torque_nm)
+    s = dataclasses.replace(s, mounted_overlap_um=round(overlap, 4), mounting_newton_iterations=rep.newton_iterations,
+                            preset=preset, sweep=sweep, torsional_curve_nm_arcmin=curve,
+                            torsional_stiffness_nm_per_arcmin=stiffness)
     if fea.submodels:
         say(f"{name}: submodels of the bands within {100 * fea.submodel.fraction:g} % of the peak")
-        s.update(submodel_headline(s, submodels(model, design, sol, c, fea.submodel, say, workers=_workers())))
-        s["submodel_settings"] = dataclasses.asdict(fea.submodel)
-    say(f"{name}: peak contact pressure {s['peak_contact_pressure_mpa']:.2f} MPa, "
-        f"{s['teeth_in_contact']} teeth in contact, writing results")
+        s = submodel_headline(s, submodels(model, design, sol, c, fea.submodel, say, workers=_workers()))
+        s = dataclasses.replace(s, submodel_settings=dataclasses.asdict(fea.submodel))
+    say(f"{name}: peak contact pressure {s.peak_contact_pressure_mpa:.2f} MPa, "
+        f"{s.teeth_in_contact} teeth in contact, writing results")
     write_contact_csv(model, sol.states[1], c, tmp / "contact.csv")
     write_vtu(model, sol, c, st, tmp / "result.vtu")
-    (tmp / "summary.json").write_text(json.dumps(s, indent=2) + "\n")
+    (tmp / "summary.json").write_text(json.dumps(s.to_json(), indent=2) + "\n")
     (tmp / "solve.key").write_text(case.key("solve", preset) + "\n")
     return s
 
@@ -228,10 +228,10 @@ def run_case(case, preset: str, out: Path, say, case_path: Path | None = None, j
     for name, design in result.designs.items():
         fea = earlier[name]
         if fea is None:
-            fea = solve_design(case, name, design, result.analyses[name], preset, out, say)
+            fea = solve_design(case, name, design, result.analyses[name], preset, out, say).to_json()
         designs[name] = {"planar": planar["designs"][name],
                          "mesh": json.loads((out / name / "mesh.json").read_text()),
-                         "fea": fea, "sweep": fea.get("sweep", [])}
+                         "fea": fea, "sweep": fea.get(DESIGN.sweep, [])}
     return report(case, preset, out, designs, say)
 
 

@@ -16,6 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .summary import BandFigures, FlankLocation, HertzLocation
+
 SIDES = ("right", "left", "tip")
 MIN_FRACTION = 0.02
 
@@ -178,7 +180,7 @@ def _runs(s: np.ndarray, starts: np.ndarray, ends: np.ndarray, gap: float) -> li
     return out
 
 
-def summary(band_list: list[Band]) -> dict:
+def summary(band_list: list[Band]) -> BandFigures:
     """Teeth in contact, two-band teeth, and each tooth's share of the total contact force."""
     teeth = sorted({b.tooth for b in band_list})
     per_flank = {}
@@ -190,15 +192,16 @@ def summary(band_list: list[Band]) -> dict:
     inner = [b for b in band_list if not b.edge and b.side != "tip"]
     top = max(inner, key=lambda b: b.peak_mpa, default=None)
     hz = max((b for b in inner if np.isfinite(b.hertz_p0_mpa)), key=lambda b: b.hertz_p0_mpa, default=None)
-    return {"teeth_in_contact": len(teeth), "two_band_teeth": len(two), "two_band_tooth_ids": two,
-            "tip_contact_teeth": sorted({b.tooth for b in band_list if b.side == "tip"}),
-            "edge_contact_teeth": sorted({b.tooth for b in band_list if b.edge}),
-            "peak_flank_pressure_mpa": round(top.peak_mpa if top else 0.0, 3),
-            # where: the sweep keeps only these figures per level, so the location goes with them
-            "peak_flank_at": {"tooth": top.tooth, "side": top.side, "s_mm": round(0.5 * (top.s_start_mm + top.s_end_mm), 5)}
-            if top else None,
-            "hertz_peak_mpa": round(hz.hertz_p0_mpa, 3) if hz else None,
-            "hertz_peak_at": {"tooth": hz.tooth, "side": hz.side, "s_mm": round(0.5 * (hz.s_start_mm + hz.s_end_mm), 5),
-                              "half_width_um": round(hz.hertz_half_width_um, 3), "fe_peak_mpa": round(hz.peak_mpa, 3)}
-            if hz else None,
-            "load_share": {int(t): round(v, 5) for t, v in share.items()}}
+    return BandFigures(
+        teeth_in_contact=len(teeth), two_band_teeth=len(two), two_band_tooth_ids=two,
+        tip_contact_teeth=sorted({b.tooth for b in band_list if b.side == "tip"}),
+        edge_contact_teeth=sorted({b.tooth for b in band_list if b.edge}),
+        peak_flank_pressure_mpa=round(top.peak_mpa if top else 0.0, 3),
+        # where: the sweep keeps only these figures per level, so the location goes with them
+        peak_flank_at=FlankLocation(tooth=top.tooth, side=top.side, s_mm=round(0.5 * (top.s_start_mm + top.s_end_mm), 5))
+        if top else None,
+        hertz_peak_mpa=round(hz.hertz_p0_mpa, 3) if hz else None,
+        hertz_peak_at=HertzLocation(tooth=hz.tooth, side=hz.side, s_mm=round(0.5 * (hz.s_start_mm + hz.s_end_mm), 5),
+                                    half_width_um=round(hz.hertz_half_width_um, 3), fe_peak_mpa=round(hz.peak_mpa, 3))
+        if hz else None,
+        load_share={int(t): round(v, 5) for t, v in share.items()})

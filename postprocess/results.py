@@ -10,6 +10,7 @@ band, still lies 5 % below it. The facet-averaged peak is reported beside it.
 from __future__ import annotations
 
 import csv
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +21,7 @@ from fea.gear.stress import element_node_stress, max_principal, nodal_average, v
 
 from .contact import SIDES, bands, flank_coordinates, summary as band_summary, tip_corners
 from .hertz import band_peaks
+from .summary import BandFigures, BodyStress, DesignSummary, LevelSummary, LoadStep, PeakLocation, shared_fields
 
 
 # a tooth counts as carrying load from this share of the total contact force (every band acts
@@ -42,9 +44,10 @@ def _root_fillet(model: GearModel, r: np.ndarray) -> np.ndarray:
 
 
 def stresses(model: GearModel, u: np.ndarray) -> dict:
-    """Nodal-averaged von Mises field (P2 nodes), the largest element-node value per body and
-    the largest maximum principal stress in the FS root fillets (where a flexspline fails in
-    fatigue: the rim's elliptical bending plus the tooth load)."""
+    """Nodal-averaged von Mises field (P2 nodes, ``field``), the largest element-node value per
+    body (``bodies``: BodyStress by body name) and the largest maximum principal stress in the FS
+    root fillets (``root``: MPa and its x, y in mm), where a flexspline fails in fatigue: the rim's
+    elliptical bending plus the tooth load."""
     nn = model.basis.N // 2
     vm = np.full(nn, np.nan)
     out = {}
@@ -57,16 +60,14 @@ def stresses(model: GearModel, u: np.ndarray) -> dict:
         nodes = _p2_nodes(b)
         node = nodes[k, e]
         X = model.basis.doflocs[:, 2 * node]
-        out[("flexspline", "circular_spline")[body]] = {
-            "max_von_mises_mpa": round(float(v[e, k]), 3),
-            "at_mm": [round(float(X[0]), 4), round(float(X[1]), 4)],
-            "region": _region(model, body, float(np.hypot(*X)))}
+        out[("flexspline", "circular_spline")[body]] = BodyStress(
+            max_von_mises_mpa=round(float(v[e, k]), 3), at_mm=[round(float(X[0]), 4), round(float(X[1]), 4)],
+            region=_region(model, body, float(np.hypot(*X))))
         if body == 0:
             xy = model.basis.doflocs[:, 2 * nodes.T]  # (2, nel, 6)
             sp = np.where(_root_fillet(model, np.hypot(*xy)), max_principal(s), -np.inf)
             e, k = np.unravel_index(np.argmax(sp), sp.shape)
-            root = {"root_max_principal_mpa": round(float(sp[e, k]), 3),
-                    "root_max_principal_at_mm": [round(float(xy[0, e, k]), 4), round(float(xy[1, e, k]), 4)]}
+            root = (round(float(sp[e, k]), 3), [round(float(xy[0, e, k]), 4), round(float(xy[1, e, k]), 4)])
     return {"field": vm, "bodies": out, "root": root}
 
 
@@ -93,9 +94,9 @@ def contact(model: GearModel, state: ContactState) -> dict:
     f, q = (int(i) for i in np.unravel_index(np.argmax(p), p.shape)) if p.size else (0, 0)
     x = state.points
     return {"s": s, "facet_pressure": pf, "bands": bl, "summary": band_summary(bl), "peak_facet": peak,
-            "peak_at": {"tooth": int(model.slave_tooth[f]), "side": SIDES[model.slave_side[f]],
-                        "s_mm": round(float(s[f, q]), 5),
-                        "x_mm": round(float(x[f, q, 0]), 5), "y_mm": round(float(x[f, q, 1]), 5)},
+            "peak_at": PeakLocation(tooth=int(model.slave_tooth[f]), side=SIDES[model.slave_side[f]],
+                                    s_mm=round(float(s[f, q]), 5),
+                                    x_mm=round(float(x[f, q, 0]), 5), y_mm=round(float(x[f, q, 1]), 5)),
             "peak_gauss": float(p.max()) if p.size else 0.0}
 
 
@@ -137,71 +138,58 @@ def _hertz(model: GearModel, state: ContactState, s: np.ndarray, band_list: list
             b.hertz_p0_mpa, b.hertz_half_width_um = float(a), 1e3 * float(h)
 
 
-def evaluate(model: GearModel, sol: GearSolution, seconds: float) -> tuple[dict, dict, dict]:
-    """(summary dict for JSON, contact dict, stress dict)."""
+def evaluate(model: GearModel, sol: GearSolution, seconds: float) -> tuple[DesignSummary, dict, dict]:
+    """(the design's summary, contact dict, stress dict); ``seconds``: wall time so far, s."""
     c = contact(model, sol.states[1])
     st = stresses(model, sol.u)
     reac = sol.reactions or model.reactions(sol.u)
-    vm = max(st["bodies"].values(), key=lambda d: d["max_von_mises_mpa"])
-    summary = {
-        "peak_contact_pressure_mpa": round(c["peak_gauss"], 3),
-        "peak_contact_at": c["peak_at"],
-        "peak_facet_pressure_mpa": round(c["peak_facet"], 3),
-        **{k: c["summary"][k] for k in ("teeth_in_contact", "two_band_teeth", "two_band_tooth_ids",
-                                        "tip_contact_teeth", "edge_contact_teeth", "peak_flank_pressure_mpa",
-                                        "peak_flank_at", "hertz_peak_mpa", "hertz_peak_at")},
-        "max_von_mises_mpa": vm["max_von_mises_mpa"],
-        "von_mises": st["bodies"],
-        **st["root"],
-        "teeth_carrying_load": sum(v >= LOAD_SHARE_THRESHOLD for v in c["summary"]["load_share"].values()),
-        "applied_torque_nm": model.settings.torque_nm,
-        "reaction_torque_nm": round(reac["cs"], 5),
-        "wave_generator_torque_nm": round(reac["wave_generator"], 5),
-        "teeth_torque_nm": round(reac["teeth"], 5),
-        "rotation_urad": round(sol.rotation_rad * 1e6, 4),
-        "max_penetration_um": round(sol.max_penetration_um, 5),
-        "newton_iterations": sol.newton_iterations,
-        "krylov_directions": sum(s.krylov_steps for s in sol.steps),
-        "converged": True,
-        "dofs": model.dofs,
-        "seconds": round(seconds, 2),
-        "load_steps": [{"kind": s.name, "value": round(s.value, 4), "newton_iterations": s.newton_iterations,
-                        "al_updates": s.al_updates, "seconds": round(s.seconds, 2),
-                        "torque_nm": round(s.reaction_nm, 4), "residual_floor": s.residual_floor,
-                        "krylov_directions": s.krylov_steps}
-                       for s in sol.steps],
-        "load_share": c["summary"]["load_share"],
-        "bands": [b.to_json() for b in c["bands"]],
-    }
+    bands_: BandFigures = c["summary"]
+    root_mpa, root_at = st["root"]
+    summary = DesignSummary(
+        peak_contact_pressure_mpa=round(c["peak_gauss"], 3), peak_contact_at=c["peak_at"],
+        peak_facet_pressure_mpa=round(c["peak_facet"], 3),
+        **shared_fields(bands_, DesignSummary),
+        max_von_mises_mpa=max(b.max_von_mises_mpa for b in st["bodies"].values()), von_mises=st["bodies"],
+        root_max_principal_mpa=root_mpa, root_max_principal_at_mm=root_at,
+        teeth_carrying_load=sum(v >= LOAD_SHARE_THRESHOLD for v in bands_.load_share.values()),
+        applied_torque_nm=model.settings.torque_nm, reaction_torque_nm=round(reac["cs"], 5),
+        wave_generator_torque_nm=round(reac["wave_generator"], 5), teeth_torque_nm=round(reac["teeth"], 5),
+        rotation_urad=round(sol.rotation_rad * 1e6, 4), max_penetration_um=round(sol.max_penetration_um, 5),
+        newton_iterations=sol.newton_iterations, krylov_directions=sum(s.krylov_steps for s in sol.steps),
+        converged=True, dofs=model.dofs, seconds=round(seconds, 2),
+        load_steps=[LoadStep(kind=s.name, value=round(s.value, 4), newton_iterations=s.newton_iterations,
+                             al_updates=s.al_updates, seconds=round(s.seconds, 2), torque_nm=round(s.reaction_nm, 4),
+                             residual_floor=s.residual_floor, krylov_directions=s.krylov_steps)
+                    for s in sol.steps],
+        bands=[b.to_json() for b in c["bands"]])
     return summary, c, st
 
 
-def torsional_stiffness(sweep: list[dict], torque_nm: float) -> dict:
+def torsional_stiffness(sweep: list[LevelSummary], torque_nm: float) -> tuple[list[list[float]], float | None]:
     """The FS torsional stiffness curve from the torque sweep: (torque N m, FS rotation arcmin)
     per level, and the stiffness (N m/arcmin) as the secant between the last two levels up to the
     requested ``torque_nm`` (N m), the catalogue's K for the upper half of the load (the first level's
-    rotation includes the rigid turn that closes the backlash)."""
-    curve = [[lv["torque_nm"], round(lv["rotation_urad"] * 1e-6 * ARCMIN_PER_RAD, 5)] for lv in sweep]
+    rotation includes the rigid turn that closes the backlash); None with fewer than two such
+    levels or no rotation between them."""
+    curve = [[lv.torque_nm, round(lv.rotation_urad * 1e-6 * ARCMIN_PER_RAD, 5)] for lv in sweep]
     upto = sorted((p for p in curve if p[0] <= torque_nm * (1 + 1e-9)), key=lambda p: p[0])
-    out = {"torsional_curve_nm_arcmin": curve}
     if len(upto) >= 2 and upto[-1][1] != upto[-2][1]:
-        out["torsional_stiffness_nm_per_arcmin"] = round((upto[-1][0] - upto[-2][0]) / (upto[-1][1] - upto[-2][1]), 4)
-    return out
+        return curve, round((upto[-1][0] - upto[-2][0]) / (upto[-1][1] - upto[-2][1]), 4)
+    return curve, None
 
 
-def level_summary(model: GearModel, sol: GearSolution) -> dict:
+def level_summary(model: GearModel, sol: GearSolution) -> LevelSummary:
     """The contact figures of one torque level (the torque sweep): no stresses, no files."""
     c = contact(model, sol.states[1])
-    return {"torque_nm": round(sol.torque_nm, 6),
-            "peak_contact_pressure_mpa": round(c["peak_gauss"], 3),
-            "peak_facet_pressure_mpa": round(c["peak_facet"], 3),
-            **{k: c["summary"][k] for k in ("peak_flank_pressure_mpa", "peak_flank_at", "hertz_peak_mpa", "hertz_peak_at",
-                                            "teeth_in_contact",
-                                            "two_band_teeth", "edge_contact_teeth")},
-            "rotation_urad": round(sol.rotation_rad * 1e6, 4),
-            **{f"{k}_torque_nm": round(v, 5) for k, v in sol.reactions.items()},
-            "max_penetration_um": round(sol.max_penetration_um, 5),
-            "newton_iterations": sol.newton_iterations}
+    reac = {k: round(v, 5) for k, v in sol.reactions.items()}
+    return LevelSummary(
+        torque_nm=round(sol.torque_nm, 6), peak_contact_pressure_mpa=round(c["peak_gauss"], 3),
+        peak_facet_pressure_mpa=round(c["peak_facet"], 3), **shared_fields(c["summary"], LevelSummary),
+        rotation_urad=round(sol.rotation_rad * 1e6, 4),
+        # the reactions of fea.gear.gear_model.GearModel.reactions, named by the body that carries them
+        cs_torque_nm=reac.get("cs"), wave_generator_torque_nm=reac.get("wave_generator"),
+        teeth_torque_nm=reac.get("teeth"),
+        max_penetration_um=round(sol.max_penetration_um, 5), newton_iterations=sol.newton_iterations)
 
 
 def write_contact_csv(model: GearModel, state: ContactState, c: dict, path: Path) -> None:
@@ -271,8 +259,6 @@ def submodels(model: GearModel, design, sol: GearSolution, c: dict, settings, pr
     (:func:`fea.gear.submodel.submodel_error`). The patches are meshed here and solved by ``workers``
     processes.
     """
-    from dataclasses import replace
-
     from fea.gear.submodel import SUBMODEL_FAILURES, band_submodel, solve_patches, submodel_error
 
     say = progress or (lambda msg: None)
@@ -330,25 +316,25 @@ def submodels(model: GearModel, design, sol: GearSolution, c: dict, settings, pr
 GLOBAL_DRIVE_ERROR_PERCENT = 0.7
 
 
-def submodel_headline(summary: dict, rows: list[dict]) -> dict:
-    """The summary's updates once the bands are resolved: the headline peak is the largest
-    submodel peak (the global figure kept as ``global_peak_contact_pressure_mpa``), with its
-    error: the band's mesh and cut errors (fea.gear.submodel.submodel_error) and the global drive's
-    (GLOBAL_DRIVE_ERROR_PERCENT), in quadrature."""
+def submodel_headline(summary: DesignSummary, rows: list[dict]) -> DesignSummary:
+    """The summary once the bands are resolved (``rows`` of :func:`submodels`): the headline peak
+    is the largest submodel peak (the global figure kept as ``global_peak_contact_pressure_mpa``),
+    with its error: the band's mesh and cut errors (fea.gear.submodel.submodel_error) and the
+    global drive's (GLOBAL_DRIVE_ERROR_PERCENT), in quadrature."""
     if not rows:
-        return {"submodels": []}
+        return replace(summary, submodels=[])
     bad = [r for r in rows if "submodel_failed" in r]
     if bad:  # a band left unresolved may be the peak: the headline stays the global model's
-        return {"submodels": rows, "warnings": summary.get("warnings", []) + [
+        return replace(summary, submodels=rows, warnings=(summary.warnings or []) + [
             f"the submodel of FS tooth {r['tooth']} {r['side']} failed ({r['submodel_failed']}): the headline "
-            "peak is the global model's" for r in bad]}
+            "peak is the global model's" for r in bad])
     top = max(rows, key=lambda r: r["submodel_peak_mpa"])
-    out = {"submodels": rows, "global_peak_contact_pressure_mpa": summary["peak_contact_pressure_mpa"],
-           "peak_contact_pressure_mpa": top["submodel_peak_mpa"], "peak_contact_source": "submodel",
-           # the band's middle: the submodel's peak lies inside the global band's s range
-           "peak_contact_at": {"tooth": top["tooth"], "side": top["side"], "s_mm": round(sum(top["s_mm"]) / 2, 5),
-                               "x_mm": top["centre_mm"][0], "y_mm": top["centre_mm"][1]}}
-    if "submodel_error_percent" in top:
-        out["peak_contact_pressure_error_percent"] = round(
-            float(np.hypot(top["submodel_error_percent"], GLOBAL_DRIVE_ERROR_PERCENT)), 3)
-    return out
+    err = top.get("submodel_error_percent")
+    return replace(
+        summary, submodels=rows, global_peak_contact_pressure_mpa=summary.peak_contact_pressure_mpa,
+        peak_contact_pressure_mpa=top["submodel_peak_mpa"], peak_contact_source="submodel",
+        # the band's middle: the submodel's peak lies inside the global band's s range
+        peak_contact_at=PeakLocation(tooth=top["tooth"], side=top["side"], s_mm=round(sum(top["s_mm"]) / 2, 5),
+                                     x_mm=top["centre_mm"][0], y_mm=top["centre_mm"][1]),
+        peak_contact_pressure_error_percent=None if err is None else round(
+            float(np.hypot(err, GLOBAL_DRIVE_ERROR_PERCENT)), 3))

@@ -47,7 +47,7 @@ def test_two_bands_on_one_flank_and_edge_flag():
     assert [b.edge for b in bl] == [False, False, True]
     assert bl[0].s_start_mm == pytest.approx(s[2, 0]) and bl[0].s_end_mm == pytest.approx(s[4, -1])
     assert bl[0].force_n == pytest.approx(100.0 * 18 / 120 * 2.0)
-    out = summary(bl)
+    out = summary(bl).to_json()
     assert out["teeth_in_contact"] == 1 and out["two_band_teeth"] == 1
     assert out["edge_contact_teeth"] == [0]
     assert out["peak_flank_pressure_mpa"] == pytest.approx(100.0)
@@ -92,7 +92,7 @@ def test_a_point_dipping_under_the_threshold_does_not_split_a_band():
         p[0, cold] = 0.5  # below 2 % of the peak
         bl = bands(s, p, w, np.zeros(1, int), np.zeros(1, int), 100.0, thickness=1.0, lengths={0: 1.0})
         assert len(bl) == expect
-    assert summary(bl)["two_band_teeth"] == 1
+    assert summary(bl).to_json()["two_band_teeth"] == 1
 
 
 def _p2(a: np.ndarray, b: np.ndarray, mid: np.ndarray) -> np.ndarray:
@@ -129,13 +129,14 @@ def test_torsional_stiffness_is_the_secant_of_the_upper_half_in_nm_per_arcmin():
     the last two levels up to the rated torque returns K exactly, in N m per arcmin (1 arcmin =
     pi / 10800 rad), and a level above the rated torque is not used."""
     from postprocess.results import torsional_stiffness
+    from postprocess.summary import LevelSummary
 
     k_nm_per_rad, offset_urad = 4.0e4, 50.0
     levels = [5.5, 11.0, 22.0, 44.0]
     rot = {t: offset_urad + 1e6 * t / k_nm_per_rad for t in levels[:3]}
     rot[44.0] = rot[22.0] + 1e6 * 22.0 / (3 * k_nm_per_rad)  # stiffer above the rated torque
-    out = torsional_stiffness([{"torque_nm": t, "rotation_urad": rot[t]} for t in levels], 22.0)
-    assert out["torsional_stiffness_nm_per_arcmin"] == pytest.approx(k_nm_per_rad * np.pi / 10800, rel=1e-4)
-    assert [p[0] for p in out["torsional_curve_nm_arcmin"]] == levels
-    assert "torsional_stiffness_nm_per_arcmin" not in torsional_stiffness([{"torque_nm": 22.0, "rotation_urad": 9.0}],
-                                                                          22.0)
+    curve, k = torsional_stiffness([LevelSummary.from_json({"torque_nm": t, "rotation_urad": rot[t]}) for t in levels],
+                                   22.0)
+    assert k == pytest.approx(k_nm_per_rad * np.pi / 10800, rel=1e-4)
+    assert [p[0] for p in curve] == levels
+    assert torsional_stiffness([LevelSummary.from_json({"torque_nm": 22.0, "rotation_urad": 9.0})], 22.0)[1] is None

@@ -121,9 +121,13 @@ def test_a_failed_band_submodel_leaves_the_global_headline():
     rows = [{"tooth": 3, "side": "left", "s_mm": [0.1, 0.2], "centre_mm": [0.0, 1.0], "submodel_peak_mpa": 900.0,
              "submodel_error_percent": 0.2},
             {"tooth": 5, "side": "right", "s_mm": [0.1, 0.2], "submodel_failed": "ConvergenceError: stalled"}]
-    out = submodel_headline({"peak_contact_pressure_mpa": 800.0}, rows)
-    assert "peak_contact_pressure_mpa" not in out and "ConvergenceError" in out["warnings"][0]
-    ok = submodel_headline({"peak_contact_pressure_mpa": 800.0}, rows[:1])
+    from postprocess.summary import DesignSummary
+
+    summary = DesignSummary.from_json({"peak_contact_pressure_mpa": 800.0})
+    out = submodel_headline(summary, rows).to_json()
+    assert out["peak_contact_pressure_mpa"] == 800.0 and "global_peak_contact_pressure_mpa" not in out
+    assert "ConvergenceError" in out["warnings"][0]
+    ok = submodel_headline(summary, rows[:1]).to_json()
     assert ok["peak_contact_pressure_mpa"] == 900.0 and ok["global_peak_contact_pressure_mpa"] == 800.0
     assert ok["peak_contact_pressure_error_percent"] == pytest.approx(np.hypot(0.2, GLOBAL_DRIVE_ERROR_PERCENT), abs=1e-3)
     assert ok["peak_contact_at"]["s_mm"] == pytest.approx(0.15)
