@@ -26,17 +26,20 @@ sys.path.insert(0, str(ROOT))
 
 from benchmarks.bench_solve import solve  # noqa: E402
 from benchmarks.machine import describe  # noqa: E402
+from postprocess.summary import DESIGN, DesignSummary  # noqa: E402
 
 
 def figures(row: dict) -> dict:
     """The benchmark's figures of one `bench_solve.solve` row."""
-    s = row.pop("summary", {})
-    subs = s.get("submodels") or []
-    return {**row, "peak_contact_pressure_mpa": s.get("peak_contact_pressure_mpa"),
-            "peak_contact_pressure_error_percent": s.get("peak_contact_pressure_error_percent"),
-            "global_peak_contact_pressure_mpa": s.get("global_peak_contact_pressure_mpa",
-                                                      s.get("peak_contact_pressure_mpa")),
-            "submodels": len(subs), "submodel_seconds": round(sum(r["submodel_seconds"] for r in subs), 1)}
+    s = DesignSummary.from_json(row.pop("summary", {}))
+    subs = s.submodels or []
+    # without submodels the headline is the global model's peak
+    glob = s.global_peak_contact_pressure_mpa
+    glob = s.peak_contact_pressure_mpa if glob is None else glob
+    return {**row, DESIGN.peak_contact_pressure_mpa: s.peak_contact_pressure_mpa,
+            DESIGN.peak_contact_pressure_error_percent: s.peak_contact_pressure_error_percent,
+            DESIGN.global_peak_contact_pressure_mpa: glob,
+            DESIGN.submodels: len(subs), "submodel_seconds": round(sum(r["submodel_seconds"] for r in subs), 1)}
 
 
 def main() -> None:

@@ -32,7 +32,12 @@ from meshing.io import to_skfem  # noqa: E402
 from meshing.pipeline import mesh_alone  # noqa: E402
 from postprocess.convergence import write_sequence  # noqa: E402
 from postprocess.results import evaluate  # noqa: E402
+from postprocess.summary import DESIGN  # noqa: E402
 from synthesis.pipeline import synthesize  # noqa: E402
+
+# the summary's figures every row takes as they are
+FIGURES = (DESIGN.peak_contact_pressure_mpa, DESIGN.peak_flank_pressure_mpa, DESIGN.peak_facet_pressure_mpa,
+           DESIGN.teeth_in_contact, DESIGN.two_band_teeth)
 
 
 def factor_seconds(model: GearModel, u: np.ndarray) -> float:
@@ -73,13 +78,10 @@ def main() -> None:
         t_solve = time.perf_counter() - t1
         summary, _, _ = evaluate(model, sol, time.perf_counter() - t0)
         row = {"flank_size_um": h, "dofs": model.dofs, "elements": mres.summary["elements"],
-               "peak_contact_pressure_mpa": summary["peak_contact_pressure_mpa"],
-               "peak_flank_pressure_mpa": summary["peak_flank_pressure_mpa"],
-               "peak_facet_pressure_mpa": summary["peak_facet_pressure_mpa"],
-               "teeth_in_contact": summary["teeth_in_contact"], "two_band_teeth": summary["two_band_teeth"],
-               "edge_contact_teeth": len(summary["edge_contact_teeth"]),
-               "max_von_mises_mpa": summary["max_von_mises_mpa"],
-               "reaction_torque_nm": summary["reaction_torque_nm"],
+               **{k: getattr(summary, k) for k in FIGURES},
+               DESIGN.edge_contact_teeth: len(summary.edge_contact_teeth),
+               DESIGN.max_von_mises_mpa: summary.max_von_mises_mpa,
+               DESIGN.reaction_torque_nm: summary.reaction_torque_nm,
                "newton_iterations": sol.newton_iterations + rep.newton_iterations,
                "mesh_seconds": round(t_mesh, 1), "solve_seconds": round(t_solve, 1),
                "factorisation_seconds": round(factor_seconds(model, sol.u), 2),
@@ -88,7 +90,7 @@ def main() -> None:
         rows.append(row)
         del model, sol, mres
     write_sequence({"design": args.design, "preset": args.preset}, rows,
-                   {"richardson_peak": "peak_contact_pressure_mpa", "richardson_flank_peak": "peak_flank_pressure_mpa"},
+                   {"richardson_peak": DESIGN.peak_contact_pressure_mpa, "richardson_flank_peak": DESIGN.peak_flank_pressure_mpa},
                    args.out)
 
 

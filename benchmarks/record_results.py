@@ -13,20 +13,25 @@ import subprocess
 import sys
 from pathlib import Path
 
-KEYS = ("peak_contact_pressure_mpa", "peak_contact_pressure_error_percent", "global_peak_contact_pressure_mpa",
-        "submodels", "peak_flank_pressure_mpa", "peak_facet_pressure_mpa", "hertz_peak_mpa",
-        "hertz_peak_at", "teeth_in_contact",
-        "two_band_teeth", "two_band_tooth_ids", "edge_contact_teeth", "rotation_urad", "reaction_torque_nm",
-        "wave_generator_torque_nm", "dofs", "newton_iterations", "seconds", "preset")
+from postprocess.summary import DESIGN
+
+# the summary's figures the regression checks (the sweep goes with them, below)
+KEYS = (DESIGN.peak_contact_pressure_mpa, DESIGN.peak_contact_pressure_error_percent,
+        DESIGN.global_peak_contact_pressure_mpa, DESIGN.submodels, DESIGN.peak_flank_pressure_mpa,
+        DESIGN.peak_facet_pressure_mpa, DESIGN.hertz_peak_mpa, DESIGN.hertz_peak_at, DESIGN.teeth_in_contact,
+        DESIGN.two_band_teeth, DESIGN.two_band_tooth_ids, DESIGN.edge_contact_teeth, DESIGN.rotation_urad,
+        DESIGN.reaction_torque_nm, DESIGN.wave_generator_torque_nm, DESIGN.dofs, DESIGN.newton_iterations,
+        DESIGN.seconds, DESIGN.preset)
 
 
 def main(out: Path, target: Path) -> None:
     designs = {}
     for f in sorted(out.glob("*/summary.json")):
         s = json.loads(f.read_text())
+        # as JSON: a figure an older summary lacks stays out of the record
         designs[f.parent.name] = {k: s[k] for k in KEYS if k in s}
-        if "sweep" in s:
-            designs[f.parent.name]["sweep"] = s["sweep"]
+        if DESIGN.sweep in s:
+            designs[f.parent.name][DESIGN.sweep] = s[DESIGN.sweep]
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
     target.write_text(json.dumps({"source": str(out), "commit": commit, "designs": designs}, indent=2) + "\n")
     print(f"wrote {target} ({', '.join(designs)})")

@@ -248,8 +248,8 @@ def report(case, preset: str, out: Path, designs: dict, say) -> dict:
     names = list(designs)
     if "traditional" in designs and "conjugate" in designs:
         run["stress_reduction_percent"] = round(compare.stress_reduction_percent(
-            designs["traditional"]["fea"]["peak_contact_pressure_mpa"],
-            designs["conjugate"]["fea"]["peak_contact_pressure_mpa"]), 3)
+            DesignSummary.from_json(designs["traditional"]["fea"]).peak_contact_pressure_mpa,
+            DesignSummary.from_json(designs["conjugate"]["fea"]).peak_contact_pressure_mpa), 3)
         err = compare.stress_reduction_error_percent(designs["traditional"]["fea"], designs["conjugate"]["fea"])
         if err is not None:
             run["stress_reduction_error_percent"] = round(err, 3)
@@ -275,15 +275,16 @@ def _like_for_like(designs: dict, say) -> None:
     """Compare like with like: where one design's headline is a submodel's and another's is
     not (its band's submodel failed), every design's headline goes back to the global model's
     for the comparison (the submodel peak kept as ``submodel_peak_contact_pressure_mpa``)."""
-    sources = {n: d["fea"].get("peak_contact_source") for n, d in designs.items()}
-    if len(set(sources.values())) < 2:
+    summaries = {n: DesignSummary.from_json(d["fea"]) for n, d in designs.items()}
+    if len({s.peak_contact_source for s in summaries.values()}) < 2:
         return
     for name, d in designs.items():
-        f = d["fea"]
-        if f.get("peak_contact_source") == "submodel":
-            d["fea"] = {**f, "peak_contact_pressure_mpa": f["global_peak_contact_pressure_mpa"],
-                        "submodel_peak_contact_pressure_mpa": f["peak_contact_pressure_mpa"],
-                        "peak_contact_source": "global", "peak_contact_pressure_error_percent": None}
+        f = summaries[name]
+        if f.peak_contact_source == "submodel":
+            # patched as JSON, keys in today's order: an older record keeps the keys it has
+            d["fea"] = {**d["fea"], DESIGN.peak_contact_pressure_mpa: f.global_peak_contact_pressure_mpa,
+                        DESIGN.submodel_peak_contact_pressure_mpa: f.peak_contact_pressure_mpa,
+                        DESIGN.peak_contact_source: "global", DESIGN.peak_contact_pressure_error_percent: None}
     say("warning: not every design's headline peak was resolved by its submodels: the comparison uses "
         "the global models' peaks (not converged)")
 
@@ -355,37 +356,37 @@ def _notes(designs: dict) -> list[str]:
 
     notes = []
     for name, d in designs.items():
-        f = d["fea"]
-        if f.get("peak_contact_source") == "submodel":
-            sm = f.get("submodel_settings", {})
-            notes.append(f"{name}: the peak ({f['peak_contact_pressure_mpa']:.1f} MPa, global model "
-                         f"{f['global_peak_contact_pressure_mpa']:.1f}) comes from submodels of the "
-                         f"{len(f['submodels'])} bands within {100 * sm.get('fraction', 0.0):g} % of the peak: "
+        f = DesignSummary.from_json(d["fea"])
+        if f.peak_contact_source == "submodel":
+            sm = f.submodel_settings or {}
+            notes.append(f"{name}: the peak ({f.peak_contact_pressure_mpa:.1f} MPa, global model "
+                         f"{f.global_peak_contact_pressure_mpa:.1f}) comes from submodels of the "
+                         f"{len(f.submodels)} bands within {100 * sm.get('fraction', 0.0):g} % of the peak: "
                          f"{sm.get('band_size_um', 0.0):g} um elements over the band, "
                          "the cut driven by the global field and moved until the band carries the global band force; "
                          "its error adds the band's mesh and cut errors and the global drive's (docs/fea.md, Submodels).")
         elif (compare.peak_region(d) or "").startswith(compare.TIP_ROUND):
-            notes.append(f"{name}: the peak ({f['peak_contact_pressure_mpa']:.1f} MPa) sits on the FS tip round: "
+            notes.append(f"{name}: the peak ({f.peak_contact_pressure_mpa:.1f} MPa) sits on the FS tip round: "
                          "a smooth contact, but of a few-um radius, whose band no preset resolves; the band "
                          "straddles the round's junction with the addendum, where the curvature jumps, so it has "
                          "no Hertz figure. It is not a converged figure (docs/results.md).")
-        if f.get("edge_contact_teeth"):
-            notes.append(f"{name}: FS teeth {f['edge_contact_teeth']} bear on a corner of the tooth (a sharp tip or "
+        if f.edge_contact_teeth:
+            notes.append(f"{name}: FS teeth {f.edge_contact_teeth} bear on a corner of the tooth (a sharp tip or "
                          f"root edge; [profile] fs_tip_radius_um rounds it): the pressure there is singular and "
                          f"grows with mesh refinement. Away from these edges the peak is "
-                         f"{f['peak_flank_pressure_mpa']:.1f} MPa (headline {f['peak_contact_pressure_mpa']:.1f} MPa).")
-        resolved = f.get("peak_contact_source") == "submodel"
+                         f"{f.peak_flank_pressure_mpa:.1f} MPa (headline {f.peak_contact_pressure_mpa:.1f} MPa).")
+        resolved = f.peak_contact_source == "submodel"
         other = "the global model's other pressures (flank peaks, the torque sweep)" if resolved else "contact pressures"
-        if f.get("preset") == "quick":
+        if f.preset == "quick":
             notes.append(f"{name}: quick preset (30 um flank elements): {other} are not mesh-converged "
                          "(up to 2x off, docs/studies/mesh_convergence.md); "
                          "the paper preset's 4 um are not converged either (19 % low at the gap tolerance, docs/fea.md "
                          "'What the peak needs'); the bands' Hertz peak (hertz_peak_mpa) does not need the resolution.")
-        elif f.get("preset") == "paper":
+        elif f.preset == "paper":
             notes.append(f"{name}: paper preset (4 um flank elements, 2-3 across the 10 um bands): on the mesh study's "
                          "sector the peak at this gap tolerance (0.05 um) is 19 % below the converged one, which "
                          "equals its band's Hertz peak (docs/fea.md, 'What the peak needs'); the bands' Hertz peak "
-                         f"here is {f['hertz_peak_mpa']:.1f} MPa." if f.get("hertz_peak_mpa") else
+                         f"here is {f.hertz_peak_mpa:.1f} MPa." if f.hertz_peak_mpa else
                          f"{name}: paper preset: see docs/fea.md, 'What the peak needs', for the peak's resolution.")
     notes.append("The torque, face width, rim thickness, clearance and friction are not in the paper (case-file "
                  "inputs with their sources in cases/paper.toml); absolute pressures depend on them, the "

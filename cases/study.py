@@ -37,6 +37,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from postprocess.summary import DESIGN
+
 from .case import PRESETS, Case, CaseError, parse_case
 
 __all__ = ["Calibration", "Study", "Variant", "folder_name", "load_study"]
@@ -227,7 +229,7 @@ def _calibration(t: Any, base: Case) -> Calibration | None:
         raise CaseError(f"calibrate.{sorted(unknown)[0]}", "is not a key of [calibrate] (input, design, figure, "
                                                           "target, bracket, rtol, max_runs, exponent)")
     design = t.get("design", "traditional")
-    figure = t.get("figure", "peak_contact_pressure_mpa")
+    figure = t.get("figure", DESIGN.peak_contact_pressure_mpa)
     target = t.get("target", base.paper.get(design, {}).get(figure))
     if not isinstance(target, (int, float)) or isinstance(target, bool) or not target > 0:
         raise CaseError("calibrate.target", f"give the target {figure} (a positive number); the base case's "

@@ -22,6 +22,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+from .summary import DESIGN, DesignSummary
+
 Interval = list[float]  # [start, end], deg
 
 
@@ -50,8 +52,13 @@ def _planar(key: str) -> Callable[..., Any]:
     return lambda d, **_: d.get("planar", {}).get(key)
 
 
-def _fea(key: str) -> Callable[..., Any]:
-    return lambda d, **_: d.get("fea", {}).get(key)
+def _summary(d: dict) -> DesignSummary:
+    """The FE summary of a design's ``{"planar", "fea"}`` (every figure None without an FE run)."""
+    return DesignSummary.from_json(d.get("fea") or {})
+
+
+def _fea(name: str) -> Callable[..., Any]:
+    return lambda d, **_: getattr(_summary(d), name)
 
 
 def _primary(d: dict, **_) -> Any:
@@ -68,22 +75,23 @@ def peak_region(d: dict, **_) -> str | None:
     ``d`` is ``{"planar": ..., "fea": ...}``; the tip round's flank stretch comes from the planar
     summary (``flank_pieces_mm``), matched to the FE flank coordinate within 2 um.
     """
-    f = d.get("fea") or {}
-    at = f.get("peak_contact_at") or {}
-    s = at.get("s_mm")
+    f = _summary(d)
+    at = f.peak_contact_at
+    s = at.s_mm if at else None
     if s is None:
         return None
     rnd = (d.get("planar", {}).get("flank_pieces_mm") or {}).get("tip_round")
     on_round = bool(rnd) and rnd[0] - 2e-3 <= s <= rnd[1] + 2e-3
-    if f.get("peak_contact_source") == "submodel":
-        err = f.get("peak_contact_pressure_error_percent")
+    if f.peak_contact_source == "submodel":
+        err = f.peak_contact_pressure_error_percent
         return (f"{TIP_ROUND if on_round else 'flank band'}, s = {s:.4f} mm: resolved by a submodel"
                 + (f" (+- {err:.2f} %)" if err is not None else ""))
-    if at.get("side") == "tip":
+    if at.side == "tip":
         return "FS tip land"
     if on_round:
         return f"{TIP_ROUND}, s = {s:.4f} mm: not resolved, Hertz does not hold"
-    if f.get("peak_flank_pressure_mpa", 0.0) < f.get("peak_contact_pressure_mpa", 0.0):
+    # an older summary may lack either figure: it then counts as 0 MPa
+    if (f.peak_flank_pressure_mpa or 0.0) < (f.peak_contact_pressure_mpa or 0.0):
         return f"FS tip corner, s = {s:.4f} mm: edge contact, singular"
     return f"flank band, s = {s:.4f} mm"
 
@@ -103,9 +111,9 @@ def _increase(key: str, source: str) -> Callable[..., Any]:
     return get
 
 
-def _reduction(key: str) -> Callable[..., Any]:
+def _reduction(name: str) -> Callable[..., Any]:
     def get(base: dict, cand: dict, **_) -> float | None:
-        b, c = base.get("fea", {}).get(key), cand.get("fea", {}).get(key)
+        b, c = getattr(_summary(base), name), getattr(_summary(cand), name)
         return None if b is None or c is None or b == 0 else stress_reduction_percent(b, c)
     return get
 
@@ -128,35 +136,36 @@ FIGURES: tuple[Figure, ...] = (
            _planar("double_point_phi1_deg"), statement={"conjugate": "occurs (no number)"}),
     Figure("reentry_count", "re-entry meshing, flank stretches", "", "design", "number", 0,
            _planar("reentry_count"), statement={"conjugate": "occurs (no number)"}),
-    Figure("peak_contact_pressure_mpa", "peak contact pressure", "MPa", "design", "number", 2,
-           _fea("peak_contact_pressure_mpa")),
-    Figure("peak_contact_pressure_error_percent", "error of the peak contact pressure", "%", "design", "number", 2,
-           _fea("peak_contact_pressure_error_percent"), swg_only=True),
+    Figure(DESIGN.peak_contact_pressure_mpa, "peak contact pressure", "MPa", "design", "number", 2,
+           _fea(DESIGN.peak_contact_pressure_mpa)),
+    Figure(DESIGN.peak_contact_pressure_error_percent, "error of the peak contact pressure", "%", "design", "number", 2,
+           _fea(DESIGN.peak_contact_pressure_error_percent), swg_only=True),
     Figure("peak_contact_region", "where the peak sits", "", "design", "text", 0, peak_region, swg_only=True),
-    Figure("peak_flank_pressure_mpa", "peak contact pressure away from tip-edge contacts", "MPa",
-           "design", "number", 2, _fea("peak_flank_pressure_mpa"), swg_only=True),
+    Figure(DESIGN.peak_flank_pressure_mpa, "peak contact pressure away from tip-edge contacts", "MPa",
+           "design", "number", 2, _fea(DESIGN.peak_flank_pressure_mpa), swg_only=True),
     # the resolution-free figure: the most loaded flank band's Hertz peak from its force and the
     # two flank curvatures (postprocess.hertz; docs/fea.md, "What the peak needs")
-    Figure("hertz_peak_mpa", "Hertz peak of the most loaded flank band", "MPa", "design", "number", 2,
-           _fea("hertz_peak_mpa"), swg_only=True),
-    Figure("teeth_in_contact", "teeth in contact (FE)", "teeth", "design", "number", 0, _fea("teeth_in_contact")),
+    Figure(DESIGN.hertz_peak_mpa, "Hertz peak of the most loaded flank band", "MPa", "design", "number", 2,
+           _fea(DESIGN.hertz_peak_mpa), swg_only=True),
+    Figure(DESIGN.teeth_in_contact, "teeth in contact (FE)", "teeth", "design", "number", 0,
+           _fea(DESIGN.teeth_in_contact)),
     # load sharing as a gear designer reads it: teeth carrying >= 1 % of the contact force
     # (postprocess.results.LOAD_SHARE_THRESHOLD), beside the planar teeth in mesh above
-    Figure("teeth_carrying_load", "teeth carrying 1 % of the load or more (FE)", "teeth", "design", "number", 0,
-           _fea("teeth_carrying_load"), swg_only=True),
-    Figure("root_max_principal_mpa", "peak max principal stress, FS root fillets", "MPa", "design", "number", 1,
-           _fea("root_max_principal_mpa"), swg_only=True),
-    Figure("torsional_stiffness_nm_per_arcmin", "FS torsional stiffness (upper half of the torque)", "N m/arcmin",
-           "design", "number", 2, _fea("torsional_stiffness_nm_per_arcmin"), swg_only=True),
+    Figure(DESIGN.teeth_carrying_load, "teeth carrying 1 % of the load or more (FE)", "teeth", "design", "number", 0,
+           _fea(DESIGN.teeth_carrying_load), swg_only=True),
+    Figure(DESIGN.root_max_principal_mpa, "peak max principal stress, FS root fillets", "MPa", "design", "number", 1,
+           _fea(DESIGN.root_max_principal_mpa), swg_only=True),
+    Figure(DESIGN.torsional_stiffness_nm_per_arcmin, "FS torsional stiffness (upper half of the torque)", "N m/arcmin",
+           "design", "number", 2, _fea(DESIGN.torsional_stiffness_nm_per_arcmin), swg_only=True),
     # "Finite Element Analysis and Contact Stress Validation": "On several teeth in the conjugate design"
-    Figure("two_band_teeth", "teeth with two contact bands (FE)", "teeth", "design", "number", 0,
-           _fea("two_band_teeth"), statement={"conjugate": "several"}),
+    Figure(DESIGN.two_band_teeth, "teeth with two contact bands (FE)", "teeth", "design", "number", 0,
+           _fea(DESIGN.two_band_teeth), statement={"conjugate": "several"}),
     Figure("stress_reduction_percent", "peak contact stress reduction vs traditional", "%", "overall", "number", 2,
-           _reduction("peak_contact_pressure_mpa")),
+           _reduction(DESIGN.peak_contact_pressure_mpa)),
     Figure("flank_stress_reduction_percent", "stress reduction away from tip-edge contacts", "%", "overall",
-           "number", 2, _reduction("peak_flank_pressure_mpa"), swg_only=True),
+           "number", 2, _reduction(DESIGN.peak_flank_pressure_mpa), swg_only=True),
     Figure("hertz_stress_reduction_percent", "reduction of the bands' Hertz peak", "%", "overall", "number", 2,
-           _reduction("hertz_peak_mpa"), swg_only=True),
+           _reduction(DESIGN.hertz_peak_mpa), swg_only=True),
 )
 
 DESIGN_FIGURES = tuple(f.name for f in FIGURES if f.scope == "design")
@@ -168,10 +177,11 @@ def stress_reduction_error_percent(trad: dict, conj: dict) -> float | None:
     """Error (percentage points) of the stress reduction from the two peaks' relative errors
     (``peak_contact_pressure_error_percent`` of each FE summary), in quadrature: the reduction
     is 100 (1 - c / t), so its error is 100 (c / t) sqrt(e_c^2 + e_t^2). None unless both have one."""
-    et, ec = trad.get("peak_contact_pressure_error_percent"), conj.get("peak_contact_pressure_error_percent")
+    t, c = DesignSummary.from_json(trad), DesignSummary.from_json(conj)
+    et, ec = t.peak_contact_pressure_error_percent, c.peak_contact_pressure_error_percent
     if et is None or ec is None:
         return None
-    ratio = conj["peak_contact_pressure_mpa"] / trad["peak_contact_pressure_mpa"]
+    ratio = c.peak_contact_pressure_mpa / t.peak_contact_pressure_mpa
     return float(ratio * (et ** 2 + ec ** 2) ** 0.5)
 
 

@@ -198,8 +198,8 @@ def summary(band_list: list[Band]) -> BandFigures:
         edge_contact_teeth=sorted({b.tooth for b in band_list if b.edge}),
         peak_flank_pressure_mpa=round(top.peak_mpa if top else 0.0, 3),
         # where: the sweep keeps only these figures per level, so the location goes with them
-        peak_flank_at=FlankLocation(tooth=top.tooth, side=top.side, s_mm=round(0.5 * (top.s_start_mm + top.s_end_mm), 5))
-        if top else None,
+        peak_flank_at=FlankLocation(tooth=top.tooth, side=top.side,
+                                    s_mm=round(0.5 * (top.s_start_mm + top.s_end_mm), 5)) if top else None,
         hertz_peak_mpa=round(hz.hertz_p0_mpa, 3) if hz else None,
         hertz_peak_at=HertzLocation(tooth=hz.tooth, side=hz.side, s_mm=round(0.5 * (hz.s_start_mm + hz.s_end_mm), 5),
                                     half_width_um=round(hz.hertz_half_width_um, 3), fe_peak_mpa=round(hz.peak_mpa, 3))

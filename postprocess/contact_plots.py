@@ -53,7 +53,7 @@ def pressure_scale(designs: dict[str, DesignResult]) -> tuple[float, float, str]
         ``note`` says what the top is, for the colourbar label.
     """
     pressures = np.concatenate([d.pressure_mpa for d in designs.values()] + [np.zeros(0)])
-    flank = [d.summary.get("peak_flank_pressure_mpa") for d in designs.values()]
+    flank = [d.fea.peak_flank_pressure_mpa for d in designs.values()]
     if designs and all(f is not None and f > 0 for f in flank):
         vmax, note = float(max(flank)), "largest away-from-edges peak"
     elif pressures.size:
@@ -88,8 +88,8 @@ def contact_map_figure(designs: dict[str, DesignResult]) -> Figure:
             ax.set_xlim(lo, hi)
             ax.xaxis.set_major_locator(MultipleLocator(10.0))
             ax.grid(True, lw=0.3, alpha=0.5)
-        peak = d.summary.get("peak_flank_pressure_mpa")
-        row[0].set_title(f"{name}: {d.summary.get('teeth_in_contact', len(np.unique(d.tooth)))} teeth in "
+        peak, teeth = d.fea.peak_flank_pressure_mpa, d.fea.teeth_in_contact
+        row[0].set_title(f"{name}: {len(np.unique(d.tooth)) if teeth is None else teeth} teeth in "
                          f"contact, away-from-edges peak {peak if peak is not None else float('nan'):.0f} MPa, "
                          f"edge-contact teeth {d.edge_teeth}", fontsize=9, loc="left")
         row[0].set_ylabel("s on the FS flank (mm from the root)\nmarker: flank side")

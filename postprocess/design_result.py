@@ -21,9 +21,12 @@ import csv
 import json
 import os
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
+
+from .summary import DesignSummary
 
 ANGLE_START = -90.0
 
@@ -68,15 +71,20 @@ class DesignResult:
         """Angle (deg) of every contact point from the major axis, in [-90, 270)."""
         return contact_angle_deg(self.x_mm, self.y_mm)
 
+    @cached_property
+    def fea(self) -> DesignSummary:
+        """The summary as a record (figures an older summary.json lacks read as None)."""
+        return DesignSummary.from_json(self.summary)
+
     @property
     def load_share(self) -> dict[int, float]:
         """Share of the torque per tooth (fraction), from ``summary.json``'s ``load_share``."""
-        return {int(k): float(v) for k, v in self.summary.get("load_share", {}).items()}
+        return {int(k): float(v) for k, v in (self.fea.load_share or {}).items()}
 
     @property
     def edge_teeth(self) -> list[int]:
         """Teeth whose contact reaches the end of the FS flank (``edge_contact_teeth``)."""
-        return [int(t) for t in self.summary.get("edge_contact_teeth", [])]
+        return [int(t) for t in self.fea.edge_contact_teeth or []]
 
 
 def contact_angle_deg(x: np.ndarray, y: np.ndarray) -> np.ndarray:

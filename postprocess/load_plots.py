@@ -20,6 +20,7 @@ from matplotlib.ticker import MultipleLocator
 from common.plotstyle import design_colour, new_figure, save_png
 
 from .design_result import DesignResult, angle_windows, most_loaded, tooth_angles
+from .summary import LevelSummary
 
 
 # -- load share ----------------------------------------------------------------------------
@@ -83,9 +84,9 @@ def plot_sweep(sweep: dict[str, list[dict]], path: str | os.PathLike) -> Path:
     Parameters
     ----------
     sweep : dict of str to list of dict
-        Per design, one dict per solved torque with at least ``torque_nm`` (N m),
-        ``peak_contact_pressure_mpa``, ``peak_flank_pressure_mpa`` (MPa) and
-        ``teeth_in_contact``.
+        Per design, the JSON of one :class:`postprocess.summary.LevelSummary` per solved torque,
+        with at least ``torque_nm`` (N m), ``peak_contact_pressure_mpa``,
+        ``peak_flank_pressure_mpa`` (MPa) and ``teeth_in_contact``.
     path : path-like
         PNG file to write.
 
@@ -96,17 +97,17 @@ def plot_sweep(sweep: dict[str, list[dict]], path: str | os.PathLike) -> Path:
     fig = new_figure(12.0, 5.0)
     ax_p, ax_n = fig.subplots(1, 2)
     for k, (name, runs) in enumerate(sweep.items()):
-        runs = sorted(runs, key=lambda r: r["torque_nm"])
-        T = [r["torque_nm"] for r in runs]
+        levels = sorted((LevelSummary.from_json(r) for r in runs), key=lambda r: r.torque_nm)
+        T = [r.torque_nm for r in levels]
         c = design_colour(name, k)
-        ax_p.plot(T, [r["peak_contact_pressure_mpa"] for r in runs], "-o", color=c, ms=4,
+        ax_p.plot(T, [r.peak_contact_pressure_mpa for r in levels], "-o", color=c, ms=4,
                   label=f"{name}: peak (tip edges included)")
-        ax_p.plot(T, [r["peak_flank_pressure_mpa"] for r in runs], "--s", color=c, ms=4, mfc="none",
+        ax_p.plot(T, [r.peak_flank_pressure_mpa for r in levels], "--s", color=c, ms=4, mfc="none",
                   label=f"{name}: peak away from the flank edges")
-        hz = [(t, r.get("hertz_peak_mpa")) for t, r in zip(T, runs) if r.get("hertz_peak_mpa") is not None]
+        hz = [(t, r.hertz_peak_mpa) for t, r in zip(T, levels) if r.hertz_peak_mpa is not None]
         if hz:  # the resolution-free figure (postprocess.hertz)
             ax_p.plot(*zip(*hz), ":^", color=c, ms=4, label=f"{name}: Hertz peak of the bands")
-        ax_n.plot(T, [r["teeth_in_contact"] for r in runs], "-o", color=c, ms=4, label=name)
+        ax_n.plot(T, [r.teeth_in_contact for r in levels], "-o", color=c, ms=4, label=name)
     ax_p.set_xlabel("applied torque (N m)")
     ax_p.set_ylabel("contact pressure (MPa)")
     ax_p.set_title("Peak contact pressure")

@@ -30,6 +30,7 @@ from common.files import write_text_atomic
 from .compare import compare, find, pair, stress_reduction_percent
 from .comparison_table import comparison_rows
 from .report_rows import fea_rows, mesh_rows, number, planar_rows
+from .summary import DesignSummary, LevelSummary
 
 ImageSpec = Path | str | None | tuple[Path | str | None, str]
 
@@ -212,30 +213,37 @@ def _pictures(images: dict[str, ImageSpec]) -> Iterator[str]:
 
 # --- torque sweep -----------------------------------------------------------------------------
 
-def _levels(run: dict, names: list[str]) -> list[float]:
-    torques = {round(float(s["torque_nm"]), 6) for n in names for s in run["designs"][n].get("sweep") or []}
-    return sorted(torques)
+# the torque level a design was not solved at: every figure empty
+_NO_LEVEL = LevelSummary.from_json({})
 
 
-def _at(sweep: list[dict], torque: float) -> dict:
+def _sweeps(run: dict, names: list[str]) -> dict[str, list[LevelSummary]]:
+    return {n: [LevelSummary.from_json(s) for s in run["designs"][n].get("sweep") or []] for n in names}
+
+
+def _levels(sweeps: dict[str, list[LevelSummary]]) -> list[float]:
+    return sorted({round(float(s.torque_nm), 6) for levels in sweeps.values() for s in levels})
+
+
+def _at(sweep: list[LevelSummary], torque: float) -> LevelSummary:
     for s in sweep:
-        if round(float(s["torque_nm"]), 6) == torque:
+        if round(float(s.torque_nm), 6) == torque:
             return s
-    return {}
+    return _NO_LEVEL
 
 
 def _mpa(x: Any) -> str:
     return "" if x is None else f"{float(x):.2f}"
 
 
-def _reduction_at(base: dict, cand: dict, key: str) -> str:
-    b, c = base.get(key), cand.get(key)
+def _reduction_at(b: float | None, c: float | None) -> str:
     return "" if b is None or c is None or b == 0 else f"{stress_reduction_percent(b, c):.2f}"
 
 
 def _sweep_table(run: dict) -> str:
     names = list(run.get("designs", {}))
-    levels = _levels(run, names)
+    sweeps = _sweeps(run, names)
+    levels = _levels(sweeps)
     if not levels:
         return ""
     bc = pair(names)
@@ -245,15 +253,16 @@ def _sweep_table(run: dict) -> str:
     sub = _heads(cols) * len(names) + (_heads(("peak", "away from edges")) if bc else "")
     rows = []
     for t in levels:
-        at = {n: _at(run["designs"][n].get("sweep") or [], t) for n in names}
+        at = {n: _at(sweeps[n], t) for n in names}
         cells = [_td(f"{t:.3f}")]
         for n in names:
             s = at[n]
-            cells += [_td(_mpa(s.get("peak_contact_pressure_mpa"))), _td(_mpa(s.get("peak_flank_pressure_mpa"))),
-                      _td(number(s.get("teeth_in_contact"))), _td(number(s.get("two_band_teeth")))]
+            cells += [_td(_mpa(s.peak_contact_pressure_mpa)), _td(_mpa(s.peak_flank_pressure_mpa)),
+                      _td(number(s.teeth_in_contact)), _td(number(s.two_band_teeth))]
         if bc:
-            cells += [_td(_reduction_at(at[bc[0]], at[bc[1]], "peak_contact_pressure_mpa")),
-                      _td(_reduction_at(at[bc[0]], at[bc[1]], "peak_flank_pressure_mpa"))]
+            base, cand = at[bc[0]], at[bc[1]]
+            cells += [_td(_reduction_at(base.peak_contact_pressure_mpa, cand.peak_contact_pressure_mpa)),
+                      _td(_reduction_at(base.peak_flank_pressure_mpa, cand.peak_flank_pressure_mpa))]
         rows.append(_SWEEP_ROW.substitute(cells="".join(cells)))
     note = _SWEEP_NOTE.substitute(base=_e(bc[0]), cand=_e(bc[1])) if bc else ""
     return _SWEEP.substitute(head=head, sub=sub, rows="".join(rows), note=note)
@@ -272,7 +281,7 @@ def _details(run: dict) -> str:
     for name, d in run.get("designs", {}).items():
         out.append(_DESIGN.substitute(name=_e(name)))
         if d.get("fea"):
-            out.append(_kv_table("FE model", fea_rows(d["fea"])))
+            out.append(_kv_table("FE model", fea_rows(DesignSummary.from_json(d["fea"]))))
         if d.get("mesh"):
             out.append(_kv_table("mesh", mesh_rows(d["mesh"])))
         if d.get("planar"):

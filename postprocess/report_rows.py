@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from .summary import DesignSummary
+
 
 def number(x: Any, digits: int = 3) -> str:
     """Display text of a number (ints as ints), or of anything else as given; None is empty."""
@@ -23,23 +25,23 @@ def _ids(x: Any) -> str:
     return ", ".join(str(i) for i in x) if x else "none"
 
 
-def _hertz(fea: dict) -> str:
+def _hertz(fea: DesignSummary) -> str:
     """The bands' largest Hertz peak, its band and the FE peak there (postprocess.hertz)."""
-    at = fea.get("hertz_peak_at")
+    at = fea.hertz_peak_at
     if not at:
         return "n/a"
-    return (f"{number(fea.get('hertz_peak_mpa'), 2)} (tooth {at['tooth']} {at['side']}, half-width "
-            f"{number(at['half_width_um'], 2)} um; FE peak of that band {number(at['fe_peak_mpa'], 2)})")
+    return (f"{number(fea.hertz_peak_mpa, 2)} (tooth {at.tooth} {at.side}, half-width "
+            f"{number(at.half_width_um, 2)} um; FE peak of that band {number(at.fe_peak_mpa, 2)})")
 
 
-def _von_mises(fea: dict) -> str:
-    parts = [f"{body.replace('_', ' ')} {number(v.get('max_von_mises_mpa'), 1)} MPa ({v.get('region', '?')})"
-             for body, v in (fea.get("von_mises") or {}).items()]
-    return "; ".join(parts) or number(fea.get("max_von_mises_mpa"), 1)
+def _von_mises(fea: DesignSummary) -> str:
+    parts = [f"{body.replace('_', ' ')} {number(v.max_von_mises_mpa, 1)} MPa "
+             f"({'?' if v.region is None else v.region})" for body, v in (fea.von_mises or {}).items()]
+    return "; ".join(parts) or number(fea.max_von_mises_mpa, 1)
 
 
-def _torque(fea: dict) -> str:
-    r, a = fea.get("reaction_torque_nm"), fea.get("applied_torque_nm")
+def _torque(fea: DesignSummary) -> str:
+    r, a = fea.reaction_torque_nm, fea.applied_torque_nm
     if r is None:
         return ""
     if not a:
@@ -47,26 +49,26 @@ def _torque(fea: dict) -> str:
     return f"{r:.3f} (applied {a:.3f}, {100.0 * (r - a) / a:+.2f} %)"
 
 
-def fea_rows(fea: dict) -> list[tuple[str, str]]:
-    """The FE model's rows of one design's ``fea`` summary (peaks in MPa, torques in N m)."""
-    peak_at = fea.get("peak_contact_at") or {}
-    where = (f"tooth {peak_at.get('tooth')}, {peak_at.get('side')} flank, s = {number(peak_at.get('s_mm'), 4)} mm"
-             if peak_at else "")
+def fea_rows(fea: DesignSummary) -> list[tuple[str, str]]:
+    """The FE model's rows of one design's summary (peaks in MPa, torques in N m)."""
+    at = fea.peak_contact_at
+    where = f"tooth {at.tooth}, {at.side} flank, s = {number(at.s_mm, 4)} mm" if at else ""
     return [
-        ("preset", number(fea.get("preset"))),
-        ("degrees of freedom", number(fea.get("dofs"))),
-        ("Newton iterations", number(fea.get("newton_iterations"))
-         + ("" if fea.get("converged", True) else " (not converged)")),
-        ("solve time (s)", number(fea.get("seconds"), 1)),
+        ("preset", number(fea.preset)),
+        ("degrees of freedom", number(fea.dofs)),
+        # a record without the flag is read as converged, as the summaries of failed solves are not written
+        ("Newton iterations", number(fea.newton_iterations)
+         + ("" if fea.converged is None or fea.converged else " (not converged)")),
+        ("solve time (s)", number(fea.seconds, 1)),
         ("reaction torque (N m)", _torque(fea)),
-        ("max penetration (um)", number(fea.get("max_penetration_um"), 4)),
-        ("peak contact pressure (MPa)", number(fea.get("peak_contact_pressure_mpa"), 2)),
+        ("max penetration (um)", number(fea.max_penetration_um, 4)),
+        ("peak contact pressure (MPa)", number(fea.peak_contact_pressure_mpa, 2)),
         ("peak at", where),
-        ("peak away from tip-edge contacts (MPa)", number(fea.get("peak_flank_pressure_mpa"), 2)),
+        ("peak away from tip-edge contacts (MPa)", number(fea.peak_flank_pressure_mpa, 2)),
         ("Hertz peak of the most loaded band (MPa; its force and flank curvatures)", _hertz(fea)),
-        ("teeth in contact", number(fea.get("teeth_in_contact"))),
-        ("teeth with two contact bands", f"{number(fea.get('two_band_teeth'))}: {_ids(fea.get('two_band_tooth_ids'))}"),
-        ("edge-contact teeth (tip corner)", _ids(fea.get("edge_contact_teeth"))),
+        ("teeth in contact", number(fea.teeth_in_contact)),
+        ("teeth with two contact bands", f"{number(fea.two_band_teeth)}: {_ids(fea.two_band_tooth_ids)}"),
+        ("edge-contact teeth (tip corner)", _ids(fea.edge_contact_teeth)),
         ("von Mises max, region", _von_mises(fea)),
     ]
 

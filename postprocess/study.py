@@ -22,12 +22,17 @@ import numpy as np
 
 from common.plotstyle import DESIGN_COLOURS, new_figure, save_png
 
+from .summary import DESIGN, DesignSummary
+
 QUEUED = "queued"  # the status of a variant not solved yet, in the outputs of a running study
-DESIGN_COLUMNS = (("peak_mpa", "peak_contact_pressure_mpa"), ("peak_error_percent", "peak_contact_pressure_error_percent"),
-                  ("hertz_peak_mpa", "hertz_peak_mpa"), ("teeth_in_contact", "teeth_in_contact"),
-                  ("two_band_teeth", "two_band_teeth"), ("teeth_carrying_load", "teeth_carrying_load"),
-                  ("root_max_principal_mpa", "root_max_principal_mpa"),
-                  ("stiffness_nm_per_arcmin", "torsional_stiffness_nm_per_arcmin"), ("peak_source", "peak_contact_source"))
+# (column suffix, summary figure) of every design's columns
+DESIGN_COLUMNS = (("peak_mpa", DESIGN.peak_contact_pressure_mpa),
+                  ("peak_error_percent", DESIGN.peak_contact_pressure_error_percent),
+                  ("hertz_peak_mpa", DESIGN.hertz_peak_mpa), ("teeth_in_contact", DESIGN.teeth_in_contact),
+                  ("two_band_teeth", DESIGN.two_band_teeth), ("teeth_carrying_load", DESIGN.teeth_carrying_load),
+                  ("root_max_principal_mpa", DESIGN.root_max_principal_mpa),
+                  ("stiffness_nm_per_arcmin", DESIGN.torsional_stiffness_nm_per_arcmin),
+                  ("peak_source", DESIGN.peak_contact_source))
 
 
 def rows(records: dict[str, dict], inputs: dict[str, Any], designs: tuple[str, ...]) -> list[dict]:
@@ -41,8 +46,8 @@ def rows(records: dict[str, dict], inputs: dict[str, Any], designs: tuple[str, .
         row.update({k: settings.get(k, base) for k, base in inputs.items()})
         run = rec.get("run") or {}
         for d in designs:
-            fea = run.get("designs", {}).get(d, {}).get("fea", {})
-            row.update({f"{d}_{col}": fea.get(key) for col, key in DESIGN_COLUMNS})
+            fea = DesignSummary.from_json(run.get("designs", {}).get(d, {}).get("fea", {}))
+            row.update({f"{d}_{col}": getattr(fea, key) for col, key in DESIGN_COLUMNS})
             # the rigid teeth's count within 3 um, next to the FE counts
             row[f"{d}_planar_teeth_in_mesh"] = run.get("designs", {}).get(d, {}).get("planar", {}).get(
                 "teeth_in_mesh_full")
@@ -224,7 +229,7 @@ def _calibration_html(cal: dict | None, table: list[dict], designs: tuple[str, .
         items = []
         for d in designs:
             p, e = r[f"{d}_peak_mpa"], r[f"{d}_peak_error_percent"]
-            ref = paper.get(d, {}).get("peak_contact_pressure_mpa")
+            ref = paper.get(d, {}).get(DESIGN.peak_contact_pressure_mpa)
             items.append(f"<li>{_e(d)}: {p:.2f} MPa" + (f" &plusmn; {e:.2f} %" if e is not None else "")
                          + (f" (paper {ref:g} MPa)" if ref is not None else "") + "</li>")
         red, err = r["reduction_percent"], r["reduction_error_percent"]

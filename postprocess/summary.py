@@ -86,58 +86,29 @@ def shared_fields(record: _Record, cls: type) -> dict[str, Any]:
 
 # -- locations and parts --------------------------------------------------------------------
 @dataclass(kw_only=True)
-class PeakLocation(_Record):
-    """Where the headline peak sits.
-
-    Attributes
-    ----------
-    tooth : int
-        FS tooth id.
-    side : str
-        ``right``, ``left`` or ``tip``.
-    s_mm : float
-        Flank coordinate from the FS root, mm.
-    x_mm, y_mm : float
-        Position in the undeformed model, mm.
-    """
+class FlankLocation(_Record):
+    """A point of the FS flanks: FS ``tooth``, ``side`` (``right``, ``left`` or ``tip``) and flank
+    coordinate ``s_mm`` from the FS root (mm); for a band, its middle."""
 
     tooth: int
     side: str
     s_mm: float
+
+
+@dataclass(kw_only=True)
+class PeakLocation(FlankLocation):
+    """Where the headline peak sits: the FS tooth, side and flank coordinate of
+    :class:`FlankLocation` and the position ``x_mm``, ``y_mm`` in the undeformed model (mm)."""
+
     x_mm: float
     y_mm: float
 
 
 @dataclass(kw_only=True)
-class FlankLocation(_Record):
-    """The middle of a flank band: FS ``tooth``, ``side`` and flank coordinate ``s_mm`` (mm)."""
+class HertzLocation(FlankLocation):
+    """The band of the largest Hertz peak: its middle (:class:`FlankLocation`), its Hertz
+    half-width ``half_width_um`` (um) and the FE peak of that band ``fe_peak_mpa`` (MPa)."""
 
-    tooth: int
-    side: str
-    s_mm: float
-
-
-@dataclass(kw_only=True)
-class HertzLocation(_Record):
-    """The band of the largest Hertz peak.
-
-    Attributes
-    ----------
-    tooth : int
-        FS tooth id.
-    side : str
-        ``right`` or ``left``.
-    s_mm : float
-        Flank coordinate of the band's middle, mm.
-    half_width_um : float
-        Hertz half-width of the band, um.
-    fe_peak_mpa : float
-        The FE peak of that band, MPa.
-    """
-
-    tooth: int
-    side: str
-    s_mm: float
     half_width_um: float
     fe_peak_mpa: float
 
