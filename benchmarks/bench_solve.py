@@ -22,6 +22,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from benchmarks.machine import describe  # noqa: E402
+from postprocess.summary import DESIGN, DesignSummary  # noqa: E402
 
 
 def solve(case: Path, preset: str, design: str, out: Path) -> dict:
@@ -34,12 +35,13 @@ def solve(case: Path, preset: str, design: str, out: Path) -> dict:
     if os.waitstatus_to_exitcode(status) != 0:
         return {"preset": preset, "design": design, "error": f"exit {os.waitstatus_to_exitcode(status)}"}
     s = json.loads(text)["designs"][design]
-    mounting = s.get("mounting_newton_iterations")
-    return {"preset": preset, "design": design, "summary": s, "dofs": s["dofs"],
-            "newton_iterations": s["newton_iterations"],
-            "mounting_newton_iterations": mounting, "solve_seconds": s["seconds"], "wall_seconds": round(wall, 1),
+    f = DesignSummary.from_json(s)
+    return {"preset": preset, "design": design, "summary": s, DESIGN.dofs: f.dofs,
+            DESIGN.newton_iterations: f.newton_iterations,
+            DESIGN.mounting_newton_iterations: f.mounting_newton_iterations, "solve_seconds": f.seconds,
+            "wall_seconds": round(wall, 1),
             "peak_rss_gb": round(usage.ru_maxrss / 1024 ** 2, 2),  # ru_maxrss is in kB on Linux
-            "torque_levels": len(s.get("sweep", []))}
+            "torque_levels": len(f.sweep or [])}
 
 
 def main() -> None:

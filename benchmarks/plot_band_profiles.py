@@ -23,6 +23,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from postprocess.summary import DesignSummary  # noqa: E402
+
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -32,9 +34,9 @@ def main() -> None:
     ap.add_argument("--bands", type=int, default=8)
     args = ap.parse_args()
     d = args.out / args.design
-    summary = json.loads((d / "summary.json").read_text())
+    summary = DesignSummary.from_json(json.loads((d / "summary.json").read_text()))
     rows = list(csv.DictReader(open(d / "contact.csv")))
-    bands = sorted((b for b in summary["bands"] if b["hertz_p0_mpa"]), key=lambda b: -b["hertz_p0_mpa"])[:args.bands]
+    bands = sorted((b for b in summary.bands if b["hertz_p0_mpa"]), key=lambda b: -b["hertz_p0_mpa"])[:args.bands]
     cols = min(4, len(bands))
     fig, axs = plt.subplots((len(bands) + cols - 1) // cols, cols, figsize=(3.6 * cols, 3.0 * ((len(bands) + cols - 1) // cols)),
                             squeeze=False)
@@ -58,8 +60,8 @@ def main() -> None:
         ax.set_visible(False)
     axs[0, 0].set_ylabel("contact pressure (MPa)", fontsize=8)
     axs[0, 0].legend(fontsize=7)
-    fig.suptitle(f"{args.design}: flank bands against their Hertz ellipses ({summary.get('preset', '')} preset, "
-                 f"{summary['applied_torque_nm']:g} N m)", fontsize=9)
+    fig.suptitle(f"{args.design}: flank bands against their Hertz ellipses ({summary.preset or ''} preset, "
+                 f"{summary.applied_torque_nm:g} N m)", fontsize=9)
     fig.tight_layout()
     png = args.png or d / "band_profiles.png"
     fig.savefig(png, dpi=90)
