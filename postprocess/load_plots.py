@@ -35,12 +35,9 @@ def plot_load_share(designs: dict[str, DesignResult], path: str | os.PathLike) -
     Parameters
     ----------
     designs : dict of str to DesignResult
+        The solved designs; each one's ``load_share`` gives the shares.
     path : path-like
-        PNG file to write.
-
-    Returns
-    -------
-    Path
+        PNG file to write; returned.
     """
     windows = angle_windows(designs)
     fig = new_figure(12.0, 5.5)

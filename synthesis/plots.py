@@ -254,12 +254,9 @@ def plot_contact_position(result: SynthesisResult, path: str | os.PathLike) -> P
     Parameters
     ----------
     result : SynthesisResult
+        Its meshing analyses (``result.analyses``) give the tracks and intervals.
     path : path-like
-        PNG file to write.
-
-    Returns
-    -------
-    Path
+        PNG file to write; returned.
     """
     analyses = result.analyses
     n = len(analyses)
