@@ -106,13 +106,13 @@ def test_the_row_weights_integrate_the_facets_and_a_uniform_row_pressure_is_unif
 
 @pytest.mark.parametrize("eps", [1e7, 1e9])
 def test_mortar_rows_keep_the_patch_uniform_at_a_stiff_penalty(eps):
-    # swg verify patch (fea.verification.verify.patch): uniform pressure across non-matching meshes. The
+    # swg verify patch (fea.verification.block_contact.patch): uniform pressure across non-matching meshes. The
     # Gauss-point rows over-constrain it as the penalty stiffens (worst facet +1.5 % at 1e7,
     # -2.1 % at 1e9, measured). The node rows, integrated segment by segment between the master's
     # kinks, pass it as a mortar should: a uniform pressure is in their space and the rule is
     # exact on each segment (measured 0.018 % / 0.017 %, the multiplier loop's gap tolerance;
     # 0.6 % with one rule over the whole slave facet). 0.1 % is five times that.
-    from fea.verification.verify import patch
+    from fea.verification.block_contact import patch
 
     for check in patch(eps=eps, weighting="node"):
         assert abs(check.error_percent) < 0.1, check

@@ -5,7 +5,7 @@
 - The line-contact formulas against docs/fea.md's Hertz numbers, which swg verify's
   cylinder on a block meets within 1 % (p0 = sqrt(P E* / (pi R)), b = sqrt(4 P R / (pi E*))),
   and the pair of them: the force they imply, pi b p0 / 2, is the force put in.
-- The FE state of the Hertz verification problem (fea.verification.verify): the band's force and the
+- The FE state of the Hertz verification problem (fea.verification.hertz): the band's force and the
   cylinder's and block's curvatures from their facets at the peak give the closed-form p0 within
   1 % (the facet curvature of a R = 10 mm arc, and the FE band force, which is the applied load
   within the solver tolerance).
@@ -57,8 +57,8 @@ def test_line_contact_is_hertz():
 
 
 def test_the_band_estimate_of_the_hertz_verification_problem_is_its_closed_form():
-    # swg verify hertz's model (fea.verification.verify.hertz): R 10 mm steel on steel, quarter model
-    from fea.verification.verify import _cylinder_on_block
+    # swg verify hertz's model (fea.verification.hertz.hertz): R 10 mm steel on steel, quarter model
+    from fea.verification.hertz import _cylinder_on_block
 
     R, steel, b_est, delta = 10.0, Material(210_000.0, 0.3), 0.16, 6e-3
     load = _cylinder_on_block(R, 40 * b_est, 40 * b_est, steel, steel, 1e7, 0.006, 1.6 * b_est, 1.0, delta)

@@ -97,14 +97,14 @@ def test_a_solve_with_rtol_uses_the_held_lu_until_it_is_too_far_off(pardiso_symm
 
 def test_newton_directions_from_the_held_lu_end_in_the_same_state():
     # The cylinder pushed onto the block in three levels, each with its multiplier updates
-    # (fea.verification.verify.hertz's quarter model, coarse): with Krylov directions on the held LU and with
+    # (fea.verification.hertz.hertz's quarter model, coarse): with Krylov directions on the held LU and with
     # an LU in every step. Both stop on the true residual with a settled active set, and the
     # multiplier updates are taken from states solved to the loose tolerance (a relative residual
     # of 1e-5, fea.core.solver), so the two paths end in the same state to that: the displacement to
     # 1e-5 of its largest value, the peak pressure to 1e-5 (measured 3e-8 and 5e-8).
     from fea.core.material import Material
     from fea.core.solver import solve_contact
-    from fea.verification.verify import cylinder_on_block_system
+    from fea.verification.hertz import cylinder_on_block_system
 
     steel = Material(210_000.0, 0.3)
     model = cylinder_on_block_system(10.0, 6.4, 6.4, steel, steel, 0.03, 0.256, 1.0)

@@ -34,8 +34,9 @@ from fea.core.elasticity import pressure
 from fea.core.facets import FacetSet
 from fea.core.material import Material
 from fea.core.solver import solve_contact
+from fea.verification.checks import bodies_stiffness, component_dofs
+from fea.verification.hertz import cylinder_on_block_system
 from fea.verification.shapes import mesh, stacked_blocks
-from fea.verification.verify import _dofs, _two_body_stiffness, cylinder_on_block_system
 
 STEEL = Material(210_000.0, 0.3)
 
@@ -47,11 +48,11 @@ def test_multipliers_too_large_are_brought_down_to_the_contact_pressure():
     e = ElementVector(ElementTriP2())
     basis = Basis(m, e)
     steel, aluminium = Material(210_000.0, 0.3), Material(70_000.0, 0.33)
-    K = _two_body_stiffness(m, e, {"lower": aluminium, "upper": steel})
+    K = bodies_stiffness(m, e, {"lower": aluminium, "upper": steel})
     f = asm(pressure, FacetBasis(m, e, facets=m.boundaries["upper_top"]), p=P)
-    fixed = np.concatenate([_dofs(basis, m.boundaries["lower_left"], "u^1"),
-                            _dofs(basis, m.boundaries["upper_left"], "u^1"),
-                            _dofs(basis, m.boundaries["lower_bottom"], "u^2")])
+    fixed = np.concatenate([component_dofs(basis, m.boundaries["lower_left"], "u^1"),
+                            component_dofs(basis, m.boundaries["upper_left"], "u^1"),
+                            component_dofs(basis, m.boundaries["lower_bottom"], "u^2")])
     pair = ContactPair(FacetSet.of(basis, m.boundaries["upper_bottom"]),
                        FacetSet.of(basis, m.boundaries["lower_top"]), EPS)
     u0, rep0 = solve_contact(K, f, fixed, np.zeros(K.shape[0]), [pair], penetration_tol_mm=TOL_MM)
@@ -72,11 +73,11 @@ def _patch():
     m = mesh(stacked_blocks(2.0, 1.0, 1.0, 0.13, 0.21), ("lower", "upper")).mesh
     e = ElementVector(ElementTriP2())
     basis = Basis(m, e)
-    K = _two_body_stiffness(m, e, {"lower": Material(70_000.0, 0.33), "upper": Material(210_000.0, 0.3)})
+    K = bodies_stiffness(m, e, {"lower": Material(70_000.0, 0.33), "upper": Material(210_000.0, 0.3)})
     f = asm(pressure, FacetBasis(m, e, facets=m.boundaries["upper_top"]), p=P)
-    fixed = np.concatenate([_dofs(basis, m.boundaries["lower_left"], "u^1"),
-                            _dofs(basis, m.boundaries["upper_left"], "u^1"),
-                            _dofs(basis, m.boundaries["lower_bottom"], "u^2")])
+    fixed = np.concatenate([component_dofs(basis, m.boundaries["lower_left"], "u^1"),
+                            component_dofs(basis, m.boundaries["upper_left"], "u^1"),
+                            component_dofs(basis, m.boundaries["lower_bottom"], "u^2")])
     return m, basis, K, f, fixed
 
 
@@ -102,7 +103,7 @@ def test_extrapolated_multiplier_updates_reach_the_same_state_in_fewer_updates()
 
 
 def _cylinder(h: float = 0.03):
-    """Steel cylinder R 10 mm pushed onto a steel block (fea.verification.verify.hertz's quarter model) with
+    """Steel cylinder R 10 mm pushed onto a steel block (fea.verification.hertz.hertz's quarter model) with
     contact elements h: five across the half-width b = 0.16 mm, as the gear's 2 um facets across
     its 10 um bands."""
     return cylinder_on_block_system(10.0, 6.4, 6.4, STEEL, STEEL, h, 0.256, 1.0)
@@ -113,7 +114,7 @@ def test_a_load_level_from_zero_multipliers_ends_where_one_step_ends():
     # E* / h = 4e6 MPa/mm, and the gap tolerance (0.03 um) is 2 % of the Hertz separation at the
     # band's edge (b^2 / 2R = 1.3 um). Three push levels (1/4, 1/2, 1), each level's multipliers
     # from zero, end where one push ends (measured: the same peak to 1e-5), within the 1 % of
-    # fea.verification.verify.hertz of the closed form (measured -0.17 %). Started from the last level's
+    # fea.verification.hertz.hertz of the closed form (measured -0.17 %). Started from the last level's
     # pressures scaled by the push ratio (the former rule) the same levels end 4.8 % high: the
     # last level's band edge stays in the profile. With the gear's own ratios (penalty 0.18 of
     # E* / h, tolerance 8 % of the edge separation: 7e5 MPa/mm, 0.1 um) the carried multipliers

@@ -92,7 +92,7 @@ def test_reduction_error_from_the_peak_errors():
 def test_hertz_patch_groups_lie_where_they_belong():
     # the cut of each half-disk patch lies on its circle, the axis on x = 0, the surfaces on the
     # cylinder arc and the block top: the OCC intersection kept the exact curves
-    from fea.verification.verify import _hertz_patch
+    from fea.verification.hertz_submodel import _hertz_patch
     from meshing.submodel import Patch, PatchSizes, patch_mesh
 
     R, rc = 10.0, 0.5

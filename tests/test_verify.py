@@ -70,7 +70,9 @@ def test_swg_verify_json():
 def test_ring_lifts_off_the_generator_near_the_minor_axis():
     # the contact forces balance to 1e-8 of their total (roundoff of a 1e-9 residual), the two
     # holding nodes carry nothing (symmetry), the rim sits on the contour at the major axis
-    checks, info = verify.ring_mounting(steps=3)
+    from fea.verification.ring_mounting import ring_mounting
+
+    checks, info = ring_mounting(steps=3)
     assert all(c.passed for c in checks), [c.to_json() for c in checks]
     # contact about each major axis only; the rim stands off the contour at the minor axis
     assert 10.0 < info["contact_half_angle_deg"] < 80.0
@@ -88,11 +90,12 @@ def test_newton_with_the_driven_rotation_reproduces_the_torsion_torque():
     # the reaction must equal the closed-form torque to the discretisation error (3e-7 measured)
     from fea.core.constraints import mean_rotation
     from fea.core.solver import solve_contact
+    from fea.verification.checks import one_body
     from fea.verification.shapes import annulus
 
     a, b, theta = 10.0, 20.0, 1e-3
     mat = Material(210_000.0, 0.3)
-    m, basis, K, _, mu = verify._one_body(annulus(a, b, 0.5), "ring", mat)
+    m, basis, K, _, mu = one_body(annulus(a, b, 0.5), "ring", mat)
     c = mean_rotation(basis, m.boundaries["inner"])
     fixed = basis.get_dofs(m.boundaries["outer"]).all()
     u, rep = solve_contact(K, np.zeros(basis.N), fixed, np.zeros(basis.N), [], constraint=(c, theta))
