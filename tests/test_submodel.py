@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from skfem import Basis, ElementTriP2, ElementVector
 
-from fea.gear.submodel import probe_matrix
+from fea.gear.probe import probe_matrix
 from fea.verification.shapes import annulus, mesh
 
 
@@ -40,7 +40,7 @@ def test_probe_refuses_a_point_outside_the_body(ring):
 
 
 def test_penalty_ladder_climbs_by_decades_to_the_end():
-    from fea.gear.submodel import penalty_ladder
+    from fea.gear.patch import penalty_ladder
 
     assert penalty_ladder(1e7, 1e9) == pytest.approx([1e7, 1e8, 1e9])
     assert penalty_ladder(1e7, 3e8) == pytest.approx([1e7, 1e8, 3e8])
@@ -50,7 +50,7 @@ def test_penalty_ladder_climbs_by_decades_to_the_end():
 def test_force_match_meets_a_hardening_contact_force():
     # a line contact stiffens as it spreads: F(t) = a t^1.5 (t the approach); the secant steps
     # must meet the target to the relative tolerance in a few solves
-    from fea.gear.submodel import force_match
+    from fea.gear.patch import force_match
 
     class Rep:
         def __init__(self, F):
@@ -69,7 +69,8 @@ def test_force_match_meets_a_hardening_contact_force():
 
 
 def test_submodel_error_adds_mesh_and_cut_moves_in_quadrature():
-    from fea.gear.submodel import SubmodelResult, submodel_error
+    from fea.gear.patch import SubmodelResult
+    from fea.gear.submodel import submodel_error
 
     def res(p):
         return SubmodelResult(p, 1.0, 1.0, 0.0, 1, 1, 0.0, 0, np.zeros(0), {})

@@ -1,6 +1,6 @@
 """Verification problem of the submodels: the Hertz problem (:func:`fea.verification.hertz.hertz`)
-solved coarsely, then resolved by patches of both bodies (:mod:`fea.gear.submodel`) driven at
-their cuts by the coarse solution.
+solved coarsely, then resolved by patches of both bodies (:mod:`fea.gear.patch`) driven at
+their cuts by the coarse solution (:func:`fea.gear.probe.probe_matrix`).
 """
 
 from __future__ import annotations
@@ -14,7 +14,8 @@ from meshing.submodel import Patch, PatchSizes, patch_mesh
 from ..core.contact_state import facet_pressure
 from ..core.material import Material
 from ..core.solver import solve_contact
-from ..gear.submodel import PatchBody, PatchProblem, SubmodelResult, patch_start, probe_matrix, solve_patch
+from ..gear.patch import PatchBody, PatchProblem, SubmodelResult, patch_start, solve_patch
+from ..gear.probe import probe_matrix
 from .checks import Check
 from .hertz import CylinderOnBlock, cylinder_on_block_system
 
@@ -133,7 +134,7 @@ def submodel(R: float = 10.0, delta: float = 6e-3, eps: float = 1e7, steel: Mate
     the peak's move between the two cut radii, 0.2 %; the submodel's line load against the
     global one, 0.5 % (the cut passes the load on); and with a penalty as soft as the gear's
     light-load bands see, the peak against the Hertz p0 of the patch's own line load, 0.5 %
-    (:data:`fea.gear.submodel.BAND_TOLERANCE`).
+    (:data:`fea.gear.patch.BAND_TOLERANCE`).
     """
     g, u, P, p0 = _global_solve(R, delta, eps, steel, h_global, progress)
     Es = steel.contact_modulus(steel, "strain")
