@@ -28,6 +28,7 @@ sys.path.insert(0, str(ROOT))
 from cases.case import load_case  # noqa: E402
 from fea.core.linsolve import solve  # noqa: E402
 from fea.gear.gear_model import GearModel  # noqa: E402
+from fea.gear.load_path import load_torque  # noqa: E402
 from meshing.io import to_skfem  # noqa: E402
 from meshing.pipeline import mesh_alone  # noqa: E402
 from postprocess.convergence import write_sequence  # noqa: E402
@@ -74,7 +75,7 @@ def main() -> None:
         print(f"flank {h} um: {model.dofs} dofs, meshed in {t_mesh:.1f} s", flush=True)
         t1 = time.perf_counter()
         u0, rep = model.mount(progress=None)
-        sol = model.load(u0, progress=lambda m: print(m, flush=True) if "step" in m or "closure:" in m else None)
+        sol = load_torque(model, u0, progress=lambda m: print(m, flush=True) if "step" in m or "closure:" in m else None)
         t_solve = time.perf_counter() - t1
         summary, _, _ = evaluate(model, sol, time.perf_counter() - t0)
         row = {"flank_size_um": h, "dofs": model.dofs, "elements": mres.summary["elements"],

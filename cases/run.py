@@ -108,6 +108,7 @@ def numerical_failures_as_model_errors(name: str) -> Iterator[None]:
 def _solve(case, name: str, design, data, fea, preset: str, t0: float, tmp: Path, say) -> DesignSummary:
     """Mount, load and evaluate one meshed design; write its results into ``tmp``."""
     from fea.gear.gear_model import GearModel
+    from fea.gear.load_path import load_torque
     from meshing.io import to_skfem
     from postprocess.results import evaluate, level_summary, submodel_headline, submodels, torsional_stiffness, \
         write_contact_csv, write_vtu
@@ -119,7 +120,7 @@ def _solve(case, name: str, design, data, fea, preset: str, t0: float, tmp: Path
     overlap = model.check_mounted(u0)
     say(f"{name}: mounted in {rep.newton_iterations} Newton iterations; largest FS-CS overlap {overlap:.3f} um")
     sweep = []
-    sol = model.load(u0, progress=say, on_level=lambda lv: sweep.append(level_summary(model, lv)))
+    sol = load_torque(model, u0, progress=say, on_level=lambda lv: sweep.append(level_summary(model, lv)))
     s, c, st = evaluate(model, sol, time.perf_counter() - t0)
     curve, stiffness = torsional_stiffness(sweep, fea.torque_nm)
     s = dataclasses.replace(s, mounted_overlap_um=round(overlap, 4), mounting_newton_iterations=rep.newton_iterations,

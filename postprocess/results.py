@@ -16,7 +16,8 @@ from pathlib import Path
 import numpy as np
 
 from fea.core.contact_state import ContactState, facet_pressure
-from fea.gear.gear_model import GearModel, GearSolution
+from fea.gear.gear_model import GearModel
+from fea.gear.load_path import GearSolution
 from fea.gear.stress import element_node_stress, max_principal, nodal_average, von_mises
 
 from .contact import SIDES, bands, flank_coordinates, summary as band_summary, tip_corners

@@ -95,7 +95,7 @@ def test_tolerance_study_keeps_the_load_and_the_hertz_figure(tmp_path):
 
 def test_load_path_study_levels_from_zero_are_one_step(tmp_path):
     """study_load_path.py, one step and two levels from zero multipliers: the same state (the
-    rule of fea/gear/gear_model.py, fine_preset.md: 1234.24 MPa either way on the paper sector),
+    rule of fea/gear/load_path.py, fine_preset.md: 1234.24 MPa either way on the paper sector),
     its band peak within FE_OVER_HERTZ of Hertz."""
     out = tmp_path / "load_path.json"
     argv = ["--case", SMALL, "--centre-tooth", CENTRE, "--size", FLANK_UM, "--paths", "0", "1", "--out", str(out)]

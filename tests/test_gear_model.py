@@ -209,19 +209,20 @@ def test_a_torque_below_the_first_press_is_reached(tmp_path):
 
 @pytest.mark.parametrize("design", ["traditional", "conjugate"])
 def test_closure_is_the_rigid_turn_that_closes_the_first_flank(solved, design):
-    """GearModel.closure linearises the flank gaps in a rigid turn of the mounted FS. Turned 0.5
+    """fea.gear.load_path.closure linearises the flank gaps in a rigid turn of the mounted FS. Turned 0.5
     urad short of it, none of the points the turn closes touches; 0.5 urad past it, one does.
     0.5 urad moves the teeth by 0.007 um (small gear); the linearisation's error (the second-order
     terms of the turn and the flanks' curvature over its slide) left 1e-4 um at the closure here.
     The conjugate design's front flanks overlap when mounted: its closure is negative."""
     from fea.gear.gear_model import GearModel
+    from fea.gear.load_path import closure
     from meshing.io import MeshData, to_skfem
 
     d, _, _ = solved
     case = load_case(SMALL)
     model = GearModel(to_skfem(MeshData.load_npz(d / design / "mesh.npz")), case.synthesis.gear, case.fea)
     u, _ = model.mount()
-    theta = model.closure(u)
+    theta = closure(model, u)
     pair = model.flank_contact
 
     def gaps(angle):

@@ -1,8 +1,8 @@
 """Augmented-Lagrangian multipliers: where a load level starts them, multipliers that start too
-large, and the Newton loop's floor (fea/core/solver.py, fea/gear/gear_model.py).
+large, and the Newton loop's floor (fea/core/solver.py, fea/gear/load_path.py).
 
 Every torque level of the gear starts its flank multipliers from zero
-(``GearModel._apply_torque``). Until stop 14 it started them from the last level's pressures
+(``fea.gear.load_path._apply_torque``). Until stop 14 it started them from the last level's pressures
 scaled by the torque ratio; the answer then depended on the load path, because the carried
 distribution keeps the last level's narrower band, whose edge the updates at a soft penalty
 remove only slowly, and the loop stops once the gaps are within the tolerance. Checked on the

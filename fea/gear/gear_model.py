@@ -1,18 +1,10 @@
 """The 360 deg gear model: flexspline and circular spline rings, rigid wave generator, torque.
 
-Load path:
-
-1. *Mounting.* The FS alone (CS held, FS-CS contact off: the undeformed FS overlaps the CS) is
-   pushed onto the rigid generator from the kinematic first guess (:mod:`fea.gear.mounting`); two
-   rim nodes on the major axis hold its rotation and sideways shift.
-2. *Closure.* FS-CS contact on, those holds released. The FS is free to turn until teeth touch,
-   so the torque cannot act on the mounted state itself: the rigid rotation that closes its
-   first flank gap is found (:meth:`GearModel.closure`), and the first torque step starts from
-   the mounted FS turned ``CLOSURE_PRESS_URAD`` beyond it, where teeth press and the tangent
-   resists the torque from the first Newton step on.
-3. *Torque.* The pure torque T on the inner rim (the load vector ``T c``, whose work on any
-   rigid rotation is T times the angle), applied in load steps from the mounted state that are
-   cut back when Newton fails.
+:class:`GearModel` holds the bodies, the generator, the contact pairs and the boundary
+conditions of one meshed design, and mounts the FS: the FS alone (CS held, FS-CS contact off:
+the undeformed FS overlaps the CS) is pushed onto the rigid generator from the kinematic first
+guess (:mod:`fea.gear.mounting`); two rim nodes on the major axis hold its rotation and sideways
+shift. The flank closure and the torque levels that follow are :mod:`fea.gear.load_path`.
 
 Units: mm, N, MPa. The model is 2D per unit thickness; in plane stress the face width is the
 thickness, so the model torque is ``T / face_width`` and forces scale back by the face width.
@@ -20,8 +12,8 @@ thickness, so the model torque is ``T / face_width`` and forces scale back by th
 
 from __future__ import annotations
 
-import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 from skfem import Basis, ElementTriP2, ElementVector
@@ -31,7 +23,6 @@ from synthesis.gear import Gear
 from ..core.constraints import mean_rotation
 from ..core.contact_pair import ContactPair
 from ..core.contact_rigid import RigidContact
-from ..core.contact_state import ContactState
 from ..core.elasticity import LinearBulk, SumBulk, SVKBulk
 from ..core.facets import FacetSet
 from ..core.fastasm import small_strain_stiffness
@@ -41,13 +32,6 @@ from ..core.system import SystemMatrix
 from .mounting import guess
 from .submodel import SubmodelSettings
 from .wave_generator import WaveGenerator
-
-
-# The first torque step's predictor: the mounted FS turned this far (urad) beyond the rotation
-# that closes its first flank gap, 0.4 um of approach at the pitch radius. Its teeth press, so
-# the tangent resists the torque; where it is wrong, Newton's line search corrects it
-# (docs/studies/load_path.md).
-CLOSURE_PRESS_URAD = 20.0
 
 
 class ModelError(RuntimeError):
@@ -83,41 +67,6 @@ class FEASettings:
     torque_levels: tuple[float, ...] = (0.25, 0.5, 1.0)
     submodels: bool = False              # resolve the loaded bands by submodels (fea.gear.submodel)
     submodel: SubmodelSettings = SubmodelSettings()
-
-
-@dataclass
-class StepLog:
-    """One solved load step: what was applied and what it took."""
-
-    name: str
-    value: float
-    newton_iterations: int
-    al_updates: int
-    seconds: float
-    reaction_nm: float
-    residual_floor: float = 0.0  # a flat residual accepted below the loose tolerance (fea.core.solver)
-    krylov_steps: int = 0  # Newton directions from Krylov iterations on an older LU (no factorisation)
-
-
-@dataclass
-class GearSolution:
-    """Displacement and contact state of the loaded model, with the load-path log."""
-
-    u: np.ndarray
-    u_mounted: np.ndarray
-    states: list[ContactState]  # [generator, flanks]: their contact states
-    steps: list[StepLog] = field(default_factory=list)
-    history: list[float] = field(default_factory=list)
-    rotation_rad: float = 0.0   # mean FS rim rotation from the mounted state
-    max_penetration_um: float = 0.0
-    torque_nm: float = 0.0      # the applied torque of this state
-    # torques of :meth:`GearModel.reactions`, taken when the state was reached: the contact
-    # multipliers and friction references move on with later torque levels
-    reactions: dict = field(default_factory=dict)
-
-    @property
-    def newton_iterations(self) -> int:
-        return sum(s.newton_iterations for s in self.steps)
 
 
 class GearModel:
@@ -213,7 +162,10 @@ class GearModel:
             return self._fs_bulk
         return SumBulk([self._fs_bulk, linear(parts[1:])])
 
-    def _solve(self, bulk, f_ext, fixed, u, pairs, progress) -> tuple[np.ndarray, SolveReport]:
+    def solve(self, bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pairs: list,
+              progress: Callable[[str], None] | None) -> tuple[np.ndarray, SolveReport]:
+        """:func:`fea.core.solver.solve_contact` with the model's settings from ``u`` (mm) under the
+        external forces ``f_ext`` (N per unit thickness), ``fixed`` dofs held."""
         s = self.settings
         # the loaded steps share one system matrix: its pattern and slots carry over between them
         system = None
@@ -223,7 +175,7 @@ class GearModel:
                              penetration_tol_mm=s.penetration_tol_um * 1e-3, progress=progress, system=system,
                              extrapolate=s.extrapolate_multipliers, krylov=s.krylov_directions)
 
-    def mount(self, progress=None) -> tuple[np.ndarray, SolveReport]:
+    def mount(self, progress: Callable[[str], None] | None = None) -> tuple[np.ndarray, SolveReport]:
         """Push the FS onto the generator (FS-CS contact off). Returns (u, report)."""
         say = progress or (lambda msg: None)
         m = self.mesh
@@ -235,8 +187,8 @@ class GearModel:
         u[holds] = 0.0
         say("mounting the flexspline on the wave generator")
         try:
-            return self._solve(self._bulk(self.parts[:1]), np.zeros(self.dofs), np.r_[self.cs_dofs, holds], u,
-                               [self.generator_contact], progress)
+            return self.solve(self._bulk(self.parts[:1]), np.zeros(self.dofs), np.r_[self.cs_dofs, holds], u,
+                              [self.generator_contact], progress)
         except ConvergenceError as e:
             raise ModelError(f"mounting did not converge: {_diagnosis(e)}") from None
 
@@ -269,124 +221,6 @@ class GearModel:
         v[0::2] += np.where(fs[0::2], c * x - s * y, 0.0)
         v[1::2] += np.where(fs[1::2], s * x + c * y, 0.0)
         return v
-
-    def extrapolate(self, u: np.ndarray, u0: np.ndarray, rotated: float, angle: float) -> np.ndarray:
-        """The predictor of a torque step: the last increment ``u - u0`` (which turned the FS by
-        ``rotated`` rad) scaled to turn it by ``angle`` more, so the teeth, rim and CS deform
-        with the rotation as they did in the last step; a rigid :meth:`turn` without one."""
-        if rotated <= 0:
-            return self.turn(u, angle)
-        return u + (angle / rotated) * (u - u0)
-
-    def load(self, u_mounted: np.ndarray, progress=None, on_level=None) -> GearSolution:
-        """Apply the torque levels in turn (``settings.torque_levels``) from the mounted state, the
-        first one from the FS turned past its flank closure (:meth:`closure`). Returns the state
-        at the requested torque (level 1.0); ``on_level(solution)`` is called with the state of
-        every level as it is reached."""
-        if 1.0 not in self.settings.torque_levels:
-            raise ValueError("settings.torque_levels must contain 1.0, the requested torque")
-        say = progress or (lambda msg: None)
-        sol = GearSolution(u_mounted.copy(), u_mounted, [])
-        theta0 = float(self.rotation @ u_mounted)
-        closed = self.closure(u_mounted)
-        say(f"closure: the first flank gap closes at a rigid turn of {closed * 1e6:.2f} urad")
-        # (rotation, model torque, displacement) of the last two penalty states (the closed rigid
-        # turn, then each level's first pass from zero flank multipliers): the predictor's secant
-        # (two displacement vectors, not one per step)
-        penalty = [(closed, 0.0, self.turn(u_mounted, closed))]
-        u, level, result = u_mounted, 0.0, None
-        for goal in self.settings.torque_levels:
-            u, rep = self._apply_torque(u, theta0, level, goal, penalty, sol, progress)
-            level = goal
-            snap = GearSolution(u, u_mounted, rep.states, list(sol.steps), list(sol.history),
-                                float(self.rotation @ u) - theta0, rep.max_penetration_mm * 1e3,
-                                goal * self.settings.torque_nm, self.reactions(u))
-            if on_level is not None:
-                on_level(snap)
-            if goal == 1.0:
-                result = snap
-        return result
-
-    @property
-    def _target(self) -> float:
-        """The requested torque in model units (N mm per unit thickness)."""
-        return self.settings.torque_nm * 1e3 * self.scale
-
-    def closure(self, u: np.ndarray) -> float:
-        """The rigid rotation (rad, positive as a positive torque turns the FS) of the FS at ``u``
-        that closes its first flank gap with the CS.
-
-        To first order in the rotation: a rigid turn d theta moves a slave point x by
-        d theta (-y, x), which changes its gap by d theta n . (-y, x) (n the master normal); the
-        smallest -g / (n . (-y, x)) over the points the turn closes. Tens of urad move the teeth by
-        tenths of a um, along which the flanks' curvature changes the gap by far less. Negative
-        where the mounted flanks already overlap. Raises :class:`ModelError` when no flank is
-        within the contact search of closing.
-        """
-        fc = self.flank_contact
-        x, _ = fc.slave_points(u)
-        g, n = fc.master(u, x)[:2]
-        rate = n[..., 1] * x[..., 0] - n[..., 0] * x[..., 1]  # d gap / d theta
-        closing = np.isfinite(g) & (rate < 0)
-        if not closing.any():
-            raise ModelError(f"no flexspline flank is within {self.settings.search_um:.3g} um of a circular spline "
-                             "flank that a positive torque would close: the flanks never touch (check the "
-                             "profiles' clearance, fea.contact_search_um)")
-        return float(np.min(-g[closing] / rate[closing]))
-
-    def _apply_torque(self, u: np.ndarray, theta0: float, level: float, goal: float, penalty: list,
-                      sol: GearSolution, progress):
-        """Torque control from ``level`` to ``goal`` (fractions of the requested torque), cut back
-        when Newton fails. ``penalty`` keeps the last two penalty states (rotation from the
-        mounted state, model torque, u; one, the closed rigid turn, before the first step).
-        Returns (u, report)."""
-        say = progress or (lambda msg: None)
-        s, c, target = self.settings, self.rotation, self._target
-        pitch = 2 * np.pi / self.gear.z_f
-        step, cut, rep = goal - level, 0, None
-        while rep is None or abs(goal - level) > 1e-12:
-            nxt = goal if abs(step) >= abs(goal - level) else level + step
-            # the step's first pass is a penalty solve (below): it starts from the last penalty
-            # state, not from the converged one, whose teeth the zeroed multipliers would let go
-            # (a 50 % level of the fine preset took 29+ chattering Newton steps from there)
-            if len(penalty) < 2:  # the first step: the closed rigid turn, pressed a little further
-                guess = self.turn(penalty[-1][2], CLOSURE_PRESS_URAD * 1e-6)
-            else:
-                (r0, t0_, u0), (r1, t1_, u1) = penalty[-2:]
-                k = (t1_ - t0_) / (r1 - r0) if r1 != r0 else 0.0
-                pred = 0.7 * (nxt * target - t1_) / k if k > 0 else 0.0  # contact stiffens: aim short
-                guess = self.extrapolate(u1, u0, r1 - r0, pred)
-            # every level's flank multipliers start from zero: the penalty solution has the band's
-            # smooth (Hertz) shape, which the updates then only scale down. Multipliers carried from
-            # the last level keep its narrower band's edge as a kink that the updates at a soft
-            # penalty remove by a few percent each, so the answer depended on the path: on the sector,
-            # levels 12.5 / 25 / 50 urad with carried (scaled) multipliers gave a band peak 1.12x its
-            # Hertz figure, 0.994x from zero, as one step (docs/fea.md, the gear model's load path)
-            self.flank_contact.lam = np.zeros_like(self.flank_contact.lam)
-            t0 = time.perf_counter()
-            say(f"torque step: {nxt * s.torque_nm:.3f} N m ({100 * nxt:.0f} %)")
-            self.flank_contact.set_reference(u)
-            try:
-                u_try, rep_try = self._solve(self.bulk, nxt * target * c, self.cs_fixed, guess, self.pairs, progress)
-            except ConvergenceError as e:
-                cut += 1
-                if cut > s.max_cutbacks:
-                    raise ModelError(f"the torque step to {nxt * s.torque_nm:.3f} N m did not converge after "
-                                     f"{s.max_cutbacks} cutbacks ({_diagnosis(e, self.slave_tooth)}); the torque "
-                                     "may exceed what the teeth can carry") from None
-                step /= 2.0
-                say(f"  no convergence: cutting the step back to {100 * step:.1f} % ({_diagnosis(e, self.slave_tooth)})")
-                continue
-            rot = float(c @ u_try) - theta0
-            if rot > pitch / 4:
-                raise ModelError(f"the flexspline turned {np.degrees(rot):.3f} deg (over a quarter pitch) under "
-                                 f"{nxt * s.torque_nm:.3f} N m: the torque exceeds what the teeth can carry")
-            u, level, rep = u_try, nxt, rep_try
-            penalty[:] = penalty[-1:] + [(float(c @ rep.first_pass) - theta0, nxt * target, rep.first_pass)]
-            sol.history += rep.history
-            sol.steps.append(StepLog("torque_nm", nxt * s.torque_nm, rep.newton_iterations, rep.al_updates,
-                                     time.perf_counter() - t0, nxt * s.torque_nm, rep.floor, rep.krylov_steps))
-        return u, rep
 
     def reactions(self, u: np.ndarray) -> dict[str, float]:
         """Torques (N m, whole face width) about the gear axis carried by the fixed CS rim and by
