@@ -157,7 +157,7 @@ def main(argv: list[str] | None = None) -> int:
     gear = case.synthesis.gear
     t = time.perf_counter()
     mres = mesh_alone(res.designs[args.design], res.analyses[args.design], case.mesh_preset(args.preset), args.preset)
-    m = to_skfem(mres.data).mesh
+    m = to_skfem(mres.data)
     print(f"mesh {args.preset}: {mres.summary['elements']} elements ({time.perf_counter() - t:.1f} s)")
     e = ElementVector(ElementTriP2())
     basis = Basis(m, e)

@@ -5,18 +5,24 @@ triangles with their body, 3-node boundary lines with their physical group. It i
 ``mesh.msh`` (by gmsh, format 4.1), ``mesh.vtu`` (meshio, one block per cell type, group and
 body ids as cell data) and ``mesh.npz`` (the arrays; the fast way back in).
 
-:func:`to_skfem` builds a :class:`skfem.MeshTri2` whose ``boundaries`` hold every group's facet
-indices and whose ``subdomains`` hold ``fs_body`` and ``cs_body``. scikit-fem's own
-``from_meshio`` loses the line groups of a second-order gmsh mesh, so
-:func:`read_msh` rebuilds them from meshio's ``line3`` cell sets by matching facet end nodes.
+:class:`MeshData` is the one mesh type that leaves the meshing stage. Where fea solves, it turns
+the arrays into scikit-fem by :func:`to_skfem`: a :class:`skfem.MeshTri2` whose ``boundaries``
+hold every group's facet indices (matched by their end nodes) and whose ``subdomains`` hold the
+bodies. scikit-fem's own ``from_meshio`` loses the line groups of a second-order gmsh mesh, so
+:func:`read_msh` reads them back from meshio's ``line3`` cell sets into a :class:`MeshData`.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    import meshio
+    from skfem import MeshTri2
 
 BODIES = ("fs_body", "cs_body")
 
@@ -104,22 +110,6 @@ def write_vtu(data: MeshData, path: str | Path) -> None:
     m.write(path, file_format="vtu")
 
 
-@dataclass
-class GearMesh:
-    """The scikit-fem mesh with its tags, and the arrays it came from."""
-
-    mesh: object  # skfem.MeshTri2
-    data: MeshData
-
-    @property
-    def boundaries(self) -> dict[str, np.ndarray]:
-        return self.mesh.boundaries
-
-    @property
-    def subdomains(self) -> dict[str, np.ndarray]:
-        return self.mesh.subdomains
-
-
 def _facet_index(mesh, ends: np.ndarray) -> np.ndarray:
     """Indices of the mesh facets with end nodes ``ends`` (L, 2); -1 where there is none."""
     f = np.sort(mesh.facets.T, axis=1)
@@ -134,8 +124,12 @@ def _facet_index(mesh, ends: np.ndarray) -> np.ndarray:
     return np.where(hit, order[pos], -1)
 
 
-def to_skfem(data: MeshData) -> GearMesh:
-    """scikit-fem ``MeshTri2`` with ``boundaries`` (every line group) and ``subdomains``."""
+def to_skfem(data: MeshData) -> MeshTri2:
+    """The scikit-fem ``MeshTri2`` of ``data`` with ``boundaries`` (every line group: facet
+    indices) and ``subdomains`` (every body: element indices).
+
+    Raises ValueError where a boundary line is no facet of the triangles.
+    """
     from skfem import MeshTri2
 
     mesh = MeshTri2(data.points.T.copy(), data.triangles.T.copy())
@@ -152,21 +146,22 @@ def to_skfem(data: MeshData) -> GearMesh:
     boundaries = {name: np.sort(facets[data.line_group == g]).astype(np.int64)
                   for g, name in enumerate(data.group_names)}
     subdomains = {name: np.nonzero(data.body == b)[0] for b, name in enumerate(data.body_names)}
-    return GearMesh(mesh.with_boundaries(boundaries).with_subdomains(subdomains), data)
+    return mesh.with_boundaries(boundaries).with_subdomains(subdomains)
 
 
-def read_msh(path: str | Path) -> GearMesh:
-    """Load ``mesh.msh`` through meshio and rebuild the line groups.
+def read_msh(path: str | Path) -> MeshData:
+    """Load ``mesh.msh`` through meshio, with its line groups.
 
-    Slow: meshio keeps one cell block per curve and one entry per block in every group. The FEA reads ``mesh.npz`` instead.
+    Slow: meshio keeps one cell block per curve and one entry per block in every group. The FEA
+    reads ``mesh.npz`` instead (:meth:`MeshData.load_npz`).
     """
     import meshio
 
     return from_meshio(meshio.read(path))
 
 
-def from_meshio(m) -> GearMesh:
-    """GearMesh from a meshio mesh of a gmsh ``mesh.msh`` (its ``cell_sets`` hold the groups)."""
+def from_meshio(m: meshio.Mesh) -> MeshData:
+    """The arrays of a meshio mesh of a gmsh ``mesh.msh`` (its ``cell_sets`` hold the groups)."""
     sets = m.cell_sets
 
     def gather(names: list[str], cell_type: str, dtype) -> tuple[np.ndarray, np.ndarray]:
@@ -184,5 +179,4 @@ def from_meshio(m) -> GearMesh:
     tris, body = gather(list(BODIES), "triangle6", np.int8)
     names = [k for k in sets if k not in BODIES and k != "gmsh:bounding_entities"]
     lines, groups = gather(names, "line3", np.int32)
-    data = MeshData(m.points[:, :2].copy(), tris, body, lines, groups, names)
-    return to_skfem(data)
+    return MeshData(m.points[:, :2].copy(), tris, body, lines, groups, names)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 
@@ -25,9 +26,11 @@ from .model import WORKING, MeshSettings, RingTopology, build_geometry
 
 
 @dataclass
-class GeneratedMesh:
-    """What gmsh reports of the mesh it made (node counts come from the extracted arrays: the
-    gmsh model also holds the B-splines' construction points)."""
+class GmshReport:
+    """What gmsh reports of the mesh it made, for the meshing stage's checks and summary: element
+    count, minimum SICN quality, seconds, and the engaged flanks (tooth index, side) that got the
+    flank size. The mesh itself is read out as :class:`meshing.io.MeshData` (node counts come from
+    those arrays: the gmsh model also holds the B-splines' construction points)."""
 
     elements: int
     min_quality: float
@@ -169,8 +172,9 @@ def _band_size(gmsh, design: Design, settings: MeshSettings) -> int:
 
 
 def generate(gmsh, design: Design, analysis: MeshingAnalysis, settings: MeshSettings,
-             progress=None) -> tuple[RingTopology, GeneratedMesh]:
-    """Build the geometry and mesh it in the current gmsh session."""
+             progress: Callable[[str], None] | None = None) -> tuple[RingTopology, GmshReport]:
+    """Build the geometry and mesh it in the current gmsh session; the mesh stays in gmsh
+    (:func:`meshing.io.extract` reads it out)."""
     say = progress or (lambda msg: None)
     t0 = time.perf_counter()
     gmsh.model.add(design.name)
@@ -195,4 +199,4 @@ def generate(gmsh, design: Design, analysis: MeshingAnalysis, settings: MeshSett
     _, tags, _ = gmsh.model.mesh.getElements(2)
     etags = np.concatenate(tags)
     q = gmsh.model.mesh.getElementQualities(etags.tolist(), "minSICN")
-    return topo, GeneratedMesh(len(etags), float(np.min(q)), time.perf_counter() - t0, engaged)
+    return topo, GmshReport(len(etags), float(np.min(q)), time.perf_counter() - t0, engaged)

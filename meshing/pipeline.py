@@ -26,6 +26,10 @@ class MeshError(InputError):
 
 @dataclass
 class MeshResult:
+    """The meshing stage's result for one design, to the runner (cases): the mesh arrays that go
+    on to fea, and the figures of its summary (``mesh.json``: counts, flank element sizes, flank
+    deviation in um, quality, seconds)."""
+
     design: str
     preset: str
     data: MeshData
@@ -89,14 +93,14 @@ def mesh_design(gmsh, design: Design, analysis: MeshingAnalysis, settings: MeshS
     """Mesh one design in a fresh gmsh model and check the result."""
     t0 = time.perf_counter()
     try:
-        topo, gm = generate(gmsh, design, analysis, settings, progress)
+        topo, report = generate(gmsh, design, analysis, settings, progress)
     except Exception as e:
         if type(e) is not Exception:  # gmsh raises plain Exception; anything else is a bug
             raise
         raise MeshError(f"mesh.{preset}", f"gmsh could not mesh the {design.name} design: {e}") from None
     data = extract(gmsh)
     dev = flank_deviation_um(data, design)
-    names = [f"{b}_t{i:03d}_{s}" for b in ("fs", "cs") for i, s in gm.engaged]
+    names = [f"{b}_t{i:03d}_{s}" for b in ("fs", "cs") for i, s in report.engaged]
     h_min, h_max = flank_element_um(data, names)
     counts = group_counts(data)
     gear = design.gear
@@ -106,9 +110,9 @@ def mesh_design(gmsh, design: Design, analysis: MeshingAnalysis, settings: MeshS
         "element_type": "triangle6" if settings.order == 2 else "triangle",
         "boundary_elements": int(len(data.lines)),
         "flank_element_um": [round(h_min, 3), round(h_max, 3)],
-        "engaging_flanks": len(gm.engaged),
+        "engaging_flanks": len(report.engaged),
         "max_flank_deviation_um": float(f"{dev['max']:.3g}"),
-        "min_quality": round(gm.min_quality, 4),
+        "min_quality": round(report.min_quality, 4),
         "shared_nodes": shared_nodes(data),
         "flank_groups": counts,
         "seconds": round(time.perf_counter() - t0, 2),
@@ -118,8 +122,8 @@ def mesh_design(gmsh, design: Design, analysis: MeshingAnalysis, settings: MeshS
         raise MeshError("mesh", f"{summary['shared_nodes']} nodes are shared by the FS and the CS")
     if counts != {"fs": 2 * gear.z_f, "cs": 2 * gear.z_c}:
         raise MeshError("mesh", f"flank groups {counts}, expected {2 * gear.z_f} and {2 * gear.z_c}")
-    if gm.min_quality <= 0:
-        raise MeshError(f"mesh.{preset}", f"the mesh has inverted elements (min SICN {gm.min_quality:.3g}); "
+    if report.min_quality <= 0:
+        raise MeshError(f"mesh.{preset}", f"the mesh has inverted elements (min SICN {report.min_quality:.3g}); "
                                           "refine curvature_elements or the sizes")
     return MeshResult(design.name, preset, data, summary)
 

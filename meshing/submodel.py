@@ -24,7 +24,7 @@ from scipy.spatial import cKDTree
 from synthesis.designs import Design
 
 from .geometry import rotation, side_splines
-from .io import GearMesh, extract, to_skfem
+from .io import MeshData, extract
 from .model import _add_bspline, _Points
 
 
@@ -65,8 +65,9 @@ def _curve_samples(gmsh, tag: int, n: int = 7) -> np.ndarray:
 
 
 def patch_mesh(build: Callable, patches: list[Patch], sizes: PatchSizes,
-               classify: Callable[[str, np.ndarray], str | None] | None = None, order: int = 2) -> GearMesh:
-    """Mesh the patches of the bodies ``build(gmsh)`` creates.
+               classify: Callable[[str, np.ndarray], str | None] | None = None, order: int = 2) -> MeshData:
+    """Mesh the patches of the bodies ``build(gmsh)`` creates: their arrays, body ids in the order of
+    ``patches``.
 
     Parameters
     ----------
@@ -118,7 +119,7 @@ def patch_mesh(build: Callable, patches: list[Patch], sizes: PatchSizes,
         data = extract(gmsh, tuple(p.body for p in patches))
     finally:
         gmsh.finalize()
-    return to_skfem(data)
+    return data
 
 
 def _size(gmsh, patches: list[Patch], sizes: PatchSizes) -> None:

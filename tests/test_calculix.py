@@ -15,7 +15,7 @@ import pytest
 
 from fea.calculix.inp import Contact, DeckSpec, Step, ccw_triangles, line_faces, mean_rotation_equation, write_inp
 from fea.core.material import STEEL, Material
-from fea.verification.shapes import mesh, stacked_blocks
+from fea.verification.shapes import mesh_data, stacked_blocks
 
 
 def parse_deck(path) -> dict:
@@ -52,7 +52,7 @@ def parse_deck(path) -> dict:
 
 @pytest.fixture(scope="module")
 def blocks():
-    return mesh(stacked_blocks(2.0, 1.0, 1.0, 0.13, 0.21), ("lower", "upper")).data
+    return mesh_data(stacked_blocks(2.0, 1.0, 1.0, 0.13, 0.21), ("lower", "upper"))
 
 
 def test_two_body_deck_structure(blocks, tmp_path):

@@ -37,7 +37,7 @@ def _upper_shifted(basis, m, dx_mm, dy_mm):
 
 
 def test_a_contact_that_closes_and_slides_within_the_reach_stays_in_the_reserved_pattern():
-    m = mesh(stacked_blocks(2.0, 1.0, 1.0, 0.13, 0.21), ("lower", "upper")).mesh
+    m = mesh(stacked_blocks(2.0, 1.0, 1.0, 0.13, 0.21), ("lower", "upper"))
     basis = Basis(m, ElementVector(ElementTriP2()))
     n = basis.N
     pair = ContactPair(FacetSet.of(basis, m.boundaries["upper_bottom"]),
@@ -78,7 +78,7 @@ def test_a_later_reservation_grows_only_for_pairs_within_the_need_distance():
     """A step that starts where every pair within ``pattern_need_mm`` is already reserved keeps
     the reservation (no growth for pairs that merely drifted into the reach); one that slid
     beyond the reach gets the new pairs. Exact: patterns are sets."""
-    m = mesh(stacked_blocks(2.0, 1.0, 1.0, 0.13, 0.21), ("lower", "upper")).mesh
+    m = mesh(stacked_blocks(2.0, 1.0, 1.0, 0.13, 0.21), ("lower", "upper"))
     basis = Basis(m, ElementVector(ElementTriP2()))
     n = basis.N
     pair = ContactPair(FacetSet.of(basis, m.boundaries["upper_bottom"]),

@@ -31,7 +31,7 @@ EPS = 1e5
 
 @pytest.fixture(scope="module")
 def blocks():
-    m = mesh(stacked_blocks(2.0, 1.0, 1.0, 0.13, 0.21), ("lower", "upper")).mesh
+    m = mesh(stacked_blocks(2.0, 1.0, 1.0, 0.13, 0.21), ("lower", "upper"))
     return m, Basis(m, ElementVector(ElementTriP2()))
 
 

@@ -157,7 +157,7 @@ def test_mesh_area_matches_the_synthesized_geometry(meshes, paper_result):
     exact = {"fs_body": shoelace(gear_outline(design.fs, "fs", gear, max_spacing_um=1.0)) - np.pi * r_in**2,
              "cs_body": np.pi * 25.0**2 - shoelace(gear_outline(design.cs, "cs", gear, max_spacing_um=1.0))}
     for name, area in exact.items():
-        basis = Basis(gm.mesh, ElementTriP2(), elements=gm.subdomains[name])
+        basis = Basis(gm, ElementTriP2(), elements=gm.subdomains[name])
         assert one.assemble(basis) == pytest.approx(area, rel=1e-6)
 
 
@@ -178,12 +178,12 @@ def test_msh_loads_with_meshio_and_scikit_fem_and_keeps_tags(small_run):
     # MeshTri2 with its two bodies; its line groups are lost, so swg rebuilds them
     sk = skfem_from_meshio(m)
     assert isinstance(sk, MeshTri2) and set(sk.subdomains) == {"fs_body", "cs_body"}
-    gm = from_meshio(m)
+    gm = to_skfem(from_meshio(m))
     ref = to_skfem(MeshData.load_npz(d / "mesh.npz"))
     assert set(gm.boundaries) == set(ref.boundaries)
     for name in ("fs_t017_right", "cs_t005_left", "fs_inner_rim", "cs_t061_tip"):
-        a = np.sort(gm.mesh.p[:, gm.mesh.facets[:, gm.boundaries[name]]].reshape(2, -1).T, axis=0)
-        b = np.sort(ref.mesh.p[:, ref.mesh.facets[:, ref.boundaries[name]]].reshape(2, -1).T, axis=0)
+        a = np.sort(gm.p[:, gm.facets[:, gm.boundaries[name]]].reshape(2, -1).T, axis=0)
+        b = np.sort(ref.p[:, ref.facets[:, ref.boundaries[name]]].reshape(2, -1).T, axis=0)
         # binary msh: the coordinates come back bit for bit
         np.testing.assert_array_equal(a, b)
     v = meshio.read(d / "mesh.vtu")

@@ -44,7 +44,7 @@ P, EPS, TOL_MM = 10.0, 1e5, 1e-5
 
 
 def test_multipliers_too_large_are_brought_down_to_the_contact_pressure():
-    m = mesh(stacked_blocks(2.0, 1.0, 1.0, 0.13, 0.21), ("lower", "upper")).mesh
+    m = mesh(stacked_blocks(2.0, 1.0, 1.0, 0.13, 0.21), ("lower", "upper"))
     e = ElementVector(ElementTriP2())
     basis = Basis(m, e)
     steel, aluminium = Material(210_000.0, 0.3), Material(70_000.0, 0.33)
@@ -70,7 +70,7 @@ def test_multipliers_too_large_are_brought_down_to_the_contact_pressure():
 
 
 def _patch():
-    m = mesh(stacked_blocks(2.0, 1.0, 1.0, 0.13, 0.21), ("lower", "upper")).mesh
+    m = mesh(stacked_blocks(2.0, 1.0, 1.0, 0.13, 0.21), ("lower", "upper"))
     e = ElementVector(ElementTriP2())
     basis = Basis(m, e)
     K = bodies_stiffness(m, e, {"lower": Material(70_000.0, 0.33), "upper": Material(210_000.0, 0.3)})
@@ -148,7 +148,7 @@ def test_the_contact_energy_of_an_assembled_state_is_the_contact_energy():
     # the line search takes the merit of its full step from the terms it assembles there
     # (ContactPair.state_energy, no second projection): equal to ContactPair.energy, with the
     # friction term, for a pressed, slid interface (bitwise: the same sums)
-    m = mesh(stacked_blocks(2.0, 1.0, 1.0, 0.13, 0.21), ("lower", "upper")).mesh
+    m = mesh(stacked_blocks(2.0, 1.0, 1.0, 0.13, 0.21), ("lower", "upper"))
     basis = Basis(m, ElementVector(ElementTriP2()))
     pair = ContactPair(FacetSet.of(basis, m.boundaries["upper_bottom"]),
                        FacetSet.of(basis, m.boundaries["lower_top"]), EPS, mu=0.1)

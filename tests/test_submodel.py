@@ -12,7 +12,7 @@ from fea.verification.shapes import annulus, mesh
 
 @pytest.fixture(scope="module")
 def ring():
-    m = mesh(annulus(1.0, 2.0, 0.3), ("ring",)).mesh
+    m = mesh(annulus(1.0, 2.0, 0.3), ("ring",))
     return m, Basis(m, ElementVector(ElementTriP2()), intorder=1)
 
 
@@ -94,6 +94,7 @@ def test_hertz_patch_groups_lie_where_they_belong():
     # the cut of each half-disk patch lies on its circle, the axis on x = 0, the surfaces on the
     # cylinder arc and the block top: the OCC intersection kept the exact curves
     from fea.verification.hertz_submodel import _hertz_patch
+    from meshing.io import to_skfem
     from meshing.submodel import Patch, PatchSizes, patch_mesh
 
     R, rc = 10.0, 0.5
@@ -101,7 +102,7 @@ def test_hertz_patch_groups_lie_where_they_belong():
     pm = patch_mesh(_hertz_patch(R, 6.4, 6.4), [Patch(b, np.zeros(2), rc, spots) for b in ("cylinder", "block")],
                     PatchSizes(20.0, 100.0, 100.0, 0.3),
                     classify=lambda body, pts: f"{body}_axis" if np.all(np.abs(pts[:, 0]) < 1e-9) else None)
-    m = pm.mesh
+    m = to_skfem(pm)
 
     def nodes(group):
         return m.p[:, np.unique(m.facets[:, m.boundaries[group]])]

@@ -139,7 +139,7 @@ def sector_system(model: Reduced, material: Material = STEEL) -> SectorSystem:
 
     from ..core.elasticity import stiffness
 
-    m = to_skfem(model.data).mesh
+    m = to_skfem(model.data)
     basis = Basis(m, ElementVector(ElementTriP2()))
     lam, mu = material.lame("strain")
     K = asm(stiffness, basis, lam=lam, mu=mu)

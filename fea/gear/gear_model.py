@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
-from skfem import Basis, ElementTriP2, ElementVector
+from skfem import Basis, ElementTriP2, ElementVector, MeshTri2
 
 from synthesis.gear import Gear
 
@@ -74,15 +74,16 @@ class GearModel:
 
     Parameters
     ----------
-    gear_mesh : meshing.io.GearMesh
-        The two-body P2 mesh with its groups.
+    mesh : skfem.MeshTri2
+        The two-body P2 mesh (mm) with its ``boundaries`` and ``subdomains``
+        (:func:`meshing.io.to_skfem` of the meshing stage's :class:`meshing.io.MeshData`).
     gear : synthesis.gear.Gear
     settings : FEASettings
     """
 
-    def __init__(self, gear_mesh, gear: Gear, settings: FEASettings):
+    def __init__(self, mesh: MeshTri2, gear: Gear, settings: FEASettings):
         self.gear, self.settings = gear, settings
-        m = self.mesh = gear_mesh.mesh
+        m = self.mesh = mesh
         e = ElementVector(ElementTriP2())
         # the whole-model basis only numbers the dofs (bodies integrate on their own bases): one
         # quadrature point, not six, spares gigabytes of unused mapping data at the paper preset

@@ -25,6 +25,8 @@ from typing import Callable
 import numpy as np
 from skfem import Basis, ElementTriP2, ElementVector
 
+from meshing.io import MeshData, to_skfem
+
 from ..core.contact_pair import ContactPair
 from ..core.contact_state import ContactState
 from ..core.elasticity import LinearBulk, SumBulk, SVKBulk
@@ -58,7 +60,7 @@ class PatchProblem:
     ``u0`` is the global field at every patch dof: the cut's values and the start of Newton.
     """
 
-    data: object              # meshing.io.MeshData of the patch (meshing.submodel.patch_mesh)
+    data: MeshData            # the patch mesh (meshing.submodel.patch_mesh)
     u0: np.ndarray
     bodies: list[PatchBody]
     slave: str
@@ -91,9 +93,9 @@ class SubmodelResult:
     shift_um: float = 0.0  # the slave cut's move that met the global band force
 
 
-def patch_start(patch, drives: dict) -> np.ndarray:
-    """The global field at every dof of the patch mesh: ``drives[body](X (2, P)) -> u (2, P)``."""
-    m = patch.mesh
+def patch_start(patch: MeshData, drives: dict[str, Callable[[np.ndarray], np.ndarray]]) -> np.ndarray:
+    """The global field (mm) at every dof of the patch mesh: ``drives[body](X (2, P)) -> u (2, P)``."""
+    m = to_skfem(patch)
     basis = Basis(m, ElementVector(ElementTriP2()), intorder=1)
     u = np.zeros(basis.N)
     for name, drive in drives.items():
@@ -108,10 +110,8 @@ def solve_patch(problem: PatchProblem, tol: float = 1e-9,
     """Hold every body's cut at the global field and solve the patch's contact (the slave's
     surface against the master's), the gap enforced to ``penetration_tol_um`` by the
     augmented-Lagrangian updates."""
-    from meshing.io import to_skfem
-
     t0 = time.perf_counter()
-    m = to_skfem(problem.data).mesh
+    m = to_skfem(problem.data)
     e = ElementVector(ElementTriP2())
     basis = Basis(m, e, intorder=1)
     held, bulks = [], []

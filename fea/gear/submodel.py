@@ -127,7 +127,7 @@ def band_submodel(model: GearModel, design: Design, u: np.ndarray, state: Contac
         drives[name] = lambda X, els=basis_k.tind: (probe_matrix(model.basis, X, els) @ u).reshape(2, -1)
     force = float(np.sum((p * w)[mask]))
     n = state.normal[f, q]
-    problem = PatchProblem(pm.data, patch_start(pm, drives), bodies, "fs_body", "cs_body", settings.penalty,
+    problem = PatchProblem(pm, patch_start(pm, drives), bodies, "fs_body", "cs_body", settings.penalty,
                            model.settings.search_um * 1e-3, eps_start=min(model.settings.flank_penalty, settings.penalty),
                            penetration_tol_um=settings.penetration_tol_um,
                            force_n_per_mm=force if settings.match_force else None,

@@ -35,8 +35,7 @@ def patch(p: float = 10.0, eps: float = 1e5, upper: Material = Material(210_000.
         return patch(p, eps, upper, lower, "point") + [
             Check(c.problem, f"mortar rows, 1e7 MPa/mm: {c.quantity}", c.computed, c.closed_form, c.tolerance_percent)
             for c in patch(p, 1e7, upper, lower, "node")]
-    gm = mesh(stacked_blocks(2.0, 1.0, 1.0, 0.13, 0.21), ("lower", "upper"))
-    m = gm.mesh
+    m = mesh(stacked_blocks(2.0, 1.0, 1.0, 0.13, 0.21), ("lower", "upper"))
     e = ElementVector(ElementTriP2())
     basis = Basis(m, e)
     K = bodies_stiffness(m, e, {"lower": lower, "upper": upper})
@@ -63,8 +62,7 @@ def friction(p: float = 10.0, mu: float = 0.1, slide_um: float = 5.0, eps: float
     whatever the pressure distribution. Checked: that reaction, 0.5 %; and the interface
     slip, which must exceed the regularisation everywhere (full sliding)."""
     W = 2.0
-    gm = mesh(stacked_blocks(W, 1.0, 1.0, 0.13, 0.21), ("lower", "upper"))
-    m = gm.mesh
+    m = mesh(stacked_blocks(W, 1.0, 1.0, 0.13, 0.21), ("lower", "upper"))
     e = ElementVector(ElementTriP2())
     basis = Basis(m, e)
     steel = Material(210_000.0, 0.3)

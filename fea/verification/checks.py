@@ -50,7 +50,7 @@ def one_body(build: Callable, body: str, material: Material, plane: str = "strai
     (mesh, vector P2 basis, K, lam, mu)
         The Lame constants in MPa, K in N/mm per unit thickness.
     """
-    m = mesh(build, (body,)).mesh
+    m = mesh(build, (body,))
     basis = Basis(m, ElementVector(ElementTriP2()))
     lam, mu = material.lame(plane)
     return m, basis, asm(stiffness, basis, lam=lam, mu=mu), lam, mu

@@ -56,7 +56,7 @@ def cylinder_on_block_system(R: float, W: float, H: float, cyl: Material, block:
                              zone: float, h_far: float) -> CylinderOnBlock:
     """Mesh and linear system of the quarter model (sizes in mm: radius R, block W x H, elements
     h_contact within ``zone`` of the contact, h_far elsewhere)."""
-    m = mesh(cylinder_on_block(R, W, H, h_contact, zone, h_far), ("cylinder", "block")).mesh
+    m = mesh(cylinder_on_block(R, W, H, h_contact, zone, h_far), ("cylinder", "block"))
     e = ElementVector(ElementTriP2())
     basis = Basis(m, e)
     K = bodies_stiffness(m, e, {"cylinder": cyl, "block": block})

@@ -78,7 +78,7 @@ def _patch_solver(g: CylinderOnBlock, u: np.ndarray, R: float, b: float, steel: 
                             classify=lambda body, pts: f"{body}_axis" if np.all(np.abs(pts[:, 0]) < 1e-9) else None)
             cut[k] = pm, patch_start(pm, {body: drive(body) for body in names})
         pm, start = cut[k]
-        problem = PatchProblem(pm.data, start, bodies,
+        problem = PatchProblem(pm, start, bodies,
                                "cylinder", "block", eps_patch, 1.6 * B_EST, eps_start=eps_patch,
                                penetration_tol_um=tol_um, axis=tuple(f"{body}_axis" for body in names))
         return solve_patch(problem, progress=progress)

@@ -1,21 +1,26 @@
 """Small gmsh models for the verification problems (quarter annulus, blocks, roller).
 
-Each builder creates its geometry and physical groups in the current gmsh model; :func:`mesh`
-meshes it (6-node triangles, mid-side nodes on the curves) and returns a scikit-fem mesh with its
-boundaries and bodies, through the same arrays the gear meshes use (:mod:`meshing.io`).
+Each builder creates its geometry and physical groups in the current gmsh model;
+:func:`mesh_data` meshes it (6-node triangles, mid-side nodes on the curves) into the arrays the
+gear meshes use (:class:`meshing.io.MeshData`), :func:`mesh` into the scikit-fem mesh of those
+arrays with its boundaries and bodies.
 """
 
 from __future__ import annotations
 
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
-from meshing.io import GearMesh, extract, to_skfem
+from meshing.io import MeshData, extract, to_skfem
+
+if TYPE_CHECKING:
+    from skfem import MeshTri2
 
 
-def mesh(build: Callable, bodies: tuple[str, ...], order: int = 2) -> GearMesh:
-    """Run ``build(gmsh)`` in a fresh gmsh session, mesh it and convert it."""
+def mesh_data(build: Callable, bodies: tuple[str, ...], order: int = 2) -> MeshData:
+    """Run ``build(gmsh)`` in a fresh gmsh session and mesh it; ``bodies`` names the 2D groups in
+    the order of their body ids."""
     import gmsh
 
     gmsh.initialize(["-noenv"], readConfigFiles=False)
@@ -28,7 +33,12 @@ def mesh(build: Callable, bodies: tuple[str, ...], order: int = 2) -> GearMesh:
         data = extract(gmsh, bodies)
     finally:
         gmsh.finalize()
-    return to_skfem(data)
+    return data
+
+
+def mesh(build: Callable, bodies: tuple[str, ...], order: int = 2) -> MeshTri2:
+    """The scikit-fem mesh of :func:`mesh_data`, with its ``boundaries`` and ``subdomains``."""
+    return to_skfem(mesh_data(build, bodies, order))
 
 
 def quarter_annulus(a: float, b: float, size: float) -> Callable:
