@@ -163,8 +163,8 @@ class GearModel:
             return self._fs_bulk
         return SumBulk([self._fs_bulk, linear(parts[1:])])
 
-    def solve(self, bulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray, pairs: list,
-              progress: Callable[[str], None] | None) -> tuple[np.ndarray, SolveReport]:
+    def solve(self, bulk: LinearBulk | SVKBulk | SumBulk, f_ext: np.ndarray, fixed: np.ndarray, u: np.ndarray,
+              pairs: list, progress: Callable[[str], None] | None) -> tuple[np.ndarray, SolveReport]:
         """:func:`fea.core.solver.solve_contact` with the model's settings from ``u`` (mm) under the
         external forces ``f_ext`` (N per unit thickness), ``fixed`` dofs held."""
         s = self.settings

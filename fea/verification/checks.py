@@ -5,7 +5,7 @@ its bodies (meshed by :mod:`fea.verification.shapes`, vector P2, small-strain st
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 from skfem import Basis, ElementTriP2, ElementVector, asm
@@ -13,6 +13,10 @@ from skfem import Basis, ElementTriP2, ElementVector, asm
 from ..core.elasticity import stiffness
 from ..core.material import Material
 from .shapes import mesh
+
+if TYPE_CHECKING:
+    from scipy.sparse import csr_matrix
+    from skfem import MeshTri2
 
 
 @dataclass
@@ -42,7 +46,8 @@ class Check:
         return {k: (float(v) if isinstance(v, np.floating) else v) for k, v in d.items()}
 
 
-def one_body(build: Callable, body: str, material: Material, plane: str = "strain"):
+def one_body(build: Callable, body: str, material: Material,
+             plane: str = "strain") -> tuple[MeshTri2, Basis, csr_matrix, float, float]:
     """Mesh one body and assemble its small-strain stiffness.
 
     Returns
@@ -63,7 +68,8 @@ def component_dofs(basis: Basis, facets: np.ndarray, component: str) -> np.ndarr
     return np.concatenate([d.nodal[component], d.facet[component]])
 
 
-def bodies_stiffness(m, e, materials: dict[str, Material], plane: str = "strain"):
+def bodies_stiffness(m: MeshTri2, e: ElementVector, materials: dict[str, Material],
+                     plane: str = "strain") -> csr_matrix:
     """Small-strain stiffness of the bodies (subdomains) of ``m``, each with its material."""
     K = None
     for name, mat in materials.items():

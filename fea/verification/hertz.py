@@ -6,7 +6,7 @@ the NAFEMS-style roller's reference (steel on aluminium).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 from skfem import Basis, ElementTriP2, ElementVector
@@ -18,6 +18,10 @@ from ..core.material import Material
 from ..core.solver import solve_contact
 from .checks import Check, bodies_stiffness, component_dofs
 from .shapes import cylinder_on_block, mesh
+
+if TYPE_CHECKING:
+    from scipy.sparse import csr_matrix
+    from skfem import MeshTri2
 
 
 def hertz_fit(state: ContactState) -> tuple[float, float]:
@@ -38,9 +42,9 @@ class CylinderOnBlock:
     both bodies, the cylinder top's vertical dofs (pushed) and every held dof (symmetry, block
     bottom, cylinder top)."""
 
-    mesh: object
+    mesh: MeshTri2
     basis: Basis
-    K: object
+    K: csr_matrix
     top: np.ndarray
     fixed: np.ndarray
 
@@ -69,7 +73,7 @@ def cylinder_on_block_system(R: float, W: float, H: float, cyl: Material, block:
 
 def _cylinder_on_block(R: float, W: float, H: float, cyl: Material, block: Material, eps: float,
                        h_contact: float, zone: float, h_far: float, delta: float, steps: int = 1,
-                       progress=None, penetration_tol_mm: float = 1e-5) -> Callable:
+                       progress: Callable[[str], None] | None = None, penetration_tol_mm: float = 1e-5) -> Callable:
     """Quarter model of a cylinder pushed onto a block: ``load(d)`` pushes the cylinder's top down
     by d (mm) and returns (line load P in N/mm, contact state)."""
     model = cylinder_on_block_system(R, W, H, cyl, block, h_contact, zone, h_far)
@@ -102,7 +106,7 @@ def _hertz_checks(problem: str, P: float, R: float, Es: float, state: ContactSta
 
 
 def hertz(R: float = 10.0, delta: float = 6e-3, eps: float = 1e7, steel: Material = Material(210_000.0, 0.3),
-          h_contact: float = 0.006, progress=None) -> list[Check]:
+          h_contact: float = 0.006, progress: Callable[[str], None] | None = None) -> list[Check]:
     """Hertz line contact, plane strain: steel cylinder R on a steel block, frictionless.
 
     Quarter model (symmetry on x = 0); the cylinder's top is pushed down by ``delta`` (mm),
@@ -117,7 +121,7 @@ def hertz(R: float = 10.0, delta: float = 6e-3, eps: float = 1e7, steel: Materia
     return _hertz_checks("hertz", P, R, steel.contact_modulus(steel, "strain"), state, 1.0, 2.0)
 
 
-def roller(eps: float = 1e6, progress=None) -> list[Check]:
+def roller(eps: float = 1e6, progress: Callable[[str], None] | None = None) -> list[Check]:
     """NAFEMS-style roller: steel cylinder R 50 mm (E 210 GPa) on an aluminium block 200 x 200 mm
     (E 70 GPa), nu 0.3, plane strain, 35 kN/mm, frictionless. Reference p0 = 3585 MPa
     (b = 6.215 mm, b/R = 0.12, so FE codes sit 1-1.5 % above Hertz).

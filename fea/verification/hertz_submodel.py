@@ -121,7 +121,8 @@ def _soft_penalty_check(solve: Callable, k: float, R: float, b: float, p0: float
 
 
 def submodel(R: float = 10.0, delta: float = 6e-3, eps: float = 1e7, steel: Material = Material(210_000.0, 0.3),
-             h_global: float = 0.04, radii_b: tuple[float, float] = (4.0, 6.0), progress=None) -> list[Check]:
+             h_global: float = 0.04, radii_b: tuple[float, float] = (4.0, 6.0),
+             progress: Callable[[str], None] | None = None) -> list[Check]:
     """Submodel of the Hertz problem (:func:`fea.verification.hertz.hertz`) driven by a coarse
     global solution.
 

@@ -4,6 +4,8 @@ the rigid elliptical wave generator (:class:`fea.gear.wave_generator.WaveGenerat
 
 from __future__ import annotations
 
+from typing import Callable
+
 import numpy as np
 
 from ..core.contact_rigid import RigidContact
@@ -17,7 +19,7 @@ from .shapes import annulus
 
 def ring_mounting(r_m: float = 21.024, s: float = 0.43, w: float = 0.268, size: float = 0.1,
                   eps: float = 1e6, material: Material = Material(206_000.0, 0.3), steps: int = 5,
-                  progress=None) -> tuple[list[Check], dict]:
+                  progress: Callable[[str], None] | None = None) -> tuple[list[Check], dict[str, float]]:
     """A plain ring (the paper's FS rim, no teeth) pushed onto the rigid elliptical generator.
 
     Frictionless unilateral contact, plane strain, mounted in ``steps`` growing inextensible
@@ -74,7 +76,7 @@ def ring_mounting(r_m: float = 21.024, s: float = 0.43, w: float = 0.268, size: 
     return checks, info
 
 
-def mounting(progress=None) -> list[Check]:
+def mounting(progress: Callable[[str], None] | None = None) -> list[Check]:
     """:func:`ring_mounting` with the paper's FS rim; its figures go to the progress stream."""
     checks, info = ring_mounting(progress=progress)
     if progress:
