@@ -86,22 +86,49 @@ def _x(rs: list[dict], name: str):
     return np.arange(len(vals), dtype=float), [str(v) for v in vals]
 
 
+def _values(rs: list[dict], key: str) -> np.ndarray:
+    """One figure of every row, NaN where it is missing."""
+    return np.array([np.nan if r[key] is None else r[key] for r in rs], float)
+
+
+def _series(ax, x: np.ndarray, y: np.ndarray, err: np.ndarray, colour: str, label: str) -> bool:
+    """A line through the points: filled markers with error bars where the figure has an error
+    estimate, open markers where it has none (a comparison that fell back to the global peaks).
+    Returns whether any point is open."""
+    known = ~np.isnan(err)
+    ax.plot(x, y, "-", color=colour, label=label)
+    ax.errorbar(x[known], y[known], yerr=err[known], fmt="o", capsize=3, color=colour)
+    bare = ~known & ~np.isnan(y)
+    ax.plot(x[bare], y[bare], "o", mfc="white", color=colour)
+    return bool(bare.any())
+
+
 def plot_input(table: list[dict], name: str, base: Any, designs: tuple[str, ...], paper_reduction: float | None,
                path: Path) -> Path | None:
-    """Both peaks and the reduction against one varied input (error bars: the error estimates)."""
+    """Both peaks and the reduction against one varied input: error bars where a figure has its
+    error estimate, open markers where it has none (the global peaks of a run whose submodels
+    failed); the peaks on a log axis when they span more than a factor of 20."""
     rs = _line(table, name, base)
     if len(rs) < 2:
         return None
     x, labels = _x(rs, name)
     fig = new_figure(9.0, 3.4)
     ax1, ax2 = fig.subplots(1, 2)
+    open_points = False
     for k, d in enumerate(designs):
-        y = np.array([r[f"{d}_peak_mpa"] if r[f"{d}_peak_mpa"] is not None else np.nan for r in rs], float)
-        e = np.array([(r[f"{d}_peak_error_percent"] or 0.0) for r in rs], float) * y / 100.0
-        ax1.errorbar(x, y, yerr=e, marker="o", capsize=3, color=DESIGN_COLOURS.get(d, f"C{k}"), label=d)
-    y = np.array([r["reduction_percent"] if r["reduction_percent"] is not None else np.nan for r in rs], float)
-    e = np.array([r["reduction_error_percent"] or 0.0 for r in rs], float)
-    ax2.errorbar(x, y, yerr=e, marker="o", capsize=3, color="k", label="swg")
+        y = _values(rs, f"{d}_peak_mpa")
+        open_points |= _series(ax1, x, y, _values(rs, f"{d}_peak_error_percent") * y / 100.0,
+                               DESIGN_COLOURS.get(d, f"C{k}"), d)
+    y = _values(rs, "reduction_percent")
+    open_points |= _series(ax2, x, y, _values(rs, "reduction_error_percent"), "k", "swg")
+    if open_points:  # a legend entry for the open markers, on both panels
+        for ax in (ax1, ax2):
+            ax.plot([], [], "o", mfc="white", color="0.4", label="no error estimate (global peaks)")
+    peaks = [ln.get_ydata() for ln in ax1.get_lines()]
+    finite = np.concatenate([np.asarray(v, float) for v in peaks]) if peaks else np.zeros(0)
+    finite = finite[np.isfinite(finite) & (finite > 0)]
+    if finite.size and finite.max() / finite.min() > 20:  # light and rated loads on one axis
+        ax1.set_yscale("log")
     if paper_reduction is not None:
         ax2.axhline(paper_reduction, ls="--", color="tab:green", label=f"paper {paper_reduction:g} %")
     for ax, ylabel in ((ax1, "peak contact pressure (MPa)"), (ax2, "reduction of the peak (%)")):

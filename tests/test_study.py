@@ -18,6 +18,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 import tomli_w
 
@@ -397,3 +398,19 @@ def test_only_swgs_own_refusals_are_reused(tmp_path):
         (tmp_path / folder / RECORD).write_text(json.dumps({"key": "k", **rec}))
     assert recorded(tmp_path / "bad", "k")["reason"] == bad["reason"]
     assert recorded(tmp_path / "mkl", "k") is None and recorded(tmp_path / "bad", "other") is None
+
+
+def test_input_plots_mark_figures_without_an_error_estimate():
+    # a figure without its error (the global peaks of a run whose submodels failed) must not look
+    # like a converged one: open marker, no error bar; the others get their bars
+    from common.plotstyle import new_figure
+    from postprocess.study import _series
+
+    ax = new_figure(4.0, 3.0).subplots()
+    x, y = np.array([0.1, 1.0, 22.0]), np.array([-56.1, 11.6, 3.46])
+    assert _series(ax, x, y, np.array([np.nan, np.nan, 1.0]), "k", "swg")
+    bars = ax.containers[0]
+    assert list(bars.lines[0].get_xdata()) == [22.0]  # the one point with an error
+    open_marker = ax.get_lines()[-1]
+    assert list(open_marker.get_xdata()) == [0.1, 1.0] and open_marker.get_markerfacecolor() == "white"
+    assert not _series(new_figure(4.0, 3.0).subplots(), x, y, np.ones(3), "k", "swg")
