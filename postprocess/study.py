@@ -114,9 +114,10 @@ def plot_input(table: list[dict], name: str, base: Any, designs: tuple[str, ...]
     x, labels = _x(rs, name)
     fig = new_figure(9.0, 3.4)
     ax1, ax2 = fig.subplots(1, 2)
-    open_points = False
+    open_points, peaks = False, []
     for k, d in enumerate(designs):
         y = _values(rs, f"{d}_peak_mpa")
+        peaks.append(y)
         open_points |= _series(ax1, x, y, _values(rs, f"{d}_peak_error_percent") * y / 100.0,
                                DESIGN_COLOURS.get(d, f"C{k}"), d)
     y = _values(rs, "reduction_percent")
@@ -124,8 +125,7 @@ def plot_input(table: list[dict], name: str, base: Any, designs: tuple[str, ...]
     if open_points:  # a legend entry for the open markers, on both panels
         for ax in (ax1, ax2):
             ax.plot([], [], "o", mfc="white", color="0.4", label="no error estimate (global peaks)")
-    peaks = [ln.get_ydata() for ln in ax1.get_lines()]
-    finite = np.concatenate([np.asarray(v, float) for v in peaks]) if peaks else np.zeros(0)
+    finite = np.concatenate(peaks) if peaks else np.zeros(0)
     finite = finite[np.isfinite(finite) & (finite > 0)]
     if finite.size and finite.max() / finite.min() > 20:  # light and rated loads on one axis
         ax1.set_yscale("log")

@@ -260,7 +260,7 @@ def solve(A, b: np.ndarray, backend: str | None = None, symmetric: bool = False,
     info = {} if info is None else info
     info.update(krylov=0, factorised=True)
     b = np.asarray(b, dtype=float)
-    if (backend or "pardiso") == "pardiso" and _pypardiso() is not None:
+    if backend in (None, "pardiso") and _pypardiso() is not None:
         mtype = -2 if symmetric else 11
         solver = _SOLVERS.get(mtype)
         if solver is None:
