@@ -37,6 +37,8 @@ def add_study_command(command: Callable[..., argparse.ArgumentParser]) -> None:
                                                                "memory allows)")
     st.add_argument("--reuse", metavar="STUDY_JSON", help="reuse the variants solved in an earlier study.json "
                                                           "(e.g. another clone's) whose inputs are unchanged")
+    st.add_argument("--retry-failed", action="store_true", help="solve again the variants that failed (by "
+                                                                "default a failure of the same inputs is reused)")
 
 
 def cmd_study(args: argparse.Namespace) -> int:
@@ -75,7 +77,7 @@ def cmd_study(args: argparse.Namespace) -> int:
             say(f"study: the intermediate outputs were not written ({type(e).__name__}: {e})")
 
     records, calibration = run_study(study, out, scheduler=args.scheduler, workers=args.workers, say=say,
-                                     on_record=on_record)
+                                     on_record=on_record, retry_failed=args.retry_failed)
     paths = write(records, calibration)
     failed = [n for n, r in records.items() if r["status"] != "done"]
     say(f"study: {len(records) - len(failed)} variants solved, {len(failed)} failed; {out / paths['html'].name}")

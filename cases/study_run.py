@@ -6,8 +6,9 @@ finished variant in ``variant.json`` under its content key (:attr:`cases.study.V
 rerun submits only the variants without a matching record, and inside a variant ``swg run``
 reuses every stage it finished before an interruption. Inputs the model refuses (exit 2) or
 cannot solve (exit 3, each with swg's one-line error) are recorded with their reason and reused
-as such: the same inputs fail the same way. Anything else (a killed worker, a library that
-failed to load) is reported and tried again next time.
+as such: the same inputs fail the same way with the same code (``retry_failed`` tries them again,
+after a change of swg). Anything else (a killed worker, a library that failed to load) is
+reported and tried again next time.
 """
 
 from __future__ import annotations
@@ -157,8 +158,9 @@ def _dashboard(c, say) -> None:
     say(f"study: Dask dashboard at {link}")
 
 
-def recorded(folder: Path, key: str) -> dict | None:
-    """The record of an earlier run of this variant (same key) that is to be reused, or None."""
+def recorded(folder: Path, key: str, retry_failed: bool = False) -> dict | None:
+    """The record of an earlier run of this variant (same key) that is to be reused, or None;
+    with ``retry_failed`` only a solved variant's."""
     f = folder / RECORD
     if not f.is_file():
         return None
@@ -168,7 +170,7 @@ def recorded(folder: Path, key: str) -> dict | None:
         return None
     if rec.get("key") != key:
         return None
-    if rec.get("status") == "done" or rec.get("refused"):
+    if rec.get("status") == "done" or (rec.get("refused") and not retry_failed):
         return rec
     return None
 
@@ -244,8 +246,9 @@ class Progress:
 def run_variants(c, variants: list[Variant], out: Path, threads: int | None, say,
                  progress: Progress | None = None, priority: int = 0,
                  slots: Callable[[], int] | None = None,
-                 on_record: Callable[[dict[str, dict]], None] | None = None) -> dict[str, dict]:
-    """Run every variant without a reusable record on the cluster (tasks of a higher
+                 on_record: Callable[[dict[str, dict]], None] | None = None,
+                 retry_failed: bool = False) -> dict[str, dict]:
+    """Run every variant without a reusable record (:func:`recorded`) on the cluster (tasks of a higher
     ``priority`` first; at most ``slots()`` of them at once, all when None; ``on_record({name:
     record})`` once for the reused records together, then after each solve); returns name ->
     record, in the order of ``variants``."""
@@ -253,7 +256,7 @@ def run_variants(c, variants: list[Variant], out: Path, threads: int | None, say
 
     records, todo = {}, []
     for v in variants:
-        rec = recorded(out / "variants" / v.folder, v.key)
+        rec = recorded(out / "variants" / v.folder, v.key, retry_failed)
         if rec is None:
             todo.append(v)
         else:
@@ -318,7 +321,8 @@ def run_variants(c, variants: list[Variant], out: Path, threads: int | None, say
 
 def run_study(study: Study, out: Path, scheduler: str | None = None, workers: int | None = None,
               say: Callable[[str], None] = print,
-              on_record: Callable[[dict[str, dict]], None] | None = None) -> tuple[dict[str, dict], dict | None]:
+              on_record: Callable[[dict[str, dict]], None] | None = None,
+              retry_failed: bool = False) -> tuple[dict[str, dict], dict | None]:
     """Every variant of ``study`` and its calibration on Dask. The calibration's runs follow one
     another, so while it lasts the variants keep one worker free for it (a task queued behind
     the variants would wait for one of them to end; on a one-worker cluster they wait for it). Returns (name -> record, the calibration
@@ -333,7 +337,8 @@ def run_study(study: Study, out: Path, scheduler: str | None = None, workers: in
         def calibration() -> None:
             try:
                 cal["records"], cal["summary"] = calibrate(
-                    study, lambda vs: run_variants(c, vs, out, threads, say, progress, priority=10, on_record=on_record), say)
+                    study, lambda vs: run_variants(c, vs, out, threads, say, progress, priority=10,
+                                                   on_record=on_record, retry_failed=retry_failed), say)
             except BaseException as e:  # noqa: BLE001 (raised again in the main thread)
                 cal["error"] = e
 
@@ -342,6 +347,7 @@ def run_study(study: Study, out: Path, scheduler: str | None = None, workers: in
             if thread:
                 thread.start()
             records = run_variants(c, variants, out, threads, say, progress, on_record=on_record,
+                                   retry_failed=retry_failed,
                                    slots=lambda: sum(c.nthreads().values()) - bool(thread and thread.is_alive()))
             if thread:
                 thread.join()

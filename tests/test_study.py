@@ -386,8 +386,9 @@ def test_another_clone_reuses_the_solved_variants_of_a_study_json(scheduled_stud
 
 
 def test_only_swgs_own_refusals_are_reused(tmp_path):
-    """A variant swg refuses (exit 2 with its one-line error) is recorded as refused and reused;
-    a failure without swg's error line (a library that exits 2, a killed worker) is tried again."""
+    """A variant swg refuses (exit 2 with its one-line error) is recorded as refused and reused
+    (unless the study retries failures); a failure without swg's error line (a library that
+    exits 2, a killed worker) is tried again."""
     from cases.study_run import RECORD, run_variant
 
     bad = run_variant('name = "x"\n', "quick", str(tmp_path / "bad"))  # a case without its tables
@@ -398,6 +399,7 @@ def test_only_swgs_own_refusals_are_reused(tmp_path):
         (tmp_path / folder / RECORD).write_text(json.dumps({"key": "k", **rec}))
     assert recorded(tmp_path / "bad", "k")["reason"] == bad["reason"]
     assert recorded(tmp_path / "mkl", "k") is None and recorded(tmp_path / "bad", "other") is None
+    assert recorded(tmp_path / "bad", "k", retry_failed=True) is None  # `swg study --retry-failed`
 
 
 def test_input_plots_mark_figures_without_an_error_estimate():
