@@ -1,13 +1,13 @@
 """The converged headline's cost: global solve plus band submodels, against the `fine` preset.
 
-Per design, `swg solve` at the paper preset with the case's submodels (cases/paper.toml turns
-them on), and optionally (`--fine`) at the fine preset: wall time, peak resident
-memory, the headline peak with its error, and the global peak of the same band (the fine preset
-gets the case's submodels too: its global model is a third drive for them). Each solve runs
-in a process of its own (benchmarks/bench_solve.py). Run:
-`.venv/bin/python benchmarks/bench_submodel.py [--design ...] [--fine]` (the paper preset takes
-about 12 min and 6.2 GB per design, the fine preset about 40 min and 13 GB). Figures quoted in
-docs/studies/submodels.md.
+Per design and global preset, `swg solve` with the case's submodels (cases/paper.toml turns
+them on): wall time, peak resident memory, the headline peak with its error, and the global
+peak of the same band. Every preset's global model drives the same submodels, so the fine
+preset (`--preset quick paper fine`) is a third drive for them and the reference of the
+cost. Each solve runs in a process of its own (benchmarks/bench_solve.py). Run:
+`.venv/bin/python benchmarks/bench_submodel.py [--design ...] [--preset quick paper fine]`
+(default: the paper preset, about 6.2 GB per design; the fine preset takes about 13 GB). Figures
+quoted in docs/studies/submodels.md.
 
 The fine preset (2 um band elements) does not resolve a band on a 4.5 um tip round: its peak is
 a global figure like the paper preset's, not a reference for the submodel's (the reference is
@@ -46,13 +46,14 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--case", default=str(ROOT / "cases" / "paper.toml"))
     ap.add_argument("--design", nargs="+", default=["traditional", "conjugate"])
-    ap.add_argument("--fine", action="store_true", help="also solve the fine preset (35 min, 13 GB per design)")
+    ap.add_argument("--preset", nargs="+", default=["paper"], choices=["quick", "paper", "fine"],
+                    help="the global presets (fine: about 13 GB per design)")
     ap.add_argument("--out", default=str(ROOT / "out" / "bench_submodel"))
     args = ap.parse_args()
     print(json.dumps({"machine": describe()}), flush=True)
     rows = []
     for design in args.design:
-        for preset in ("paper", "fine") if args.fine else ("paper",):
+        for preset in args.preset:
             rows.append(figures(solve(Path(args.case), preset, design, Path(args.out) / preset)))
             print(json.dumps(rows[-1]), flush=True)
     print(json.dumps(rows, indent=2))
