@@ -200,3 +200,17 @@ def test_a_flat_residual_below_the_loose_tolerance_is_accepted_as_a_floor_and_re
     # a floor above it (2.6e-5) is no convergence: the error, not a state
     with pytest.raises(ConvergenceError):
         solve_contact(_Kinked(1e-4), f_ext, fixed, np.full(3, 1.3), [], tol=1e-9)
+
+
+def test_a_limit_cycle_of_the_residual_is_told_from_convergence_and_from_a_floor():
+    """`_cycle` finds the period of residuals that repeat (the 44 N m step of the study's
+    torque variant sat in a period-6 cycle, each value within 1 % of the one six before);
+    a contracting sequence (a Newton tail lowers the residual 2-10x a step) has none."""
+    from fea.core.solver import _cycle
+
+    six = [1.582e-05, 1.820e-05, 2.127e-05, 2.125e-05, 2.197e-05, 1.996e-05]
+    assert _cycle([8e-3, 1e-3, 1e-4] + six * 2) == 6
+    assert _cycle([3e-3] + [2.2e-4, 2.0e-4] * 2) == 2
+    assert _cycle([v * 1.02 ** i for i, v in enumerate(six * 2)]) == 0  # drifting 2 % a step
+    assert _cycle([1e-2 * 0.7 ** i for i in range(20)]) == 0  # slow but steady contraction
+    assert _cycle(six + six[:5]) == 0  # one value short of a second period

@@ -27,6 +27,11 @@ FRICTION_FULL_STEP = 1e-3
 # the matrix (docs/studies/newton.md).
 KRYLOV_ROWS = 25
 
+# A frictional Newton loop whose residuals repeat (a period of 2 to 8 iterations, each within
+# 1 %) is in a limit cycle of the non-smooth map (a point whose closest master facet alternates)
+# that the full steps of FRICTION_FULL_STEP cannot leave; from there every step is scaled by this.
+CYCLE_DAMPING = 0.5
+
 
 class ConvergenceError(RuntimeError):
     """Newton did not converge; ``history`` holds the residual norms."""
@@ -194,6 +199,7 @@ def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, repo
     seen = []  # the residuals of this call's iterations
     timing = ""  # where the previous step's time went: long steps show why they are long
     krylov_last = False  # the previous direction came from Krylov iterations on an older LU
+    damped = False  # a limit cycle was seen: every step from there on is damped
     for it in range(max_iter):
         t0 = time.perf_counter()
         terms = at if at is not None else _terms(bulk, pairs, u, n, f_ext)
@@ -229,10 +235,16 @@ def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, repo
 
         t2 = time.perf_counter()
         alpha = 1.0
+        if not sym and not damped and (period := _cycle(seen)):
+            damped = True
+            say(f"  Newton {it:2d}: the residuals repeat every {period} iterations: steps scaled by "
+                f"{CYCLE_DAMPING:g} from here")
         # backtracking on the total potential (the residual is its negative gradient), less
         # the constraint's work: the active set cannot cycle when every step lowers it. A step
         # that still has to meet the constraint (g != 0) is taken whole.
-        if abs(g) < 1e-15:
+        if damped and abs(g) < 1e-15:
+            alpha = CYCLE_DAMPING
+        elif abs(g) < 1e-15:
             pi0, slope = terms.potential - work(u), -float(r @ du)
             # the full step is tried with all the terms of the next iteration: taken (most steps),
             # they are its assembly, and the merit costs no second contact projection
@@ -291,6 +303,14 @@ def _on_floor(seen: list[float], floor: float) -> bool:
     detail of the contact (a point at the kink of max(0, lambda - eps g), or whose closest master
     facet alternates) without getting closer (docs/studies/newton_steps.md); the state is kept."""
     return seen[-1] < floor and len(seen) >= 4 and max(seen[-4:]) <= 1.01 * min(seen[-4:])
+
+
+def _cycle(seen: list[float]) -> int:
+    """The period (2-8) with which the last residuals repeat, each within 1 %, or 0."""
+    for p in range(2, 9):
+        if len(seen) >= 2 * p and all(abs(seen[-k] - seen[-k - p]) <= 0.01 * seen[-k] for k in range(1, p + 1)):
+            return p
+    return 0
 
 
 def _assemble(system: SystemMatrix, pairs, terms: Terms):
