@@ -28,8 +28,9 @@ FRICTION_FULL_STEP = 1e-3
 KRYLOV_ROWS = 25
 
 # A frictional Newton loop whose residuals repeat (a period of 2 to 8 iterations, each within
-# 1 %) is in a limit cycle of the non-smooth map (a point whose closest master facet alternates)
-# that the full steps of FRICTION_FULL_STEP cannot leave; from there every step is scaled by this.
+# 1 %) is in a limit cycle that full steps (FRICTION_FULL_STEP) cannot leave, with no contact row
+# switching; from the first repeat every step of the loop is scaled by this
+# (docs/studies/friction_cycles.md).
 CYCLE_DAMPING = 0.5
 
 
