@@ -28,9 +28,8 @@ FRICTION_FULL_STEP = 1e-3
 KRYLOV_ROWS = 25
 
 # A frictional Newton loop whose residuals repeat (a period of 2 to 8 iterations, each within
-# 1 %) is in a limit cycle that full steps (FRICTION_FULL_STEP) cannot leave, with no contact row
-# switching; from the first repeat every step of the loop is scaled by this
-# (docs/studies/friction_cycles.md).
+# 1 %) is in a limit cycle that its full steps (FRICTION_FULL_STEP) cannot leave; from the first
+# repeat every step of the loop is scaled by this (docs/studies/friction_cycles.md).
 CYCLE_DAMPING = 0.5
 
 
@@ -211,14 +210,7 @@ def _newton(bulk, f_ext, free, u, pairs, system, tol, max_iter, constraint, repo
         stable = prev_active is not None and _equal(act, prev_active)
         note = _count_switches(report, pairs, act, prev_active)
         say(f"  Newton {it:2d}: residual {res:.3e}{note}{timing}")
-        if res < tol and stable:
-            report.last_active = act
-            return u, terms.states
-        if _on_floor(seen, floor):
-            moved = report.chatter[-1] if report.chatter else 0
-            say(f"  Newton {it:2d}: the residual stays at {res:.3e} (below {floor:.0e}) over four iterations, "
-                f"{moved} contact points switching: accepted as the floor")
-            report.floor = max(report.floor, res)
+        if (res < tol and stable) or _stop_on_floor(seen, floor, report, say, it):
             report.last_active = act
             return u, terms.states
         A, grew = _assemble(system, pairs, terms)
@@ -304,6 +296,17 @@ def _on_floor(seen: list[float], floor: float) -> bool:
     detail of the contact (a point at the kink of max(0, lambda - eps g), or whose closest master
     facet alternates) without getting closer (docs/studies/newton_steps.md); the state is kept."""
     return seen[-1] < floor and len(seen) >= 4 and max(seen[-4:]) <= 1.01 * min(seen[-4:])
+
+
+def _stop_on_floor(seen: list[float], floor: float, report: SolveReport, say, it: int) -> bool:
+    """Whether the loop stops on a floor (:func:`_on_floor`), which is then reported."""
+    if not _on_floor(seen, floor):
+        return False
+    moved = report.chatter[-1] if report.chatter else 0
+    say(f"  Newton {it:2d}: the residual stays at {seen[-1]:.3e} (below {floor:.0e}) over four iterations, "
+        f"{moved} contact points switching: accepted as the floor")
+    report.floor = max(report.floor, seen[-1])
+    return True
 
 
 def _cycle(seen: list[float]) -> int:
