@@ -146,32 +146,50 @@ def plot_input(table: list[dict], name: str, base: Any, designs: tuple[str, ...]
 
 def sensitivity(table: list[dict], inputs: dict[str, Any]) -> list[dict]:
     """Per one-at-a-time input: the reduction at its lowest and highest value (the base case's
-    among them), minus the base case's (percentage points), sorted by the span, largest first."""
+    among them), minus the base case's (percentage points), with their error estimates, sorted
+    by the span, largest first. Where the base case's reduction has an error estimate, a value
+    whose reduction has none (the global peaks of a run whose submodels failed) is left out and
+    named in ``left_out``: a span never mixes converged figures with global ones."""
     base = [r for r in table if r["kind"] == "base" and r["status"] == "done" and r["reduction_percent"] is not None]
     if not base:
         return []
     r0 = base[0]["reduction_percent"]
+    estimated = base[0].get("reduction_error_percent") is not None
     out = []
     for name, b in inputs.items():
         rs = [r for r in _line(table, name, b) if r["reduction_percent"] is not None]
+        left_out = [r[name] for r in rs if estimated and r.get("reduction_error_percent") is None]
+        rs = [r for r in rs if r[name] not in left_out]
         if len(rs) < 2:
             continue
         lo, hi = rs[0], rs[-1]
         out.append({"input": name, "low": lo[name], "high": hi[name], "base": b,
-                    "at_low": lo["reduction_percent"] - r0, "at_high": hi["reduction_percent"] - r0})
+                    "at_low": lo["reduction_percent"] - r0, "at_high": hi["reduction_percent"] - r0,
+                    "error_low": lo.get("reduction_error_percent"), "error_high": hi.get("reduction_error_percent"),
+                    "left_out": left_out})
     return sorted(out, key=lambda s: -max(abs(s["at_low"]), abs(s["at_high"])))
 
 
 def plot_tornado(sens: list[dict], base_reduction: float, path: Path) -> Path | None:
-    """The reduction's change at each input's lowest and highest value, one bar pair per input."""
+    """The reduction's change at each input's lowest and highest value, one bar pair per input,
+    with the error estimates of those values' reductions."""
     if not sens:
         return None
     fig = new_figure(7.5, 0.55 * len(sens) + 1.4)
     ax = fig.subplots()
     y = np.arange(len(sens))[::-1]
-    ax.barh(y, [s["at_low"] for s in sens], color="tab:blue", label="lowest value")
-    ax.barh(y, [s["at_high"] for s in sens], color="tab:orange", alpha=0.8, label="highest value")
-    ax.set_yticks(y, [f"{s['input']}\n{s['low']} .. {s['high']} (base {s['base']})" for s in sens], fontsize=8)
+
+    def err(key: str) -> np.ndarray:
+        return np.array([np.nan if s.get(key) is None else s[key] for s in sens], float)
+
+    ax.barh(y, [s["at_low"] for s in sens], xerr=err("error_low"), color="tab:blue", label="lowest value",
+            error_kw={"ecolor": "0.3", "capsize": 2, "lw": 0.8})
+    ax.barh(y, [s["at_high"] for s in sens], xerr=err("error_high"), color="tab:orange", alpha=0.8,
+            label="highest value", error_kw={"ecolor": "0.3", "capsize": 2, "lw": 0.8})
+    labels = [f"{s['input']}\n{s['low']} .. {s['high']} (base {s['base']})"
+              + (f"\nno converged figure at {', '.join(map(str, s['left_out']))}" if s.get("left_out") else "")
+              for s in sens]
+    ax.set_yticks(y, labels, fontsize=8)
     ax.axvline(0.0, color="k", lw=0.8)
     ax.set_xlabel(f"change of the reduction from the base case's {base_reduction:.2f} % (points)")
     ax.grid(alpha=0.3, axis="x")

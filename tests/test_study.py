@@ -194,20 +194,25 @@ def test_rows_sensitivity_and_outputs(tmp_path):
             "a=3": _record("a=3", "vary", [["a", 3.0]], 150.0, 145.0),
             "b=0": _record("b=0", "vary", [["b", 0.0]], 100.0, 89.0),
             "b=1": {"kind": "vary", "status": "failed", "exit": 3, "reason": "no convergence", "settings": [["b", 1.0]]}}
+    # global peaks only (its submodels failed): no error estimate, so no place in the tornado
+    recs["a=9"] = _record("a=9", "vary", [["a", 9.0]], 100.0, 40.0)
+    del recs["a=9"]["run"]["stress_reduction_error_percent"]
     inputs = {"a": 2.0, "b": 0.5}
     table = rows(recs, inputs, ("traditional", "conjugate"))
-    assert [r["a"] for r in table] == [2.0, 1.0, 3.0, 2.0, 2.0]  # the base value where not varied
+    assert [r["a"] for r in table] == [2.0, 1.0, 3.0, 2.0, 2.0, 9.0]  # the base value where not varied
     assert table[4]["traditional_peak_mpa"] is None and table[4]["reason"] == "no convergence"
     sens = sensitivity(table, inputs)
-    # a moves the reduction from 10 % to 20 % (a = 1) and 3.33 % (a = 3); b only to 11 %
+    # a moves the reduction from 10 % to 20 % (a = 1) and 3.33 % (a = 3; a = 9's 60 % is a global
+    # figure, left out); b only to 11 %
     assert [s["input"] for s in sens] == ["a", "b"]
     assert math.isclose(sens[0]["at_low"], 10.0) and math.isclose(sens[0]["at_high"], 100 * (1 - 145 / 150) - 10.0)
+    assert sens[0]["left_out"] == [9.0] and sens[0]["error_high"] == 1.4 and sens[1]["left_out"] == []
     meta = {"name": "t", "case": "small.toml", "preset": "quick", "designs": ["traditional", "conjugate"],
             "vary": ["a", "b"], "inputs": inputs, "paper": {"stress_reduction_percent": 24.36}}
     paths = write_outputs(meta, recs, None, tmp_path)
     with open(paths["csv"]) as f:
         got = list(csv.DictReader(f))
-    assert len(got) == 5 and float(got[1]["traditional_peak_mpa"]) == 50.0 and got[4]["status"] == "failed"
+    assert len(got) == 6 and float(got[1]["traditional_peak_mpa"]) == 50.0 and got[4]["status"] == "failed"
     page = paths["html"].read_text()
     assert page.count("data:image/png;base64,") == 3  # the tornado and one plot per input
     assert "no convergence" in page
