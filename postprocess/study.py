@@ -154,18 +154,18 @@ def sensitivity(table: list[dict], inputs: dict[str, Any]) -> list[dict]:
     if not base:
         return []
     r0 = base[0]["reduction_percent"]
-    estimated = base[0].get("reduction_error_percent") is not None
+    estimated = base[0]["reduction_error_percent"] is not None
     out = []
     for name, b in inputs.items():
         rs = [r for r in _line(table, name, b) if r["reduction_percent"] is not None]
-        left_out = [r[name] for r in rs if estimated and r.get("reduction_error_percent") is None]
-        rs = [r for r in rs if r[name] not in left_out]
+        left_out = [r[name] for r in rs if estimated and r["reduction_error_percent"] is None]
+        rs = [r for r in rs if not estimated or r["reduction_error_percent"] is not None]
         if len(rs) < 2:
             continue
         lo, hi = rs[0], rs[-1]
         out.append({"input": name, "low": lo[name], "high": hi[name], "base": b,
                     "at_low": lo["reduction_percent"] - r0, "at_high": hi["reduction_percent"] - r0,
-                    "error_low": lo.get("reduction_error_percent"), "error_high": hi.get("reduction_error_percent"),
+                    "error_low": lo["reduction_error_percent"], "error_high": hi["reduction_error_percent"],
                     "left_out": left_out})
     return sorted(out, key=lambda s: -max(abs(s["at_low"]), abs(s["at_high"])))
 
@@ -178,16 +178,13 @@ def plot_tornado(sens: list[dict], base_reduction: float, path: Path) -> Path | 
     fig = new_figure(7.5, 0.55 * len(sens) + 1.4)
     ax = fig.subplots()
     y = np.arange(len(sens))[::-1]
-
-    def err(key: str) -> np.ndarray:
-        return np.array([np.nan if s.get(key) is None else s[key] for s in sens], float)
-
-    ax.barh(y, [s["at_low"] for s in sens], xerr=err("error_low"), color="tab:blue", label="lowest value",
-            error_kw={"ecolor": "0.3", "capsize": 2, "lw": 0.8})
-    ax.barh(y, [s["at_high"] for s in sens], xerr=err("error_high"), color="tab:orange", alpha=0.8,
-            label="highest value", error_kw={"ecolor": "0.3", "capsize": 2, "lw": 0.8})
+    bars = {"error_kw": {"ecolor": "0.3", "capsize": 2, "lw": 0.8}}
+    ax.barh(y, [s["at_low"] for s in sens], xerr=_values(sens, "error_low"), color="tab:blue",
+            label="lowest value", **bars)
+    ax.barh(y, [s["at_high"] for s in sens], xerr=_values(sens, "error_high"), color="tab:orange", alpha=0.8,
+            label="highest value", **bars)
     labels = [f"{s['input']}\n{s['low']} .. {s['high']} (base {s['base']})"
-              + (f"\nno converged figure at {', '.join(map(str, s['left_out']))}" if s.get("left_out") else "")
+              + (f"\nno converged figure at {', '.join(map(str, s['left_out']))}" if s["left_out"] else "")
               for s in sens]
     ax.set_yticks(y, labels, fontsize=8)
     ax.axvline(0.0, color="k", lw=0.8)
