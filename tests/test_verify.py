@@ -68,8 +68,10 @@ def test_swg_verify_json():
 
 
 def test_ring_lifts_off_the_generator_near_the_minor_axis():
-    # the contact forces balance to 1e-8 of their total (roundoff of a 1e-9 residual), the two
-    # holding nodes carry nothing (symmetry), the rim sits on the contour at the major axis
+    # the contact forces balance and the two holding nodes carry nothing (symmetry), both to the
+    # l1 norm of Newton's final residual, which varies from run to run with the threaded solves
+    # (resultants 2.5e-9 to 1.2e-8 of the total seen, against a bound near 5e-7); the rim sits
+    # on the contour at the major axis
     from fea.verification.ring_mounting import ring_mounting
 
     checks, info = ring_mounting(steps=3)
