@@ -128,7 +128,8 @@ def _solve(case, name: str, design, data, fea, preset: str, t0: float, tmp: Path
                             torsional_stiffness_nm_per_arcmin=stiffness)
     if fea.submodels:
         say(f"{name}: submodels of the bands within {100 * fea.submodel.fraction:g} % of the peak")
-        s = submodel_headline(s, submodels(model, design, sol, c, fea.submodel, say, workers=_workers()))
+        s = submodel_headline(s, submodels(model, design, sol, c, fea.submodel, say, workers=_workers()),
+                              z_f=case.synthesis.gear.z_f)
         s = dataclasses.replace(s, submodel_settings=dataclasses.asdict(fea.submodel))
     say(f"{name}: peak contact pressure {s.peak_contact_pressure_mpa:.2f} MPa, "
         f"{s.teeth_in_contact} teeth in contact, writing results")

@@ -317,20 +317,52 @@ def submodels(model: GearModel, design, sol: GearSolution, c: dict, settings, pr
 GLOBAL_DRIVE_ERROR_PERCENT = 0.7
 
 
-def submodel_headline(summary: DesignSummary, rows: list[dict]) -> DesignSummary:
+# Teeth i and i + z_f / 2 see the same mesh under the two-lobe generator (the ring and both
+# tooth counts are symmetric under a half turn). In the paper study's 62 pairs of resolved
+# mirror bands whose global peaks agree within this, the submodel peaks differ by at most
+# 0.15 %, never more than the smaller of the two error estimates (docs/studies/paper_study.md).
+MIRROR_TOLERANCE_PERCENT = 0.5
+
+
+def mirror_band(row: dict, rows: list[dict], z_f: int) -> dict | None:
+    """The resolved band of ``rows`` on the FS tooth half a turn from ``row``'s, same side,
+    whose global peak agrees with ``row``'s within MIRROR_TOLERANCE_PERCENT; None if there is
+    none (or ``z_f`` is odd, so that no tooth sits half a turn away)."""
+    if z_f % 2:
+        return None
+    tooth = (row["tooth"] + z_f // 2) % z_f
+    return next((m for m in rows if m["tooth"] == tooth and m["side"] == row["side"] and "submodel_failed" not in m
+                 and abs(m["peak_mpa"] / row["peak_mpa"] - 1.0) * 100.0 <= MIRROR_TOLERANCE_PERCENT), None)
+
+
+def submodel_headline(summary: DesignSummary, rows: list[dict], z_f: int) -> DesignSummary:
     """The summary once the bands are resolved (``rows`` of :func:`submodels`): the headline peak
     is the largest submodel peak (the global figure kept as ``global_peak_contact_pressure_mpa``),
     with its error: the band's mesh and cut errors (fea.gear.submodel.submodel_error) and the
-    global drive's (GLOBAL_DRIVE_ERROR_PERCENT), in quadrature."""
+    global drive's (GLOBAL_DRIVE_ERROR_PERCENT), in quadrature. A band whose submodel failed is
+    stood in for by its resolved mirror band (:func:`mirror_band`, ``z_f`` FS teeth), the two
+    global peaks' difference added to the error; without one the headline stays the global
+    model's, since the unresolved band may be the peak."""
     if not rows:
         return replace(summary, submodels=[])
     bad = [r for r in rows if "submodel_failed" in r]
-    if bad:  # a band left unresolved may be the peak: the headline stays the global model's
+    stand_in = {id(r): mirror_band(r, rows, z_f) for r in bad}
+    if any(m is None for m in stand_in.values()):
         return replace(summary, submodels=rows, warnings=(summary.warnings or []) + [
             f"the submodel of FS tooth {r['tooth']} {r['side']} failed ({r['submodel_failed']}): the headline "
             "peak is the global model's" for r in bad])
-    top = max(rows, key=lambda r: r["submodel_peak_mpa"])
+    spread = {}  # a mirror band's added error, per cent: the largest global difference it stands in for
+    for r in bad:
+        m = stand_in[id(r)]
+        spread[id(m)] = max(spread.get(id(m), 0.0), abs(m["peak_mpa"] / r["peak_mpa"] - 1.0) * 100.0)
+    if bad:
+        summary = replace(summary, warnings=(summary.warnings or []) + [
+            f"the submodel of FS tooth {r['tooth']} {r['side']} failed ({r['submodel_failed']}): its mirror band on "
+            f"FS tooth {stand_in[id(r)]['tooth']} stands in for it" for r in bad])
+    top = max((r for r in rows if "submodel_failed" not in r), key=lambda r: r["submodel_peak_mpa"])
+    rows = [{**r, "submodel_stand_in": stand_in[id(r)]["tooth"]} if id(r) in stand_in else r for r in rows]
     err = top.get("submodel_error_percent")
+    err = None if err is None else float(np.hypot(err, spread.get(id(top), 0.0)))
     return replace(
         summary, submodels=rows, global_peak_contact_pressure_mpa=summary.peak_contact_pressure_mpa,
         peak_contact_pressure_mpa=top["submodel_peak_mpa"], peak_contact_source="submodel",

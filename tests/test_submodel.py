@@ -120,19 +120,44 @@ def test_a_failed_band_submodel_leaves_the_global_headline():
     # model's, and the summary says why
     from postprocess.results import GLOBAL_DRIVE_ERROR_PERCENT, submodel_headline
 
-    rows = [{"tooth": 3, "side": "left", "s_mm": [0.1, 0.2], "centre_mm": [0.0, 1.0], "submodel_peak_mpa": 900.0,
-             "submodel_error_percent": 0.2},
-            {"tooth": 5, "side": "right", "s_mm": [0.1, 0.2], "submodel_failed": "ConvergenceError: stalled"}]
+    rows = [{"tooth": 3, "side": "left", "s_mm": [0.1, 0.2], "centre_mm": [0.0, 1.0], "peak_mpa": 800.0,
+             "submodel_peak_mpa": 900.0, "submodel_error_percent": 0.2},
+            {"tooth": 5, "side": "right", "s_mm": [0.1, 0.2], "peak_mpa": 790.0,
+             "submodel_failed": "ConvergenceError: stalled"}]
     from postprocess.summary import DesignSummary
 
     summary = DesignSummary.from_json({"peak_contact_pressure_mpa": 800.0})
-    out = submodel_headline(summary, rows).to_json()
+    out = submodel_headline(summary, rows, z_f=160).to_json()
     assert out["peak_contact_pressure_mpa"] == 800.0 and "global_peak_contact_pressure_mpa" not in out
     assert "ConvergenceError" in out["warnings"][0]
-    ok = submodel_headline(summary, rows[:1]).to_json()
+    ok = submodel_headline(summary, rows[:1], z_f=160).to_json()
     assert ok["peak_contact_pressure_mpa"] == 900.0 and ok["global_peak_contact_pressure_mpa"] == 800.0
     assert ok["peak_contact_pressure_error_percent"] == pytest.approx(np.hypot(0.2, GLOBAL_DRIVE_ERROR_PERCENT), abs=1e-3)
     assert ok["peak_contact_at"]["s_mm"] == pytest.approx(0.15)
+
+
+def test_a_failed_band_is_stood_in_for_by_its_mirror_half_a_turn_away():
+    # under the two-lobe generator FS teeth i and i + z_f / 2 mesh alike: a resolved mirror band
+    # with the same global peak (within 0.5 %) stands in, its error widened by the global difference
+    from postprocess.results import GLOBAL_DRIVE_ERROR_PERCENT, submodel_headline
+    from postprocess.summary import DesignSummary
+
+    def rows(mirror_peak: float, tooth: int = 58) -> list[dict]:
+        return [{"tooth": 138, "side": "left", "s_mm": [0.1, 0.2], "peak_mpa": 800.0,
+                 "submodel_failed": "ConvergenceError: stalled"},
+                {"tooth": tooth, "side": "left", "s_mm": [0.1, 0.2], "centre_mm": [0.0, 1.0], "peak_mpa": mirror_peak,
+                 "submodel_peak_mpa": 950.0, "submodel_error_percent": 0.3}]
+
+    summary = DesignSummary.from_json({"peak_contact_pressure_mpa": 800.0})
+    out = submodel_headline(summary, rows(802.0), z_f=160).to_json()
+    assert out["peak_contact_pressure_mpa"] == 950.0 and out["peak_contact_source"] == "submodel"
+    assert out["peak_contact_pressure_error_percent"] == pytest.approx(
+        np.sqrt(0.3 ** 2 + 0.25 ** 2 + GLOBAL_DRIVE_ERROR_PERCENT ** 2), abs=1e-3)
+    assert out["submodels"][0]["submodel_stand_in"] == 58 and "tooth 58 stands in" in out["warnings"][0]
+    # no stand-in: global peaks 1 % apart, the band on another tooth, or no tooth half a turn away
+    for bad, z_f in ((rows(808.0), 160), (rows(802.0, tooth=57), 160), (rows(802.0), 161)):
+        out = submodel_headline(summary, bad, z_f=z_f).to_json()
+        assert out["peak_contact_pressure_mpa"] == 800.0 and "the global model's" in out["warnings"][0]
 
 
 def test_a_comparison_mixes_no_submodel_peak_with_a_global_one():
