@@ -4,7 +4,8 @@ Per design and global preset, `swg solve` with the case's submodels (cases/paper
 them on): wall time, peak resident memory, the headline peak with its error, and the global
 peak of the same band. Every preset's global model drives the same submodels, so the fine
 preset (`--preset quick paper fine`) is a third drive for them and the reference of the
-cost. Each solve runs in a process of its own (benchmarks/bench_solve.py). Run:
+cost; with it, the last lines set every band's submodel peak and force against the fine drive's.
+Each solve runs in a process of its own (benchmarks/bench_solve.py). Run:
 `.venv/bin/python benchmarks/bench_submodel.py [--design ...] [--preset quick paper fine]`
 (default: the paper preset, about 6.2 GB per design; the fine preset takes about 13 GB). Figures
 quoted in docs/studies/submodels.md.
@@ -39,7 +40,29 @@ def figures(row: dict) -> dict:
     return {**row, DESIGN.peak_contact_pressure_mpa: s.peak_contact_pressure_mpa,
             DESIGN.peak_contact_pressure_error_percent: s.peak_contact_pressure_error_percent,
             DESIGN.global_peak_contact_pressure_mpa: glob,
-            DESIGN.submodels: len(subs), "submodel_seconds": round(sum(r["submodel_seconds"] for r in subs), 1)}
+            DESIGN.submodels: len(subs), "submodel_seconds": round(sum(r.get("submodel_seconds", 0.0) for r in subs), 1),
+            "bands": {f"{r['tooth']} {r['side']}": {k: r.get(k) for k in ("peak_mpa", "submodel_peak_mpa", "submodel_force_n")}
+                      for r in subs}}
+
+
+def agreement(rows: list[dict], reference: str = "fine") -> list[dict]:
+    """Per design and band resolved by both: the submodel peak and band force of every other
+    preset's drive against the ``reference`` preset's, per cent, and the wall-time ratio."""
+    ref = {r["design"]: r for r in rows if r["preset"] == reference and "bands" in r}
+    out = []
+    for r in rows:
+        f = ref.get(r["design"])
+        if f is None or r is f or "bands" not in r:
+            continue
+        for band, b in r["bands"].items():
+            g = f["bands"].get(band)
+            if g is None or b["submodel_peak_mpa"] is None or g["submodel_peak_mpa"] is None:
+                continue
+            out.append({"design": r["design"], "preset": r["preset"], "band": band,
+                        "peak_percent": round(100 * (b["submodel_peak_mpa"] / g["submodel_peak_mpa"] - 1), 3),
+                        "force_percent": round(100 * (b["submodel_force_n"] / g["submodel_force_n"] - 1), 3),
+                        "time_ratio": round(r["wall_seconds"] / f["wall_seconds"], 3)})
+    return out
 
 
 def main() -> None:
@@ -57,6 +80,8 @@ def main() -> None:
             rows.append(figures(solve(Path(args.case), preset, design, Path(args.out) / preset)))
             print(json.dumps(rows[-1]), flush=True)
     print(json.dumps(rows, indent=2))
+    for a in agreement(rows):
+        print(json.dumps(a))
 
 
 if __name__ == "__main__":
