@@ -311,10 +311,11 @@ def submodels(model: GearModel, design, sol: GearSolution, c: dict, settings, pr
 
 # The error of a submodel peak that the submodel itself cannot see: the global model's load
 # sharing, which sets the band force it is matched to. Measured as the largest move of a design's
-# submodel peak between a quick and a paper-preset global model (0.7 %, the conjugate design:
-# its band force moved by 1.0 %; docs/studies/submodels.md). The paper preset's own share is not
-# measured (no finer global model was run with the rounds): it is given the same bound.
-GLOBAL_DRIVE_ERROR_PERCENT = 0.7
+# headline submodel peak from a quick or paper-preset drive to the fine preset's (quick to fine
+# 1.16 %, the conjugate design; paper to fine 0.97 %, the traditional: the fine preset's band
+# forces are 1.8-2.8 % higher; docs/studies/submodel_drive.md). The fine drive's own share is
+# not measured (no finer global model): it is given the same bound.
+GLOBAL_DRIVE_ERROR_PERCENT = 1.2
 
 
 # Teeth i and i + z_f / 2 see the same mesh under the two-lobe generator (the ring and both

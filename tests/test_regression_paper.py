@@ -6,7 +6,8 @@ record (docs/results_quick_preset.json) and against the paper preset's converged
 a `swg run`. `-m paper` (opt-in, 7.0 GB): the paper preset against its record.
 
 What the bands rest on. The headline peaks are the submodels' (fea.gear.submodel): converged figures
-with a stated error (about 0.8 % per peak, 1.0 points on the reduction; docs/studies/submodels.md).
+with a stated error (about 1.25 % per peak, 1.7 points on the reduction; docs/studies/submodels.md,
+docs/studies/submodel_drive.md).
 (a) The quick run against its own record: the mesh is deterministic on one machine (one gmsh
 thread); a fresh clone on another machine moved a global peak by 1e-4 relative. Each peak is
 checked to 0.5 % (fifty times that spread) and the reduction to 0.5 points: a change of the
@@ -82,7 +83,7 @@ RECORDED = json.loads((ROOT / "docs" / "results_paper_preset.json").read_text())
 @pytest.mark.regression
 def test_headline_peaks_are_resolved_with_an_error(quick):
     """Both headline peaks come from submodels, above their unresolved global figure, with an
-    error below 2 % (the study's worst case: 0.7 % drive, 0.3 % mesh and cut)."""
+    error below 2 % (the studies' worst case: 1.2 % drive, 0.4 % mesh and cut)."""
     for name in ("traditional", "conjugate"):
         f = _fea(quick, name)
         assert f["peak_contact_source"] == "submodel" and f["submodels"], name
