@@ -286,7 +286,8 @@ def _like_for_like(designs: dict, say) -> None:
             # patched as JSON, keys in today's order: an older record keeps the keys it has
             d["fea"] = {**d["fea"], DESIGN.peak_contact_pressure_mpa: f.global_peak_contact_pressure_mpa,
                         DESIGN.submodel_peak_contact_pressure_mpa: f.peak_contact_pressure_mpa,
-                        DESIGN.peak_contact_source: "global", DESIGN.peak_contact_pressure_error_percent: None}
+                        DESIGN.peak_contact_source: "global", DESIGN.peak_contact_pressure_error_percent: None,
+                        DESIGN.peak_contact_pressure_band_error_percent: None}
     say("warning: not every design's headline peak was resolved by its submodels: the comparison uses "
         "the global models' peaks (not converged)")
 

@@ -22,6 +22,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from .summary import DESIGN, DesignSummary
 
 Interval = list[float]  # [start, end], deg
@@ -173,15 +175,27 @@ OVERALL_FIGURES = tuple(f.name for f in FIGURES if f.scope == "overall")
 BASELINE, CANDIDATE = "traditional", "conjugate"
 
 
+# The global drive's share of the reduction's error, percentage points: the largest move of the
+# reduction between the quick, paper and fine presets' drives of the submodels (3.48, 2.93, 3.42 %;
+# docs/studies/submodel_drive.md). Both designs' headline bands gain force together under a
+# finer drive, so the reduction moves far less than the two peaks' drive errors in quadrature.
+REDUCTION_DRIVE_ERROR_POINTS = 0.55
+
+
 def stress_reduction_error_percent(trad: dict, conj: dict) -> float | None:
-    """Error (percentage points) of the stress reduction from the two peaks' relative errors
-    (``peak_contact_pressure_error_percent`` of each FE summary), in quadrature: the reduction
-    is 100 (1 - c / t), so its error is 100 (c / t) sqrt(e_c^2 + e_t^2). None unless both have one."""
+    """Error (percentage points) of the stress reduction 100 (1 - c / t) from the two FE
+    summaries. Where both carry their bands' own errors (``peak_contact_pressure_band_error_percent``,
+    the submodels' mesh and cut), those add in quadrature, 100 (c / t) sqrt(b_c^2 + b_t^2), and
+    the global drive's REDUCTION_DRIVE_ERROR_POINTS with them; otherwise the peaks' whole errors
+    (``peak_contact_pressure_error_percent``) add as if independent. None unless both have one."""
     t, c = DesignSummary.from_json(trad), DesignSummary.from_json(conj)
+    ratio = c.peak_contact_pressure_mpa / t.peak_contact_pressure_mpa
+    bt, bc = t.peak_contact_pressure_band_error_percent, c.peak_contact_pressure_band_error_percent
+    if bt is not None and bc is not None:
+        return float(np.hypot(ratio * np.hypot(bt, bc), REDUCTION_DRIVE_ERROR_POINTS))
     et, ec = t.peak_contact_pressure_error_percent, c.peak_contact_pressure_error_percent
     if et is None or ec is None:
         return None
-    ratio = c.peak_contact_pressure_mpa / t.peak_contact_pressure_mpa
     return float(ratio * (et ** 2 + ec ** 2) ** 0.5)
 
 

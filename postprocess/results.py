@@ -371,4 +371,5 @@ def submodel_headline(summary: DesignSummary, rows: list[dict], z_f: int) -> Des
         peak_contact_at=PeakLocation(tooth=top["tooth"], side=top["side"], s_mm=round(sum(top["s_mm"]) / 2, 5),
                                      x_mm=top["centre_mm"][0], y_mm=top["centre_mm"][1]),
         peak_contact_pressure_error_percent=None if err is None else round(
-            float(np.hypot(err, GLOBAL_DRIVE_ERROR_PERCENT)), 3))
+            float(np.hypot(err, GLOBAL_DRIVE_ERROR_PERCENT)), 3),
+        peak_contact_pressure_band_error_percent=None if err is None else round(err, 3))

@@ -295,6 +295,9 @@ class DesignSummary(_Record):
         ``submodel``, or ``global`` where a comparison put the global peak back.
     peak_contact_pressure_error_percent : float, optional
         Error of the submodel headline, %.
+    peak_contact_pressure_band_error_percent : float, optional
+        The headline band's own share of that error (the submodel's mesh and cut, a mirror
+        stand-in's difference), without the global drive's, %.
     submodel_settings : dict, optional
         The case's submodel settings (fea.gear.submodel.SubmodelSettings).
     submodel_peak_contact_pressure_mpa : float, optional
@@ -343,6 +346,7 @@ class DesignSummary(_Record):
     global_peak_contact_pressure_mpa: float | None = _optional()
     peak_contact_source: str | None = _optional()
     peak_contact_pressure_error_percent: float | None = _optional()
+    peak_contact_pressure_band_error_percent: float | None = _optional()
     submodel_settings: dict | None = _optional()
     submodel_peak_contact_pressure_mpa: float | None = _optional()
 

@@ -90,6 +90,21 @@ def test_reduction_error_from_the_peak_errors():
     assert stress_reduction_error_percent(t, {"peak_contact_pressure_mpa": 7600.0}) is None
 
 
+def test_the_reduction_takes_the_global_drive_once_for_both_designs():
+    # with the bands' own errors known, those add in quadrature and the drive's measured move of
+    # the reduction is added once: the two peaks' drive errors are not independent
+    from postprocess.compare import REDUCTION_DRIVE_ERROR_POINTS, stress_reduction_error_percent
+
+    t = {"peak_contact_pressure_mpa": 8000.0, "peak_contact_pressure_error_percent": 1.24,
+         "peak_contact_pressure_band_error_percent": 0.3}
+    c = {"peak_contact_pressure_mpa": 7600.0, "peak_contact_pressure_error_percent": 1.27,
+         "peak_contact_pressure_band_error_percent": 0.4}
+    assert stress_reduction_error_percent(t, c) == pytest.approx(np.hypot(0.95 * 0.5, REDUCTION_DRIVE_ERROR_POINTS))
+    # an older summary without the band's share: the whole errors, as if independent
+    old = {k: v for k, v in c.items() if k != "peak_contact_pressure_band_error_percent"}
+    assert stress_reduction_error_percent(t, old) == pytest.approx(0.95 * np.hypot(1.24, 1.27))
+
+
 def test_hertz_patch_groups_lie_where_they_belong():
     # the cut of each half-disk patch lies on its circle, the axis on x = 0, the surfaces on the
     # cylinder arc and the block top: the OCC intersection kept the exact curves
@@ -133,6 +148,7 @@ def test_a_failed_band_submodel_leaves_the_global_headline():
     ok = submodel_headline(summary, rows[:1], z_f=160).to_json()
     assert ok["peak_contact_pressure_mpa"] == 900.0 and ok["global_peak_contact_pressure_mpa"] == 800.0
     assert ok["peak_contact_pressure_error_percent"] == pytest.approx(np.hypot(0.2, GLOBAL_DRIVE_ERROR_PERCENT), abs=1e-3)
+    assert ok["peak_contact_pressure_band_error_percent"] == pytest.approx(0.2)
     assert ok["peak_contact_at"]["s_mm"] == pytest.approx(0.15)
 
 
