@@ -17,11 +17,11 @@ from postprocess.summary import DESIGN
 
 # the summary's figures the regression checks (the sweep goes with them, below)
 KEYS = (DESIGN.peak_contact_pressure_mpa, DESIGN.peak_contact_pressure_error_percent,
-        DESIGN.peak_contact_pressure_band_error_percent, DESIGN.global_peak_contact_pressure_mpa, DESIGN.submodels, DESIGN.peak_flank_pressure_mpa,
-        DESIGN.peak_facet_pressure_mpa, DESIGN.hertz_peak_mpa, DESIGN.hertz_peak_at, DESIGN.teeth_in_contact,
-        DESIGN.two_band_teeth, DESIGN.two_band_tooth_ids, DESIGN.edge_contact_teeth, DESIGN.rotation_urad,
-        DESIGN.reaction_torque_nm, DESIGN.wave_generator_torque_nm, DESIGN.dofs, DESIGN.newton_iterations,
-        DESIGN.seconds, DESIGN.preset)
+        DESIGN.peak_contact_pressure_band_error_percent, DESIGN.global_peak_contact_pressure_mpa,
+        DESIGN.submodels, DESIGN.peak_flank_pressure_mpa, DESIGN.peak_facet_pressure_mpa, DESIGN.hertz_peak_mpa,
+        DESIGN.hertz_peak_at, DESIGN.teeth_in_contact, DESIGN.two_band_teeth, DESIGN.two_band_tooth_ids,
+        DESIGN.edge_contact_teeth, DESIGN.rotation_urad, DESIGN.reaction_torque_nm, DESIGN.wave_generator_torque_nm,
+        DESIGN.dofs, DESIGN.newton_iterations, DESIGN.seconds, DESIGN.preset)
 
 
 def main(out: Path, target: Path) -> None:
