@@ -27,9 +27,9 @@ def ring_mounting(r_m: float = 21.024, s: float = 0.43, w: float = 0.268, size: 
     mm). The ring's rotation and sideways shift are held by u_x = 0 at its two nodes on the Y
     axis, which symmetry leaves unloaded. Checks: the contact forces balance and the two holding
     nodes carry no load, both against the total contact force to within the l1 norm of Newton's
-    final residual and the holding reactions (the most they can leave unbalanced), the inner surface sits on the
-    contour at the major axis; the ring must lift off near the minor axis (reported with the
-    lift-off angle in the returned figures).
+    final residual and the holding reactions (the most they can leave unbalanced); the inner
+    surface sits on the contour at the major axis; the ring must lift off near the minor axis
+    (reported with the lift-off angle in the returned figures).
     """
     r_in, r_out = r_m - s / 2, r_m + s / 2
     m, basis, K, _, _ = one_body(annulus(r_in, r_out, size), "ring", material)
