@@ -7,8 +7,8 @@ preset (`--preset quick paper fine`) is a third drive for them and the reference
 cost; with it, the last lines set every band's submodel peak and force against the fine drive's.
 Each solve runs in a process of its own (benchmarks/bench_solve.py). Run:
 `.venv/bin/python benchmarks/bench_submodel.py [--design ...] [--preset quick paper fine]`
-(default: the paper preset, about 6.2 GB per design; the fine preset takes about 13 GB). Figures
-quoted in docs/studies/submodels.md.
+(default: the paper preset, about 7.5 GB per design; the fine preset takes up to 13 GB). Figures
+quoted in docs/studies/submodel_drive.md.
 
 The fine preset (2 um band elements) does not resolve a band on a 4.5 um tip round: its peak is
 a global figure like the paper preset's, not a reference for the submodel's (the reference is
