@@ -6,7 +6,7 @@ record (docs/results_quick_preset.json) and against the paper preset's converged
 a `swg run`. `-m paper` (opt-in, 7.0 GB): the paper preset against its record.
 
 What the bands rest on. The headline peaks are the submodels' (fea.gear.submodel): converged figures
-with a stated error (about 1.25 % per peak, 1.7 points on the reduction; docs/studies/submodels.md,
+with a stated error (about 1.25 % per peak, 0.6-0.7 points on the reduction; docs/studies/submodels.md,
 docs/studies/submodel_drive.md).
 (a) The quick run against its own record: the mesh is deterministic on one machine (one gmsh
 thread); a fresh clone on another machine moved a global peak by 1e-4 relative. Each peak is
